@@ -1,0 +1,34 @@
+"""Robot descriptions: TOML format, validation, presets, URDF export.
+
+This layer knows nothing of sympy or numba.
+"""
+
+from .loader import load_params, parse_params, preset_names, resolve, to_toml
+from .params import (
+    PARAM_INFO,
+    PARAM_NAMES,
+    Disc,
+    Environment,
+    Leg,
+    Limits,
+    RobotParams,
+    Torso,
+)
+from .urdf import to_urdf
+
+__all__ = [
+    "PARAM_INFO",
+    "PARAM_NAMES",
+    "Disc",
+    "Environment",
+    "Leg",
+    "Limits",
+    "RobotParams",
+    "Torso",
+    "load_params",
+    "parse_params",
+    "preset_names",
+    "resolve",
+    "to_toml",
+    "to_urdf",
+]

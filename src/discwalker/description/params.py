@@ -1,0 +1,414 @@
+"""Frozen, validated robot parameters in SI units.
+
+A robot is two identical rigid legs with point feet, a hip point mass, an
+optional torso on an actuated hip joint and an optional balanced inertial disc
+(a reaction wheel) on the hip axis or on the torso.  Every physical quantity
+is a plain ``float`` in SI units (m, kg, kg m^2, rad, m/s^2).  Instances are
+immutable and validated at construction: a bad value raises
+:class:`~discwalker.errors.InputError` naming the field (``leg.com``), the value
+with its unit and what is allowed.
+
+The flat parameter names (``leg_mass``, ``disc_inertia`` ...) listed in
+:data:`PARAM_NAMES` are the keys of :meth:`RobotParams.with_params` and the
+order of the numeric parameter vector handed to the compiled dynamics.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+
+from ..errors import InputError
+
+#: Order of the numeric parameter vector ``p`` used by the compiled kernels.
+#: Entries that a robot does not have (no torso, no disc) are 0.
+PARAM_NAMES: tuple[str, ...] = (
+    "gravity",
+    "slope",
+    "leg_length",
+    "leg_mass",
+    "leg_com",
+    "leg_inertia",
+    "hip_mass",
+    "torso_mass",
+    "torso_com",
+    "torso_inertia",
+    "disc_mass",
+    "disc_inertia",
+    "disc_distance",
+    "friction",
+)
+
+#: Unit and meaning of every flat parameter (used by ``robots show`` and docs).
+PARAM_INFO: Mapping[str, tuple[str, str]] = MappingProxyType(
+    {
+        "gravity": ("m/s^2", "gravitational acceleration"),
+        "slope": ("rad", "ground slope, positive = downhill in the walking direction +x"),
+        "friction": ("-", "Coulomb friction coefficient between feet and ground"),
+        "leg_length": ("m", "leg length, hip to point foot"),
+        "leg_mass": ("kg", "mass of one leg"),
+        "leg_com": ("m", "distance of a leg's centre of mass from its foot"),
+        "leg_inertia": ("kg m^2", "rotational inertia of a leg about its centre of mass"),
+        "hip_mass": ("kg", "point mass at the hip"),
+        "torso_mass": ("kg", "torso mass"),
+        "torso_com": ("m", "distance of the torso's centre of mass from the hip"),
+        "torso_inertia": ("kg m^2", "torso rotational inertia about its centre of mass"),
+        "disc_mass": ("kg", "disc mass (its centre of mass is on its axis)"),
+        "disc_inertia": ("kg m^2", "disc rotational inertia about its axis"),
+        "disc_distance": ("m", "distance of the disc axis from the hip along the torso"),
+    }
+)
+
+MASS_PARAMS = ("leg_mass", "hip_mass", "torso_mass", "disc_mass")
+INERTIA_PARAMS = ("leg_inertia", "torso_inertia", "disc_inertia")
+
+
+def check_number(
+    path: str,
+    value: object,
+    unit: str,
+    *,
+    gt: float | None = None,
+    ge: float | None = None,
+    lt: float | None = None,
+    le: float | None = None,
+    allowed: str | None = None,
+) -> float:
+    """Return ``value`` as a float or raise :class:`InputError` naming ``path``.
+
+    ``gt``/``ge``/``lt``/``le`` are strict/inclusive bounds; ``allowed`` is the
+    plain-English description of the allowed range used in the message.
+    """
+    u = f" {unit}" if unit and unit != "-" else ""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise InputError(
+            f"field '{path}' = {value!r} ({type(value).__name__}): expected a number{u}"
+        )
+    v = float(value)
+    if not math.isfinite(v):
+        raise InputError(f"field '{path}' = {value!r}: expected a finite number{u}")
+    bounds = []
+    ok = True
+    if gt is not None:
+        ok &= v > gt
+        bounds.append(f"> {gt:g}")
+    if ge is not None:
+        ok &= v >= ge
+        bounds.append(f">= {ge:g}")
+    if lt is not None:
+        ok &= v < lt
+        bounds.append(f"< {lt:g}")
+    if le is not None:
+        ok &= v <= le
+        bounds.append(f"<= {le:g}")
+    if not ok:
+        what = allowed or " and ".join(bounds) + u
+        raise InputError(f"field '{path}' = {v:g}{u}: must be {what}")
+    return v
+
+
+@dataclass(frozen=True)
+class Leg:
+    """One rigid leg with a point foot (both legs are identical).
+
+    Attributes: ``length`` [m] hip to foot; ``mass`` [kg]; ``com`` [m] distance
+    of the centre of mass from the foot, in ``[0, length]``; ``inertia``
+    [kg m^2] about the centre of mass, ``>= 0`` (0 = point mass).
+    """
+
+    length: float
+    mass: float
+    com: float
+    inertia: float
+
+    def __post_init__(self) -> None:
+        check_number("leg.length", self.length, "m", gt=0)
+        check_number("leg.mass", self.mass, "kg", gt=0)
+        check_number(
+            "leg.com",
+            self.com,
+            "m",
+            ge=0,
+            le=float(self.length),
+            allowed=f"between 0 (the foot) and leg.length = {self.length:g} m (the hip)",
+        )
+        check_number("leg.inertia", self.inertia, "kg m^2", ge=0)
+        if self.mass * (self.length - self.com) ** 2 + self.inertia <= 0:
+            raise InputError(
+                f"field 'leg.com' = {self.com:g} m with leg.inertia = 0: the swing leg has no "
+                "inertia about the hip and the mass matrix is singular; move the centre of "
+                "mass below the hip or give the leg an inertia > 0"
+            )
+
+
+@dataclass(frozen=True)
+class Torso:
+    """A rigid torso on an actuated joint at the hip.
+
+    ``mass`` [kg] > 0; ``com`` [m] distance of its centre of mass from the hip
+    (>= 0); ``inertia`` [kg m^2] about its centre of mass (>= 0).
+    """
+
+    mass: float
+    com: float
+    inertia: float
+
+    def __post_init__(self) -> None:
+        check_number("torso.mass", self.mass, "kg", gt=0)
+        check_number("torso.com", self.com, "m", ge=0)
+        check_number("torso.inertia", self.inertia, "kg m^2", ge=0)
+        if self.mass * self.com**2 + self.inertia <= 0:
+            raise InputError(
+                "field 'torso.inertia' = 0 with torso.com = 0: the torso has no inertia about "
+                "the hip and the mass matrix is singular; give it inertia > 0 or com > 0"
+            )
+
+
+DISC_MOUNTS = ("hip", "torso")
+
+
+@dataclass(frozen=True)
+class Disc:
+    """A balanced inertial disc (reaction wheel) on an actuated axis.
+
+    ``mass`` [kg] > 0 at the axis; ``inertia`` [kg m^2] > 0 about the axis;
+    ``mount`` is ``"hip"`` (on the hip axis, its angle ``q_d`` measured relative
+    to the stance leg) or ``"torso"`` (on the torso at ``distance`` [m] from the
+    hip, ``q_d`` relative to the torso).
+    """
+
+    mass: float
+    inertia: float
+    mount: str = "hip"
+    distance: float = 0.0
+
+    def __post_init__(self) -> None:
+        check_number("disc.mass", self.mass, "kg", gt=0)
+        check_number("disc.inertia", self.inertia, "kg m^2", gt=0)
+        if self.mount not in DISC_MOUNTS:
+            raise InputError(
+                f"field 'disc.mount' = {self.mount!r}: must be one of {', '.join(DISC_MOUNTS)}"
+            )
+        check_number("disc.distance", self.distance, "m", ge=0)
+        if self.mount == "hip" and self.distance != 0:
+            raise InputError(
+                f"field 'disc.distance' = {self.distance:g} m: a disc mounted on the hip axis "
+                'has distance 0; use mount = "torso" to place it along the torso'
+            )
+
+
+@dataclass(frozen=True)
+class Environment:
+    """Gravity [m/s^2] > 0, ground slope [rad] (positive = downhill in +x,
+    |slope| < 0.5 rad) and Coulomb friction coefficient [-] > 0."""
+
+    gravity: float
+    slope: float = 0.0
+    friction: float = 1.0
+
+    def __post_init__(self) -> None:
+        check_number("environment.gravity", self.gravity, "m/s^2", gt=0)
+        check_number("environment.slope", self.slope, "rad", gt=-0.5, lt=0.5)
+        check_number("environment.friction", self.friction, "-", gt=0)
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Actuator limits: ``torque`` maps each actuated coordinate name to its
+    maximum absolute torque [N m]; ``max_disc_speed`` [rad/s] bounds the disc's
+    speed relative to the body it is mounted on (``|dq_d|``)."""
+
+    torque: Mapping[str, float] = field(default_factory=dict)
+    max_disc_speed: float | None = None
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.torque, Mapping):
+            raise InputError(
+                f"field 'limits.torque' = {self.torque!r}: expected a table "
+                "{coordinate = N m, ...}"
+            )
+        clean = {}
+        for k, v in self.torque.items():
+            clean[str(k)] = check_number(f"limits.torque.{k}", v, "N m", gt=0)
+        object.__setattr__(self, "torque", MappingProxyType(clean))
+        if self.max_disc_speed is not None:
+            check_number("limits.max_disc_speed", self.max_disc_speed, "rad/s", gt=0)
+
+    def as_dict(self) -> dict:
+        d: dict = {"torque": dict(self.torque)}
+        if self.max_disc_speed is not None:
+            d["max_disc_speed"] = self.max_disc_speed
+        return d
+
+
+@dataclass(frozen=True)
+class RobotParams:
+    """The whole description of a planar walker, validated, in SI units.
+
+    Build it from a TOML file with :func:`discwalker.description.load_params`
+    or directly; derive variants with :meth:`with_params`.
+    """
+
+    name: str
+    leg: Leg
+    hip_mass: float
+    environment: Environment
+    torso: Torso | None = None
+    disc: Disc | None = None
+    limits: Limits | None = None
+    source: str = ""
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name:
+            raise InputError(f"field 'robot.name' = {self.name!r}: expected a non-empty string")
+        check_number("hip.mass", self.hip_mass, "kg", ge=0)
+        if self.disc is not None and self.disc.mount == "torso" and self.torso is None:
+            raise InputError(
+                "field 'disc.mount' = \"torso\": the robot has no [torso]; add one or mount "
+                "the disc on the hip"
+            )
+        if self.limits is not None:
+            actuated = self.actuated_coordinates
+            for k in self.limits.torque:
+                if k not in actuated:
+                    raise InputError(
+                        f"field 'limits.torque.{k}': not an actuated coordinate of this "
+                        f"robot; allowed: {', '.join(actuated)}"
+                    )
+            if self.limits.max_disc_speed is not None and self.disc is None:
+                raise InputError("field 'limits.max_disc_speed': the robot has no disc")
+
+    # ---- structure -----------------------------------------------------
+    @property
+    def topology(self) -> str:
+        """Structural key: which bodies exist (``legs``, ``legs+disc@hip`` ...)."""
+        t = "legs"
+        if self.torso is not None:
+            t += "+torso"
+        if self.disc is not None:
+            t += f"+disc@{self.disc.mount}"
+        return t
+
+    @property
+    def coordinates(self) -> tuple[str, ...]:
+        """Generalized coordinate names in the paper's order ``(q_d, q_r..., q_N)``."""
+        return coordinates_for(self.torso is not None, self.disc is not None)
+
+    @property
+    def actuated_coordinates(self) -> tuple[str, ...]:
+        """All coordinates but ``q_N`` (inputs act on relative angles, ``B = [I; 0]``)."""
+        return self.coordinates[:-1]
+
+    @property
+    def total_mass(self) -> float:
+        m = 2 * self.leg.mass + self.hip_mass
+        if self.torso is not None:
+            m += self.torso.mass
+        if self.disc is not None:
+            m += self.disc.mass
+        return m
+
+    # ---- flat view -------------------------------------------------------
+    def flat(self) -> dict[str, float]:
+        """The physical parameters under their flat names (:data:`PARAM_NAMES`)."""
+        t, d, e = self.torso, self.disc, self.environment
+        return {
+            "gravity": e.gravity,
+            "slope": e.slope,
+            "leg_length": self.leg.length,
+            "leg_mass": self.leg.mass,
+            "leg_com": self.leg.com,
+            "leg_inertia": self.leg.inertia,
+            "hip_mass": self.hip_mass,
+            "torso_mass": t.mass if t else 0.0,
+            "torso_com": t.com if t else 0.0,
+            "torso_inertia": t.inertia if t else 0.0,
+            "disc_mass": d.mass if d else 0.0,
+            "disc_inertia": d.inertia if d else 0.0,
+            "disc_distance": d.distance if d else 0.0,
+            "friction": e.friction,
+        }
+
+    def vector(self) -> list[float]:
+        """Numeric parameter vector in :data:`PARAM_NAMES` order."""
+        f = self.flat()
+        return [float(f[k]) for k in PARAM_NAMES]
+
+    def present_params(self) -> tuple[str, ...]:
+        """Flat names that this robot actually has (no torso -> no ``torso_*``)."""
+        names = []
+        for k in PARAM_NAMES:
+            if k.startswith("torso_") and self.torso is None:
+                continue
+            if k.startswith("disc_") and self.disc is None:
+                continue
+            if k == "disc_distance" and self.disc is not None and self.disc.mount == "hip":
+                continue
+            names.append(k)
+        return tuple(names)
+
+    def with_params(self, **changes: float) -> RobotParams:
+        """A new, validated description with some flat parameters replaced.
+
+        >>> p2 = params.with_params(leg_mass=2.2, disc_inertia=0.03)
+
+        Unknown names, or names of bodies the robot does not have, raise
+        :class:`InputError`.
+        """
+        present = self.present_params()
+        for k in changes:
+            if k not in present:
+                raise InputError(
+                    f"with_params: unknown parameter {k!r} for robot {self.name!r}; "
+                    f"allowed: {', '.join(present)}"
+                )
+        f = {**self.flat(), **changes}
+        leg = Leg(f["leg_length"], f["leg_mass"], f["leg_com"], f["leg_inertia"])
+        env = Environment(f["gravity"], f["slope"], f["friction"])
+        torso = Torso(f["torso_mass"], f["torso_com"], f["torso_inertia"]) if self.torso else None
+        disc = (
+            Disc(f["disc_mass"], f["disc_inertia"], self.disc.mount, f["disc_distance"])
+            if self.disc
+            else None
+        )
+        return dataclasses.replace(
+            self, leg=leg, hip_mass=f["hip_mass"], environment=env, torso=torso, disc=disc
+        )
+
+    def to_dict(self) -> dict:
+        """A plain nested dict (the TOML layout), e.g. for JSON manifests."""
+        d: dict = {
+            "robot": {"name": self.name, "source": self.source, "description": self.description},
+            "environment": dataclasses.asdict(self.environment),
+            "leg": dataclasses.asdict(self.leg),
+            "hip": {"mass": self.hip_mass},
+        }
+        if self.torso is not None:
+            d["torso"] = dataclasses.asdict(self.torso)
+        if self.disc is not None:
+            d["disc"] = dataclasses.asdict(self.disc)
+        if self.limits is not None:
+            d["limits"] = self.limits.as_dict()
+        return d
+
+
+def coordinates_for(torso: bool, disc: bool) -> tuple[str, ...]:
+    """Coordinate names ``(q_d, q_r, q_t, q_N)`` for a robot's structure.
+
+    ``q_d`` disc angle relative to the body it is mounted on; ``q_r`` leg
+    relative angle ``theta_stance - theta_swing``; ``q_t`` torso relative angle
+    ``theta_stance - theta_torso``; ``q_N`` stance-leg angle from the world
+    vertical, positive with the hip ahead of the stance foot.
+    """
+    names = []
+    if disc:
+        names.append("q_d")
+    names.append("q_r")
+    if torso:
+        names.append("q_t")
+    names.append("q_N")
+    return tuple(names)

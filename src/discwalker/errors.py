@@ -1,0 +1,39 @@
+"""Exceptions of discwalker.
+
+Every error a user can cause derives from :class:`DiscwalkerError`; the CLI
+prints its message on one line and exits with :attr:`DiscwalkerError.exit_code`.
+
+* :class:`InputError` (exit code 2): bad input -- a malformed robot file, an
+  unknown option value, an argument out of range.  The message names the
+  field or argument, the value given and what is allowed.
+* :class:`DesignError` (exit code 2): a gait request that has no solution;
+  the message names the condition that fails and what would help.
+* :class:`RobotFailure` (exit code 1): the computation ran, but the robot
+  failed (fell, slipped, exceeded a limit).  Results are still written.
+"""
+
+from __future__ import annotations
+
+
+class DiscwalkerError(Exception):
+    """Base class of every error discwalker raises on purpose."""
+
+    exit_code = 2
+
+
+class InputError(DiscwalkerError, ValueError):
+    """Bad user input: names the field/argument, the value and what is allowed."""
+
+    exit_code = 2
+
+
+class DesignError(DiscwalkerError):
+    """No gait satisfies the request; the message says which condition fails."""
+
+    exit_code = 2
+
+
+class RobotFailure(DiscwalkerError):
+    """The robot failed (fell, slipped, limits); results were still written."""
+
+    exit_code = 1

@@ -1,0 +1,29 @@
+"""Shared fixtures.  All randomness is seeded."""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import pytest
+
+import discwalker as dw
+
+PRESETS = ("compass_gait", "compass_disc", "torso_disc", "simplest_walker")
+
+
+@functools.cache
+def robot(name: str) -> dw.Robot:
+    return dw.load_robot(name)
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(20261213)
+
+
+def random_states(r: dw.Robot, count: int, seed: int = 0):
+    """Seeded random (q, dq): angles in [-pi, pi], speeds ~ N(0, 2^2)."""
+    g = np.random.default_rng(seed)
+    for _ in range(count):
+        yield g.uniform(-np.pi, np.pi, r.n), g.normal(0.0, 2.0, r.n)

@@ -1,0 +1,193 @@
+"""Swing-phase dynamics: against Pinocchio, structural identities, conservation.
+
+Reference: Pinocchio (https://github.com/stack-of-tasks/pinocchio, ``pin`` on
+PyPI), loaded from our exported URDF; its algorithms (CRBA, RNEA) share no
+code or derivation with our sympy-generated kernels.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from conftest import PRESETS, random_states, robot
+
+pin = pytest.importorskip("pinocchio")
+
+
+def pin_model(r, gravity=True):
+    model = pin.buildModelFromXML(r.to_urdf())
+    g = r.params.environment.gravity if gravity else 0.0
+    model.gravity.linear = np.array([0.0, 0.0, -g])
+    # our coordinate i <-> pinocchio's configuration index
+    perm = [model.joints[model.getJointId(c)].idx_q for c in r.coordinates]
+    return model, model.createData(), np.array(perm)
+
+
+def rel_err(a, b):
+    return np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300)
+
+
+@pytest.mark.parametrize("name", PRESETS)
+def test_against_pinocchio_mass_gravity_coriolis(name):
+    r = robot(name)
+    model, data, perm = pin_model(r)
+    model0, data0, _ = pin_model(r, gravity=False)  # C(q, v) v without cancellation
+    worst = {"D": 0.0, "G": 0.0, "Cdq": 0.0, "points": 0.0}
+    for q, dq in random_states(r, 200, seed=1):
+        qp, vp = np.empty(r.n), np.empty(r.n)
+        qp[perm], vp[perm] = q, dq
+        M = pin.crba(model, data, qp)
+        M = np.triu(M) + np.triu(M, 1).T
+        g = pin.computeGeneralizedGravity(model, data, qp)
+        cdq_pin = pin.nonLinearEffects(model0, data0, qp, vp)
+        worst["D"] = max(worst["D"], rel_err(r.mass_matrix(q), M[np.ix_(perm, perm)]))
+        worst["G"] = max(worst["G"], rel_err(r.gravity_vector(q), g[perm]))
+        cdq = r.coriolis_matrix(q, dq) @ dq
+        worst["Cdq"] = max(worst["Cdq"], rel_err(cdq, cdq_pin[perm]))
+        pin.forwardKinematics(model, data, qp)
+        com = pin.centerOfMass(model, data, qp)
+        foot = data.oMi[model.getJointId("q_r")].act(np.array([0.0, 0.0, -r.params.leg.length]))
+        ours = np.concatenate([r.point("com", q), r.point("swing_foot", q)])
+        worst["points"] = max(worst["points"], rel_err(ours, np.r_[com[[0, 2]], foot[[0, 2]]]))
+    assert max(worst.values()) < 1e-10, worst
+
+
+@pytest.mark.parametrize("name", PRESETS)
+def test_mass_matrix_spd_and_independent_of_cyclic_and_absolute_angles(name):
+    r = robot(name)
+    g = np.random.default_rng(2)
+    for q, _ in random_states(r, 50, seed=2):
+        D = r.mass_matrix(q)
+        assert np.array_equal(D, D.T)
+        assert np.linalg.eigvalsh(D).min() > 0
+        q2 = q.copy()
+        q2[-1] += g.uniform(-3, 3)
+        if r.has_disc:
+            q2[0] += g.uniform(-3, 3)
+        np.testing.assert_array_equal(r.mass_matrix(q2), D)
+
+
+@pytest.mark.parametrize("name", PRESETS)
+def test_ddot_minus_2c_is_skew_symmetric(name):
+    r = robot(name)
+    h = 1e-6
+    for q, dq in random_states(r, 30, seed=3):
+        Ddot = (r.mass_matrix(q + h * dq) - r.mass_matrix(q - h * dq)) / (2 * h)
+        N = Ddot - 2 * r.coriolis_matrix(q, dq)
+        scale = np.abs(Ddot).max() + 1.0
+        assert np.abs(N + N.T).max() / scale < 1e-8
+
+
+@pytest.mark.parametrize("name", PRESETS)
+def test_derivative_kernels_match_finite_differences(name):
+    r = robot(name)
+    h = 1e-6
+    K = r.kernels
+    for q, dq in random_states(r, 10, seed=4):
+        dD = np.empty((r.n, r.n, r.n))
+        K.mass_matrix_dq(q, r.p, dD)
+        dG = r.gravity_jacobian(q)
+        H = np.empty((8, 2, r.n, r.n))
+        K.point_hessians(q, r.p, H)
+        for k in range(r.n):
+            e = np.zeros(r.n)
+            e[k] = h
+            fd = (r.mass_matrix(q + e) - r.mass_matrix(q - e)) / (2 * h)
+            assert np.abs(dD[k] - fd).max() < 1e-7 * (1 + np.abs(fd).max())
+            fdg = (r.gravity_vector(q + e) - r.gravity_vector(q - e)) / (2 * h)
+            assert np.abs(dG[:, k] - fdg).max() < 1e-6 * (1 + np.abs(fdg).max())
+            fdj = r.point_jacobian("swing_foot", q + e) - r.point_jacobian("swing_foot", q - e)
+            assert np.abs(H[1, :, :, k] - fdj / (2 * h)).max() < 1e-7
+        jdot = (r.point_jacobian("com", q + h * dq) - r.point_jacobian("com", q - h * dq)) @ dq
+        assert np.abs(r.point_jdot_dq("com", q, dq) - jdot / (2 * h)).max() < 1e-6
+
+
+@pytest.mark.parametrize("name", ["compass_disc", "torso_disc"])
+def test_disc_entry_of_gravity_is_zero(name):
+    r = robot(name)
+    for q, _ in random_states(r, 20, seed=5):
+        assert r.gravity_vector(q)[0] == 0.0
+
+
+def _passive_rhs(r, with_momentum_integral=False):
+    def f(t, x):
+        q, dq = x[: r.n], x[r.n : 2 * r.n]
+        ddq = np.linalg.solve(r.mass_matrix(q), -r.bias(q, dq))
+        out = [dq, ddq]
+        if with_momentum_integral:
+            out.append([-r.G_N(q)])
+        return np.concatenate(out)
+
+    return f
+
+
+@pytest.mark.parametrize("name", PRESETS)
+def test_passive_swing_conserves_energy(name):
+    r = robot(name)
+    q0 = np.zeros(r.n)
+    q0[r.index("q_N")] = 0.15
+    q0[r.index("q_r")] = 0.4
+    dq0 = np.linspace(-1.0, 1.0, r.n)
+    sol = solve_ivp(
+        _passive_rhs(r),
+        (0, 2.0),
+        np.r_[q0, dq0],
+        method="DOP853",
+        rtol=1e-12,
+        atol=1e-12,
+        dense_output=True,
+    )
+    T0, V0 = r.energy(q0, dq0)
+    scale = abs(T0) + abs(V0)
+    drift = max(
+        abs(sum(r.energy(x[: r.n], x[r.n :])) - (T0 + V0)) / scale
+        for x in sol.sol(np.linspace(0, 2.0, 201)).T
+    )
+    assert drift <= 1e-9
+
+
+@pytest.mark.parametrize("name", ["compass_disc", "torso_disc", "compass_gait"])
+def test_momentum_derivative_is_minus_G_N(name):
+    # sigma_N(t) - sigma_N(0) must equal the integral of -G_N (paper eq. MomentumDerivative).
+    r = robot(name)
+    q0 = np.zeros(r.n)
+    q0[r.index("q_N")] = -0.2
+    q0[r.index("q_r")] = -0.4
+    dq0 = np.linspace(0.5, 1.5, r.n)
+    sol = solve_ivp(
+        _passive_rhs(r, True),
+        (0, 1.0),
+        np.r_[q0, dq0, 0.0],
+        method="DOP853",
+        rtol=1e-12,
+        atol=1e-12,
+    )
+    s0 = r.momentum(q0, dq0)
+    for x in sol.y.T:
+        q, dq, integral = x[: r.n], x[r.n : 2 * r.n], x[-1]
+        assert abs(r.momentum(q, dq) - s0 - integral) < 1e-9 * (1 + abs(s0))
+
+
+def test_second_process_neither_derives_nor_compiles(tmp_path):
+    robot("compass_disc")  # make sure the cache exists
+    code = textwrap.dedent(
+        """
+        import sys, numpy as np, discwalker as dw
+        r = dw.load_robot("compass_disc")
+        r.mass_matrix(np.zeros(3)); r.bias(np.zeros(3), np.ones(3))
+        k = r.kernels
+        print("sympy" in sys.modules, sum(k.mass_matrix.stats.cache_misses.values()),
+              sum(k.mass_matrix.stats.cache_hits.values()))
+        """
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, env={**os.environ}
+    ).stdout.split()
+    assert out == ["False", "0", "1"], out
