@@ -45,6 +45,7 @@ from ..description.params import PARAM_NAMES
 CODEGEN_VERSION = "1"
 
 _LOADED: dict[str, ModuleType] = {}
+_FINGERPRINT: list[str] = []
 
 
 def cache_root() -> Path:
@@ -57,18 +58,19 @@ def cache_root() -> Path:
 
 def source_fingerprint() -> str:
     """Hash of discwalker's numeric sources (any edit -> new generated modules)."""
+    if _FINGERPRINT:
+        return _FINGERPRINT[0]
     root = Path(__file__).resolve().parent.parent
     h = hashlib.sha256(CODEGEN_VERSION.encode())
-    for sub in ("dynamics", "sim", "control", "gait"):
-        for f in sorted((root / sub).glob("*.py")):
+    for sub in ("dynamics", "sim", "control", "gait", "walk"):
+        for f in sorted((root / sub).glob("*.py")) + sorted((root / sub).glob("*.tmpl")):
             h.update(f.name.encode())
             h.update(f.read_bytes())
-    for f in sorted((root / "dynamics").glob("*.tmpl")):
-        h.update(f.read_bytes())
     import numba
 
     h.update(numba.__version__.encode())
-    return h.hexdigest()[:16]
+    _FINGERPRINT.append(h.hexdigest()[:16])
+    return _FINGERPRINT[0]
 
 
 def _printer():
@@ -273,21 +275,30 @@ def _import_file(name: str, path: Path) -> ModuleType:
     return mod
 
 
-def load_kernels(structure) -> ModuleType:
-    """Import (generating on first use) the kernel module of ``structure``."""
-    fp = source_fingerprint()
-    name = f"dwgen_{structure.key}_{fp}"
+def load_generated(name: str, make_text) -> ModuleType:
+    """Import the generated module ``name`` from the cache, writing it first
+    with ``make_text()`` if it is not there yet.
+
+    Writes are atomic (temporary file + rename), so concurrent processes
+    (Dask workers) never import half a file.
+    """
     if name in _LOADED:
         return _LOADED[name]
     directory = cache_root() / name
     path = directory / f"{name}.py"
     if not path.exists():
         directory.mkdir(parents=True, exist_ok=True)
-        text = generate_source(structure)
+        text = make_text()
         fd, tmp = tempfile.mkstemp(dir=directory, suffix=".tmp")
         with os.fdopen(fd, "w") as f:
             f.write(text)
-        os.replace(tmp, path)  # atomic: concurrent workers never see half a file
+        os.replace(tmp, path)
     mod = _import_file(name, path)
     _LOADED[name] = mod
     return mod
+
+
+def load_kernels(structure) -> ModuleType:
+    """Import (generating on first use) the kernel module of ``structure``."""
+    name = f"dwgen_{structure.key}_{source_fingerprint()}"
+    return load_generated(name, lambda: generate_source(structure))

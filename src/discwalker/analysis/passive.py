@@ -1,0 +1,173 @@
+"""Passive walking: the limit cycle of an unactuated walker down a slope.
+
+Poincare section: just after impact.  There the trailing foot is on the
+ground behind the stance foot, which for identical straight legs means
+``q_r = 2 (q_N - slope)``; the section is parametrized by the rest of the
+state, ``z = (q without q_r and q_d, dq)`` (``q_d`` is cyclic and drops
+out).  The return map walks one step (compiled simulation) and reads ``z``
+after the next impact.  The fixed point is found by Newton
+(:func:`discwalker.analysis.fixed_points.newton`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..dynamics.robot import Robot
+from ..errors import InputError
+from ..walk.system import Checks, ClosedLoop
+from .fixed_points import FixedPoint, ReturnMapError, newton
+
+
+class PassiveSection:
+    """Coordinates ``z`` on the post-impact section of a passive walker."""
+
+    def __init__(self, robot: Robot):
+        self.robot = robot
+        self.keep = [i for i, c in enumerate(robot.coordinates) if c not in ("q_r", "q_d")]
+        self.ir = robot.index("q_r")
+        self.iN = robot.index("q_N")
+
+    def z_from_x(self, x) -> np.ndarray:
+        n = self.robot.n
+        return np.concatenate([np.asarray(x)[: n][self.keep], np.asarray(x)[n:]])
+
+    def x_from_z(self, z) -> np.ndarray:
+        r = self.robot
+        q = np.zeros(r.n)
+        k = len(self.keep)
+        q[self.keep] = z[:k]
+        q[self.ir] = 2.0 * (q[self.iN] - r.slope)
+        return np.concatenate([q, z[k:]])
+
+    def names(self) -> list[str]:
+        c = self.robot.coordinates
+        return [c[i] for i in self.keep] + ["d" + x for x in c]
+
+
+@dataclass(frozen=True)
+class PassiveCycle:
+    """A passive period-one gait: ``x_plus`` (state just after impact),
+    ``period`` [s], ``step_length`` [m], ``speed`` [m/s], ``eigenvalues`` of
+    the return map on the section coordinates ``z`` (``section_names``),
+    and the Newton/Jacobian diagnostics in ``fixed_point``."""
+
+    robot: str
+    slope: float
+    x_plus: np.ndarray
+    period: float
+    step_length: float
+    fixed_point: FixedPoint
+    section_names: list
+
+    @property
+    def eigenvalues(self) -> np.ndarray:
+        return self.fixed_point.eigenvalues
+
+    @property
+    def stable(self) -> bool:
+        return self.fixed_point.stable
+
+    @property
+    def speed(self) -> float:
+        return self.step_length / self.period
+
+    def to_dict(self, coordinates) -> dict:
+        n = len(coordinates)
+        return {
+            "robot": self.robot,
+            "slope": self.slope,
+            "fixed_point": {
+                "q": self.x_plus[:n].tolist(),
+                "dq": self.x_plus[n:].tolist(),
+                "coordinates": list(coordinates),
+            },
+            "period": self.period,
+            "step_length": self.step_length,
+            "speed": self.speed,
+            "eigenvalues": [[float(e.real), float(e.imag)] for e in self.eigenvalues],
+            "spectral_radius": self.fixed_point.spectral_radius,
+            "residual": self.fixed_point.residual,
+            "jacobian_step_change": self.fixed_point.jacobian.rel_change,
+            "status": "stable" if self.stable else "unstable",
+        }
+
+
+def return_map(loop: ClosedLoop, section: PassiveSection, rtol: float = 1e-12):
+    """``P(z)``: one passive step from the section point ``z``."""
+
+    def P(z):
+        x = section.x_from_z(np.asarray(z, dtype=float))
+        tr = loop.simulate(x, steps=1, rtol=rtol, atol=rtol, record=False)
+        if not tr.status.ok:
+            raise ReturnMapError(f"the passive step from z = {np.round(z, 6).tolist()} "
+                                 f"failed: {tr.status.message}")
+        return section.z_from_x(tr.steps[0].x_plus)
+
+    return P
+
+
+def _search_guess(loop: ClosedLoop, robot: Robot, steps: int = 60) -> np.ndarray:
+    """Walk from a grid of pre-impact guesses; return the settled post-impact state."""
+    s = robot.slope
+    n = robot.n
+    w = np.sqrt(robot.params.environment.gravity / robot.params.leg.length)
+    for a in (0.25, 0.2, 0.3, 0.15, 0.35, 0.1):
+        for dqN in (0.35, 0.25, 0.45, 0.15, 0.6):  # in units of sqrt(g / l)
+            for dsw in (0.0, -0.3, 0.3):
+                q = np.zeros(n)
+                dq = np.zeros(n)
+                q[robot.index("q_r")] = 2 * a
+                q[robot.index("q_N")] = s + a
+                dq[robot.index("q_N")] = dqN * w
+                dq[robot.index("q_r")] = (dqN - dsw) * w
+                imp = robot.impact(q, dq)
+                tr = loop.simulate(np.r_[imp.q, imp.dq], steps=steps, rtol=1e-9, atol=1e-9,
+                                   record=False)
+                if tr.status.ok:
+                    return tr.steps[-1].x_plus
+    raise ReturnMapError(
+        f"found no passive gait of {robot.name!r} on slope {s:g} rad from the built-in "
+        "guesses; give an initial post-impact state (--guess) or try another slope"
+    )
+
+
+def find_passive_cycle(
+    robot: Robot,
+    guess=None,
+    *,
+    rtol: float = 1e-12,
+    tol: float = 1e-10,
+    h: float = 1e-6,
+    checks: Checks | None = None,
+) -> PassiveCycle:
+    """The period-one passive gait of ``robot`` (no actuation).
+
+    ``guess``: a post-impact state ``x = (q, dq)`` near the cycle; by default
+    a built-in search walks from a grid of guesses and starts Newton from
+    where the walk settles.  Raises :class:`ReturnMapError` when no gait is
+    found.
+    """
+    if robot.params.environment.slope <= 0:
+        raise InputError(
+            f"slope = {robot.slope:g} rad: a passive walker needs a downhill slope > 0"
+        )
+    loop = ClosedLoop(robot, checks=checks or Checks(friction=False))
+    section = PassiveSection(robot)
+    x0 = _search_guess(loop, robot) if guess is None else np.asarray(guess, dtype=float)
+    P = return_map(loop, section, rtol)
+    fp = newton(P, section.z_from_x(x0), tol=tol, h=h)
+    x_plus = section.x_from_z(fp.z)
+    tr = loop.simulate(x_plus, steps=1, rtol=rtol, atol=rtol, record=False)
+    step = tr.steps[0]
+    return PassiveCycle(
+        robot=robot.name,
+        slope=robot.slope,
+        x_plus=x_plus,
+        period=step.period,
+        step_length=step.step_length,
+        fixed_point=fp,
+        section_names=section.names(),
+    )

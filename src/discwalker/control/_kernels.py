@@ -1,0 +1,237 @@
+"""Compiled control laws (called from the generated closed-loop functions).
+
+Each law receives the *model's* ``D(q)``, ``H = C dq + G`` and ``G_N`` at the
+measured state and returns the input ``u`` (and the accelerations the model
+predicts).  With ``B = [I; 0]`` every law works the same way: it fixes the
+accelerations of the controlled outputs, the unactuated last row of the
+dynamics ``D_N ddq + H_N = 0`` gives the one remaining acceleration, and the
+actuated rows give ``u = (D ddq + H)[:n-1]``.  No matrix is inverted, and the
+decoupling matrix ``LgLf h`` is invertible exactly when the pivot of that last
+row is non-zero (``D_{N,d}`` = the disc inertia for the paper's law), which
+the law checks and reports.
+
+Controller block (offset ``oc``)::
+
+    [0] n_r  [1] beta0  [2] gamma  [3 : 3+nr^2] Kp  [3+nr^2 : 3+2nr^2] Kv
+    then kp_N, kv_N (time baseline), kp_d, kv_d (HZD disc output),
+    reg_on, reg_gain, reg_target (disc-speed regulation)
+
+State block (offset ``os``)::
+
+    [0] sigma offset  [1] step start time  [2] disc angle at step start
+    [3] steps done    [4] mean disc speed of the last step
+"""
+
+from __future__ import annotations
+
+from numba import njit
+
+from ..gait._kernels import chebpw_eval, momentum_ref, shape_eval, speed_at
+
+CODE_OK = 0
+CODE_DECOUPLING = 11  # LgLf h singular
+CODE_ZERO_DYNAMICS = 12  # HZD zero-dynamics inertia vanishes
+
+PIVOT_TOL = 1e-12
+
+
+@njit(cache=True, nogil=True)
+def gains_offsets(oc, nr):
+    """Offsets of (Kp, Kv, extras) inside the controller block."""
+    okp = oc + 3
+    okv = okp + nr * nr
+    oex = okv + nr * nr
+    return okp, okv, oex
+
+
+@njit(cache=True, nogil=True)
+def _finish(D, H, ddq, u, free):
+    """Solve the last row for ``ddq[free]``, then ``u = (D ddq + H)[:n-1]``."""
+    n = D.shape[0]
+    piv = D[n - 1, free]
+    scale = abs(D[n - 1, n - 1])
+    if abs(piv) <= PIVOT_TOL * scale:
+        return CODE_DECOUPLING
+    s = H[n - 1]
+    for j in range(n):
+        if j != free:
+            s += D[n - 1, j] * ddq[j]
+    ddq[free] = -s / piv
+    for i in range(n - 1):
+        acc = H[i]
+        for j in range(n):
+            acc += D[i, j] * ddq[j]
+        u[i] = acc
+    return CODE_OK
+
+
+@njit(cache=True, nogil=True)
+def paper_law(q, dq, D, H, GN, data, og, oc, ost, rs, ddq, u, y, hr_buf):
+    """The paper's two-level controller, eqs. (Chap2_LinearInput),
+    (Chap2_ControlLaw_Vr), (ControlLaw_vn).
+
+    Output ``h = (q_r - h_r_ref(q_N), q_N)``; ``v_r = -Kp h_r - Kv dh_r``;
+
+    .. math::
+
+        v_N = V' \\dot q_N + \\gamma S' b - \\beta_0(\\dot q_N - V)
+              + \\frac{d}{dt}\\Big(\\frac{\\gamma}{\\beta_0} S' b\\Big),
+
+    with ``b = sigma_N - S(q_N)``, ``db/dt = k_2 - S' dq_N``,
+    ``k_2 = -G_N``.  Uses neither ``q_d`` nor time.  Writes
+    ``y = (h_r, dh_r, b, c)`` (eqs. (NewCoordinates), (NewVectorState)).
+    ``hr_buf`` is workspace of length ``3 n_r``.
+    """
+    n = q.shape[0]
+    nr = int(data[oc])
+    beta0 = data[oc + 1]
+    gamma = data[oc + 2]
+    okp, okv, _ = gains_offsets(oc, nr)
+    qN = q[n - 1]
+    dqN = dq[n - 1]
+    href = hr_buf[0:nr]
+    dhref = hr_buf[nr : 2 * nr]
+    ddhref = hr_buf[2 * nr : 3 * nr]
+    shape_eval(data, og, qN, href, dhref, ddhref)
+    V, dV = speed_at(data, og, qN)
+    S, dS, ddS = momentum_ref(data, og, qN, data[ost])
+    sigma = 0.0
+    for j in range(n):
+        sigma += D[n - 1, j] * dq[j]
+    b = sigma - S
+    k2 = -GN
+    db = k2 - dS * dqN
+    r = gamma / beta0
+    vN = dV * dqN + gamma * dS * b - beta0 * (dqN - V) + r * (ddS * dqN * b + dS * db)
+    c = dqN - V - r * dS * b
+    ddq[n - 1] = vN
+    for i in range(nr):
+        hi = q[rs + i] - href[i]
+        y[i] = hi
+        y[nr + i] = dq[rs + i] - dhref[i] * dqN
+    for i in range(nr):
+        vr = 0.0
+        for j in range(nr):
+            vr -= data[okp + i * nr + j] * y[j] + data[okv + i * nr + j] * y[nr + j]
+        ddq[rs + i] = vr + dhref[i] * vN + ddhref[i] * dqN * dqN
+    y[2 * nr] = b
+    y[2 * nr + 1] = c
+    return _finish(D, H, ddq, u, 0)
+
+
+@njit(cache=True, nogil=True)
+def hzd_law(q, dq, D, H, GN, data, og, oc, ost, rs, ddq, u, y, hr_buf):
+    """Classic hybrid-zero-dynamics control (Westervelt et al. 2007): every
+    actuator holds geometry, the disc included: outputs
+    ``(q_d - h_d(q_N), q_r - h_r_ref(q_N))`` driven by PD to zero; ``q_N``
+    follows the zero dynamics, nothing controls the momentum.  ``y`` gets
+    ``(e_r, de_r, e_d, de_d)``."""
+    n = q.shape[0]
+    nr = int(data[oc])
+    okp, okv, oex = gains_offsets(oc, nr)
+    kpd = data[oex + 2]
+    kvd = data[oex + 3]
+    qN = q[n - 1]
+    dqN = dq[n - 1]
+    href = hr_buf[0:nr]
+    dhref = hr_buf[nr : 2 * nr]
+    ddhref = hr_buf[2 * nr : 3 * nr]
+    shape_eval(data, og, qN, href, dhref, ddhref)
+    hd, dhd, ddhd = chebpw_eval(data, og + int(data[og + 8]), qN)
+    # accelerations are affine in ddq_N: ddq_j = a_j + b_j ddq_N
+    ed = q[0] - hd
+    ded = dq[0] - dhd * dqN
+    a0 = -kpd * ed - kvd * ded + ddhd * dqN * dqN
+    num = H[n - 1] + D[n - 1, 0] * a0
+    den = D[n - 1, n - 1] + D[n - 1, 0] * dhd
+    for i in range(nr):
+        y[i] = q[rs + i] - href[i]
+        y[nr + i] = dq[rs + i] - dhref[i] * dqN
+    for i in range(nr):
+        a = ddhref[i] * dqN * dqN
+        for j in range(nr):
+            a -= data[okp + i * nr + j] * y[j] + data[okv + i * nr + j] * y[nr + j]
+        ddq[rs + i] = a  # provisional: the constant part
+        num += D[n - 1, rs + i] * a
+        den += D[n - 1, rs + i] * dhref[i]
+    if abs(den) <= PIVOT_TOL * abs(D[n - 1, n - 1]):
+        return CODE_ZERO_DYNAMICS
+    ddqN = -num / den
+    ddq[n - 1] = ddqN
+    ddq[0] = a0 + dhd * ddqN
+    for i in range(nr):
+        ddq[rs + i] += dhref[i] * ddqN
+    y[2 * nr] = ed
+    y[2 * nr + 1] = ded
+    for i in range(n - 1):
+        acc = H[i]
+        for j in range(n):
+            acc += D[i, j] * ddq[j]
+        u[i] = acc
+    return CODE_OK
+
+
+@njit(cache=True, nogil=True)
+def time_law(t, q, dq, D, H, GN, data, og, oc, ost, rs, ddq, u, y, hr_buf):
+    """Time-indexed computed torque on ``q_r(t)``, ``q_N(t)`` of the nominal
+    trajectory, clock reset at each impact (``tau = t - t_step_start``).
+    ``y`` gets ``(e_r, de_r, e_N, de_N)``."""
+    n = q.shape[0]
+    nr = int(data[oc])
+    okp, okv, oex = gains_offsets(oc, nr)
+    kpN = data[oex]
+    kvN = data[oex + 1]
+    tau = t - data[ost + 1]
+    qs, dqs, ddqs = chebpw_eval(data, og + int(data[og + 9]), tau)
+    href = hr_buf[0:nr]
+    dhref = hr_buf[nr : 2 * nr]
+    ddhref = hr_buf[2 * nr : 3 * nr]
+    shape_eval(data, og, qs, href, dhref, ddhref)
+    eN = q[n - 1] - qs
+    deN = dq[n - 1] - dqs
+    ddq[n - 1] = ddqs - kpN * eN - kvN * deN
+    for i in range(nr):
+        y[i] = q[rs + i] - href[i]
+        y[nr + i] = dq[rs + i] - dhref[i] * dqs
+    for i in range(nr):
+        a = ddhref[i] * dqs * dqs + dhref[i] * ddqs
+        for j in range(nr):
+            a -= data[okp + i * nr + j] * y[j] + data[okv + i * nr + j] * y[nr + j]
+        ddq[rs + i] = a
+    y[2 * nr] = eN
+    y[2 * nr + 1] = deN
+    if rs == 0:
+        return CODE_DECOUPLING  # no disc: nothing left to solve the last row with
+    return _finish(D, H, ddq, u, 0)
+
+
+@njit(cache=True, nogil=True)
+def saturate(u, data, olim):
+    """Clip ``u`` to the torque limits when saturation is on.
+
+    Limits block (offset ``olim``): ``[saturate_on, max_disc_speed, |u_i| max...]``.
+    Returns 1 if any component was clipped."""
+    if data[olim] == 0.0:
+        return 0
+    clipped = 0
+    for i in range(u.shape[0]):
+        lim = data[olim + 2 + i]
+        if u[i] > lim:
+            u[i] = lim
+            clipped = 1
+        elif u[i] < -lim:
+            u[i] = -lim
+            clipped = 1
+    return clipped
+
+
+@njit(cache=True, nogil=True)
+def exceeds_limits(u, dq, data, olim, has_disc):
+    """0 if within the actuator limits, 1 torque exceeded, 2 disc speed exceeded."""
+    for i in range(u.shape[0]):
+        if abs(u[i]) > data[olim + 2 + i] * (1.0 + 1e-9):
+            return 1
+    if has_disc and abs(dq[0]) > data[olim + 1]:
+        return 2
+    return 0
+

@@ -1,0 +1,354 @@
+"""Compiled hybrid-system loop: flow, guard, reset (knows nothing of walkers).
+
+A hybrid system is five first-class functions (``numba.cfunc``) sharing one
+flat ``data`` array (``data[0]`` holds its length):
+
+==========  ===============================================================
+flow        ``void(t, x*, dx*, data*)``: ``dx = f(t, x)``
+guard       ``float64(t, x*, data*)``: an event is a crossing of the guard
+            from ``> 0`` to ``<= 0`` (downward)
+armed       ``float64(t, x*, data*)``: the crossing counts only where
+            ``armed > 0`` (e.g. "the swing foot is ahead of the stance foot")
+reset       ``int64(t, x-*, x+*, data*, info*)``: jump map; writes ``x+`` and
+            ``info`` (impulse ...), may update ``data``; returns 0 or a
+            failure code
+monitor     ``int64(t, x*, data*, out*, stats*, first)``: called at every
+            accepted point; writes the recorded outputs ``out`` and updates the
+            per-event statistics ``stats`` (``first`` = 1 at the first point
+            after a reset); returns 0 or a failure code that stops the run
+==========  ===============================================================
+
+Events are located on the DOP853 dense output by Brent's method to
+``4 eps |t|``, so the event time is as accurate as the solution itself, not
+limited to the output grid.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from ._dop853 import (
+    ERROR_EXPONENT,
+    MAX_FACTOR,
+    MIN_FACTOR,
+    N_STAGES,
+    N_STAGES_EXT,
+    SAFETY,
+    dense_coefficients,
+    dense_eval,
+    error_norm,
+    rk_step,
+    select_initial_step,
+)
+
+# run status codes (mirrored in hybrid.py)
+ST_T_END = 0
+ST_MAX_EVENTS = 1
+ST_MONITOR = 2
+ST_RESET = 3
+ST_NONFINITE = 4
+ST_STEP_TOO_SMALL = 5
+ST_POINTS_FULL = 6
+ST_MAX_STEPS = 7
+
+EPS = np.finfo(np.float64).eps
+
+
+@njit(cache=True, nogil=True)
+def _g_at(guard, t, t_old, h, F, y_old, ybuf, data):
+    dense_eval(F, y_old, (t - t_old) / h, ybuf)
+    return guard(t, ybuf.ctypes, data.ctypes)
+
+
+@njit(cache=True, nogil=True)
+def locate_event(guard, t_old, h, F, y_old, g_old, g_new, data, ybuf):
+    """Brent's method (scipy's ``brentq``) for the guard on the interpolant."""
+    xpre = t_old
+    xcur = t_old + h
+    fpre = g_old
+    fcur = g_new
+    xblk = 0.0
+    fblk = 0.0
+    spre = 0.0
+    scur = 0.0
+    if fpre == 0.0:
+        return xpre
+    if fcur == 0.0:
+        return xcur
+    for _ in range(200):
+        if fpre != 0.0 and fcur != 0.0 and ((fpre < 0.0) != (fcur < 0.0)):
+            xblk = xpre
+            fblk = fpre
+            spre = xcur - xpre
+            scur = spre
+        if abs(fblk) < abs(fcur):
+            xpre = xcur
+            xcur = xblk
+            xblk = xpre
+            fpre = fcur
+            fcur = fblk
+            fblk = fpre
+        delta = (4 * EPS + 4 * EPS * abs(xcur)) / 2
+        sbis = (xblk - xcur) / 2
+        if fcur == 0.0 or abs(sbis) < delta:
+            return xcur
+        if abs(spre) > delta and abs(fcur) < abs(fpre):
+            if xpre == xblk:
+                stry = -fcur * (xcur - xpre) / (fcur - fpre)
+            else:
+                dpre = (fpre - fcur) / (xpre - xcur)
+                dblk = (fblk - fcur) / (xblk - xcur)
+                stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre))
+            if 2 * abs(stry) < min(abs(spre), 3 * abs(sbis) - delta):
+                spre = scur
+                scur = stry
+            else:
+                spre = sbis
+                scur = sbis
+        else:
+            spre = sbis
+            scur = sbis
+        xpre = xcur
+        fpre = fcur
+        if abs(scur) > delta:
+            xcur += scur
+        else:
+            xcur += delta if sbis > 0 else -delta
+        fcur = _g_at(guard, xcur, t_old, h, F, y_old, ybuf, data)
+    return xcur
+
+
+@njit(cache=True, nogil=True)
+def _record(monitor, t, x, data, out_row, stats, first, T, X, OUT, npts, record):
+    code = monitor(t, x.ctypes, data.ctypes, out_row.ctypes, stats.ctypes, first)
+    if record:
+        T[npts] = t
+        X[npts, :] = x
+        OUT[npts, :] = out_row
+        npts += 1
+    return code, npts
+
+
+@njit(cache=True, nogil=True)
+def advance(flow, t, y, f, h_abs, t_end, max_step, rtol, atol, K, data, ynew, ytmp):
+    """One *accepted* DOP853 step from ``(t, y)`` (scipy's ``_step_impl``).
+
+    Returns ``(ok, t_new, h, h_abs_next)``; ``ok`` is false when the step size
+    fell below ``10 ulp(t)``.  ``ynew`` and ``K`` hold the new state and stages.
+    """
+    min_step = 10 * abs(np.nextafter(t, np.inf) - t)
+    if h_abs > max_step:
+        h_abs = max_step
+    elif h_abs < min_step:
+        h_abs = min_step
+    rejected = False
+    while True:
+        if h_abs < min_step:
+            return False, t, 0.0, h_abs
+        t_new = t + h_abs
+        if t_new > t_end:
+            t_new = t_end
+        h = t_new - t
+        h_abs = abs(h)
+        rk_step(flow, t, y, f, h, K, data, ynew, ytmp)
+        err = error_norm(K, h, y, ynew, rtol, atol)
+        if not np.isfinite(err):
+            err = 1e10
+        if err < 1.0:
+            if err == 0.0:
+                factor = MAX_FACTOR
+            else:
+                factor = min(MAX_FACTOR, SAFETY * err**ERROR_EXPONENT)
+            if rejected:
+                factor = min(1.0, factor)
+            return True, t_new, h, h_abs * factor
+        h_abs *= max(MIN_FACTOR, SAFETY * err**ERROR_EXPONENT)
+        rejected = True
+
+
+@njit(cache=True, nogil=True)
+def run_hybrid(
+    flow,
+    guard,
+    armed,
+    reset,
+    monitor,
+    x0,
+    t0,
+    t_end,
+    max_events,
+    data,
+    rtol,
+    atol,
+    max_step,
+    h_init,
+    record,
+    max_solver_steps,
+    T,
+    X,
+    OUT,
+    EV_T,
+    EV_XM,
+    EV_XP,
+    EV_INFO,
+    EV_STATS,
+    EV_OUT,
+    stats,
+    x_final,
+    first0,
+):
+    """Integrate from ``(t0, x0)`` until ``t_end``, ``max_events`` events or a stop.
+
+    ``T/X/OUT`` receive the accepted points when ``record`` is true (their
+    length is the capacity; a full buffer ends the call with
+    ``ST_POINTS_FULL`` so the caller can resume from ``x_final``).  Event
+    buffers ``EV_*`` must hold ``max_events`` rows (``EV_OUT`` gets the
+    monitor's outputs at the pre-event point).  ``stats`` is the running
+    per-event statistics row (copied into ``EV_STATS`` at each event, then
+    re-initialized by the monitor's ``first`` flag).  ``first0`` is 1 for a
+    fresh start and 0 when resuming a run (the statistics then carry on).
+
+    Returns ``(status, code, n_points, n_events, t, h)``; ``x_final`` holds the
+    state at ``t`` and ``h`` the step size to resume with.
+    """
+    n = x0.shape[0]
+    cap = T.shape[0]
+    K = np.empty((N_STAGES_EXT, n))
+    F = np.empty((7, n))
+    y = x0.copy()
+    ynew = np.empty(n)
+    ytmp = np.empty(n)
+    ybuf = np.empty(n)
+    f = np.empty(n)
+    f1 = np.empty(n)
+    xplus = np.empty(n)
+    info = np.empty(EV_INFO.shape[1])
+    out_row = np.empty(OUT.shape[1])
+    t = t0
+    npts = 0
+    nev = 0
+    code = 0
+    status = ST_T_END
+
+    flow(t, y.ctypes, f.ctypes, data.ctypes)
+    code, npts = _record(monitor, t, y, data, out_row, stats, first0, T, X, OUT, npts, record)
+    if code != 0:
+        x_final[:] = y
+        return ST_MONITOR, code, npts, nev, t, h_init
+    g_old = guard(t, y.ctypes, data.ctypes)
+    if h_init > 0:
+        h_abs = h_init
+    else:
+        h_abs = select_initial_step(flow, t, y, f, t_end, max_step, rtol, atol, data, ytmp, f1)
+    steps = 0
+    while True:
+        if t >= t_end:
+            status = ST_T_END
+            break
+        if steps >= max_solver_steps:
+            status = ST_MAX_STEPS
+            break
+        if record and npts + 3 > cap:
+            status = ST_POINTS_FULL
+            break
+        accepted, t_new, h, h_abs = advance(
+            flow, t, y, f, h_abs, t_end, max_step, rtol, atol, K, data, ynew, ytmp
+        )
+        if not accepted:
+            status = ST_STEP_TOO_SMALL
+            break
+        steps += 1
+        finite = True
+        for i in range(n):
+            if not np.isfinite(ynew[i]):
+                finite = False
+        if not finite:
+            status = ST_NONFINITE
+            break
+        g_new = guard(t_new, ynew.ctypes, data.ctypes)
+        fired = False
+        if g_old > 0.0 and g_new <= 0.0:
+            dense_coefficients(flow, t, h, y, ynew, K[N_STAGES], K, data, F, ytmp)
+            te = locate_event(guard, t, h, F, y, g_old, g_new, data, ybuf)
+            dense_eval(F, y, (te - t) / h, ybuf)
+            if armed(te, ybuf.ctypes, data.ctypes) > 0.0:
+                fired = True
+        if not fired:
+            t = t_new
+            y[:] = ynew
+            for i in range(n):
+                f[i] = K[N_STAGES, i]
+            g_old = g_new
+            code, npts = _record(monitor, t, y, data, out_row, stats, 0, T, X, OUT, npts, record)
+            if code != 0:
+                status = ST_MONITOR
+                break
+            continue
+        # ---- event at te with pre-event state ybuf ----
+        t = te
+        code, npts = _record(monitor, t, ybuf, data, out_row, stats, 0, T, X, OUT, npts, record)
+        if code != 0:
+            y[:] = ybuf
+            status = ST_MONITOR
+            break
+        code = reset(t, ybuf.ctypes, xplus.ctypes, data.ctypes, info.ctypes)
+        EV_T[nev] = t
+        EV_XM[nev, :] = ybuf
+        EV_XP[nev, :] = xplus
+        EV_INFO[nev, :] = info
+        EV_STATS[nev, :] = stats
+        EV_OUT[nev, :] = out_row
+        nev += 1
+        if code != 0:
+            y[:] = ybuf
+            status = ST_RESET
+            break
+        y[:] = xplus
+        flow(t, y.ctypes, f.ctypes, data.ctypes)
+        h_abs = select_initial_step(flow, t, y, f, t_end, max_step, rtol, atol, data, ytmp, f1)
+        code, npts = _record(monitor, t, y, data, out_row, stats, 1, T, X, OUT, npts, record)
+        if code != 0:
+            status = ST_MONITOR
+            break
+        g_old = guard(t, y.ctypes, data.ctypes)
+        if nev >= max_events:
+            status = ST_MAX_EVENTS
+            break
+    x_final[:] = y
+    return status, code, npts, nev, t, h_abs
+
+
+@njit(cache=True, nogil=True)
+def integrate_plain(flow, x0, t0, t_end, data, rtol, atol, max_step, T, X):
+    """Plain DOP853 integration recording accepted steps (no events); for tests.
+
+    Returns the number of recorded points (``T``/``X`` capacity bounded).
+    """
+    n = x0.shape[0]
+    K = np.empty((N_STAGES_EXT, n))
+    y = x0.copy()
+    ynew = np.empty(n)
+    ytmp = np.empty(n)
+    f = np.empty(n)
+    f1 = np.empty(n)
+    t = t0
+    flow(t, y.ctypes, f.ctypes, data.ctypes)
+    h_abs = select_initial_step(flow, t, y, f, t_end, max_step, rtol, atol, data, ytmp, f1)
+    T[0] = t
+    X[0, :] = y
+    npts = 1
+    while t < t_end and npts < T.shape[0]:
+        ok, t_new, h, h_abs = advance(
+            flow, t, y, f, h_abs, t_end, max_step, rtol, atol, K, data, ynew, ytmp
+        )
+        if not ok:
+            return -npts
+        t = t_new
+        y[:] = ynew
+        for i in range(n):
+            f[i] = K[N_STAGES, i]
+        T[npts] = t
+        X[npts, :] = y
+        npts += 1
+    return npts

@@ -1,0 +1,196 @@
+"""Generic hybrid simulation: flow + guard + reset, compiled (no walker inside).
+
+Build a :class:`HybridSystem` from five ``numba.cfunc`` objects (signatures in
+:mod:`discwalker.sim.signatures`) and a data vector, then call
+:func:`simulate`.  The result, :class:`HybridResult`, carries the accepted
+points, the events and a :class:`Status` in plain English.  See
+:mod:`discwalker.sim.examples` for a bouncing ball.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import InputError
+from . import _hybrid as H
+
+STATUS_TEXT = {
+    H.ST_T_END: "reached the time limit",
+    H.ST_MAX_EVENTS: "completed the requested number of events",
+    H.ST_MONITOR: "stopped by a validity check",
+    H.ST_RESET: "the reset map failed",
+    H.ST_NONFINITE: "the state became non-finite (NaN or infinity)",
+    H.ST_STEP_TOO_SMALL: "the step size fell below 10 ulp: the dynamics are singular or stiff",
+    H.ST_MAX_STEPS: "the maximum number of solver steps was reached; raise max_solver_steps",
+}
+
+
+@dataclass(frozen=True)
+class HybridSystem:
+    """Five compiled functions and the data vector they share.
+
+    ``n_state``: state dimension; ``n_out``: outputs recorded per point by
+    ``monitor``; ``n_info``: numbers written by ``reset`` per event;
+    ``n_stats``: per-event statistics accumulated by ``monitor``.
+    ``codes`` maps the monitor's/reset's failure codes to messages.
+    """
+
+    flow: object
+    guard: object
+    armed: object
+    reset: object
+    monitor: object
+    n_state: int
+    data: np.ndarray
+    n_out: int = 1
+    n_info: int = 1
+    n_stats: int = 1
+    codes: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Status:
+    """Why a run ended: ``ok`` (the requested work was done), a ``code``
+    (0 = none, else the monitor's/reset's failure code), a ``message``, the
+    time ``t`` and the event count ``events`` at which it ended."""
+
+    ok: bool
+    reason: str
+    message: str
+    t: float
+    events: int
+    code: int = 0
+
+    def __str__(self) -> str:
+        return self.message
+
+
+@dataclass(frozen=True)
+class HybridResult:
+    """Accepted points ``t (N,)``, ``x (N, n)``, ``out (N, n_out)`` (pre- and
+    post-event points both included, at the same time), and events
+    ``event_t (E,)``, ``x_minus``/``x_plus (E, n)``, ``info (E, n_info)``,
+    ``stats (E, n_stats)``, ``out_minus (E, n_out)`` (outputs at the pre-event
+    point); ``x_final`` is the state at ``status.t``."""
+
+    t: np.ndarray
+    x: np.ndarray
+    out: np.ndarray
+    event_t: np.ndarray
+    x_minus: np.ndarray
+    x_plus: np.ndarray
+    info: np.ndarray
+    stats: np.ndarray
+    out_minus: np.ndarray
+    x_final: np.ndarray
+    status: Status
+    solver_steps: int = 0
+
+
+def simulate(
+    system: HybridSystem,
+    x0,
+    *,
+    t0: float = 0.0,
+    t_end: float = np.inf,
+    max_events: int = 1,
+    rtol: float = 1e-9,
+    atol: float = 1e-9,
+    max_step: float = np.inf,
+    record: bool = True,
+    capacity: int = 4096,
+    max_solver_steps: int = 10_000_000,
+) -> HybridResult:
+    """Integrate ``system`` from ``(t0, x0)`` until ``t_end`` or ``max_events``.
+
+    Returns a :class:`HybridResult`; the run never raises for a failure of
+    the modelled system (it is reported in ``status``), only for bad arguments.
+    """
+    x0 = np.ascontiguousarray(x0, dtype=np.float64)
+    if x0.shape != (system.n_state,):
+        raise InputError(f"x0 must have shape ({system.n_state},), got {x0.shape}")
+    if not np.all(np.isfinite(x0)):
+        raise InputError(f"x0 = {x0.tolist()} contains NaN or infinity")
+    if max_events < 1:
+        raise InputError(f"max_events = {max_events}: must be >= 1")
+    if not (rtol > 0 and atol > 0):
+        raise InputError(f"rtol = {rtol}, atol = {atol}: both must be > 0")
+    if not np.isfinite(t_end) and max_events > 10_000_000:
+        raise InputError("give a finite t_end or a finite max_events")
+    n = system.n_state
+    cap = capacity if record else 1
+    chunks_t, chunks_x, chunks_o = [], [], []
+    ev = {k: [] for k in ("t", "xm", "xp", "info", "stats", "out")}
+    stats = np.zeros(system.n_stats)
+    x = x0.copy()
+    t = float(t0)
+    h = 0.0
+    first = 1
+    steps_left = max_solver_steps
+    total_events = 0
+    while True:
+        ev_cap = int(min(max_events - total_events, 4096))
+        T = np.empty(cap)
+        X = np.empty((cap, n))
+        O = np.empty((cap, system.n_out))
+        ET = np.empty(ev_cap)
+        EXM = np.empty((ev_cap, n))
+        EXP = np.empty((ev_cap, n))
+        EI = np.empty((ev_cap, system.n_info))
+        ES = np.empty((ev_cap, system.n_stats))
+        EO = np.empty((ev_cap, system.n_out))
+        xf = np.empty(n)
+        status, code, npts, nev, t, h = H.run_hybrid(
+            system.flow, system.guard, system.armed, system.reset, system.monitor,
+            x, t, float(t_end), ev_cap, system.data, float(rtol), float(atol),
+            float(max_step), float(h), bool(record), int(steps_left),
+            T, X, O, ET, EXM, EXP, EI, ES, EO, stats, xf, first,
+        )  # fmt: skip
+        s0 = 0 if first else 1  # a resumed call repeats its starting point
+        if record:
+            chunks_t.append(T[s0:npts])
+            chunks_x.append(X[s0:npts])
+            chunks_o.append(O[s0:npts])
+        for k, arr in zip(ev, (ET, EXM, EXP, EI, ES, EO), strict=True):
+            ev[k].append(arr[:nev])
+        total_events += nev
+        x = xf
+        first = 0
+        if status == H.ST_POINTS_FULL:
+            cap = min(cap * 2, 1 << 22)
+            continue
+        if status == H.ST_MAX_EVENTS and total_events < max_events:
+            continue
+        break
+    cat = np.concatenate
+    result_t = cat(chunks_t) if record else np.empty(0)
+    result_x = cat(chunks_x) if record else np.empty((0, n))
+    result_o = cat(chunks_o) if record else np.empty((0, system.n_out))
+    ok = status in (H.ST_T_END, H.ST_MAX_EVENTS)
+    if status in (H.ST_MONITOR, H.ST_RESET):
+        reason = system.codes.get(code, f"failure code {code}")
+    else:
+        reason = STATUS_TEXT[status]
+    st = Status(
+        ok=ok,
+        reason=reason,
+        message=f"{reason} at t = {t:.6g} s after {total_events} event(s)",
+        t=float(t),
+        events=total_events,
+        code=int(code),
+    )
+    return HybridResult(
+        t=result_t,
+        x=result_x,
+        out=result_o,
+        event_t=cat(ev["t"]),
+        x_minus=cat(ev["xm"]),
+        x_plus=cat(ev["xp"]),
+        info=cat(ev["info"]),
+        stats=cat(ev["stats"]),
+        out_minus=cat(ev["out"]),
+        x_final=x,
+        status=st,
+    )

@@ -1,0 +1,16 @@
+"""numba signatures of the five functions that make a hybrid system.
+
+See :mod:`discwalker.sim._hybrid` for their meaning.  A system's functions
+are ``numba.cfunc`` objects with exactly these signatures; every pointer
+points to float64 arrays (``data[0]`` holds the length of ``data``).
+"""
+
+from numba import types
+
+_P = types.CPointer(types.float64)
+
+FLOW = types.void(types.float64, _P, _P, _P)
+GUARD = types.float64(types.float64, _P, _P)
+ARMED = GUARD
+RESET = types.int64(types.float64, _P, _P, _P, _P)
+MONITOR = types.int64(types.float64, _P, _P, _P, _P, types.int64)

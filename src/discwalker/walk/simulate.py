@@ -1,0 +1,135 @@
+"""Simulate a :class:`~discwalker.walk.system.ClosedLoop` into a :class:`Trajectory`."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import InputError
+from ..sim.hybrid import simulate as simulate_hybrid
+from . import layout as L
+from .trajectory import StepRecord, Trajectory, WalkStatus
+
+
+def simulate(
+    loop,
+    x0,
+    *,
+    steps: int = 10,
+    t_end: float | None = None,
+    t0: float = 0.0,
+    rtol: float = 1e-9,
+    atol: float = 1e-9,
+    max_step: float = np.inf,
+    record: bool = True,
+) -> Trajectory:
+    """Walk ``steps`` steps (or until ``t_end``) from ``x0 = (q, dq)``.
+
+    The run never raises for a failure of the robot: a fall, a slip or a
+    violated limit ends it early and is reported in ``Trajectory.status``
+    with the time and the step.  ``record=False`` keeps only the per-step
+    records (fast, for sweeps).
+    """
+    r = loop.plant
+    x0 = np.asarray(x0, dtype=float)
+    if x0.shape != (2 * r.n,):
+        raise InputError(
+            f"initial state x0 = (q, dq) must have shape ({2 * r.n},) for coordinates "
+            f"{r.coordinates}, got {x0.shape}"
+        )
+    if steps < 1:
+        raise InputError(f"steps = {steps}: must be >= 1")
+    system = loop.hybrid_system(t0, x0[: r.n])
+    res = simulate_hybrid(
+        system,
+        x0,
+        t0=t0,
+        t_end=np.inf if t_end is None else float(t_end),
+        max_events=int(steps),
+        rtol=rtol,
+        atol=atol,
+        max_step=max_step,
+        record=record,
+    )
+    return _to_trajectory(loop, res, t0, steps)
+
+
+def _to_trajectory(loop, res, t0: float, steps: int) -> Trajectory:
+    r = loop.plant
+    n, nu, nr = r.n, r.n - 1, r.n_shape
+    oi = L.out_index(nu, nr)
+    si = L.stats_index(nu)
+    ne = len(res.event_t)
+    # world position of each stance foot: the next one is where the swing foot struck
+    feet = np.zeros((ne + 1, 2))
+    for k in range(ne):
+        feet[k + 1] = feet[k] + r.point("swing_foot", res.x_minus[k, :n])
+    records = []
+    t_prev = t0
+    for k in range(ne):
+        st, info = res.stats[k], res.info[k]
+        records.append(
+            StepRecord(
+                index=k,
+                t_start=t_prev,
+                t_impact=float(res.event_t[k]),
+                period=float(res.event_t[k] - t_prev),
+                x_minus=res.x_minus[k].copy(),
+                x_plus=res.x_plus[k].copy(),
+                impulse=np.array([info[L.I_FT], info[L.I_FN]]),
+                step_length=float(info[L.I_STEP_LENGTH]),
+                mean_disc_speed=float(info[L.I_MEAN_DISC]) if r.has_disc else float("nan"),
+                max_torque=st[si["max_u"] : si["max_u"] + nu].copy(),
+                required_friction=float(max(st[si["max_mu"]], info[L.I_MU_IMPACT])),
+                min_normal_force=float(st[si["min_fn"]]),
+                liftoff_velocity=float(info[L.I_VTRAIL]),
+                int_u2=float(st[si["int_u2"]]),
+                positive_work=float(st[si["int_pos_work"]]),
+                abs_work=float(st[si["int_abs_work"]]),
+                max_dq_d=float(st[si["max_dq_d"]]),
+                max_disc_speed=float(st[si["max_disc_speed"]]),
+                min_clearance=float(st[si["min_clearance"]]),
+                saturated_time=float(st[si["sat_time"]]),
+                sigma_offset=float(info[L.I_SIGMA_OFFSET]),
+                y_minus=res.out_minus[k, oi["y"] : oi["y"] + 2 * nr + 2].copy(),
+            )
+        )
+        t_prev = float(res.event_t[k])
+    s = res.status
+    if s.ok:
+        reason = (
+            f"walked {ne} step(s)" if ne >= steps else f"reached t_end after {ne} step(s)"
+        )
+    else:
+        reason = s.reason
+    status = WalkStatus(ok=s.ok, reason=reason, t=s.t, step=ne if not s.ok else ne - 1,
+                        code=s.code)
+    # dense series
+    t = res.t
+    step_index = np.searchsorted(res.event_t, t, side="left") if len(t) else np.zeros(0, int)
+    # points exactly at an impact: the pre-impact copy belongs to the old step
+    if len(t):
+        post = np.zeros(len(t), dtype=bool)
+        post[1:] = (t[1:] == t[:-1])
+        step_index = step_index + post
+    feet_idx = np.minimum(step_index, ne)
+    u = res.out[:, oi["u"] : oi["u"] + nu]
+    return Trajectory(
+        coordinates=r.coordinates,
+        t=t,
+        q=res.x[:, :n],
+        dq=res.x[:, n:],
+        u=u,
+        grf=res.out[:, [oi["ft"], oi["fn"]]],
+        saturated=res.out[:, oi["sat"]] > 0,
+        y=res.out[:, oi["y"] : oi["y"] + 2 * nr + 2],
+        swing_height=res.out[:, oi["height"]],
+        swing_ahead=res.out[:, oi["ahead"]],
+        step_index=step_index,
+        stance_x=feet[feet_idx, 0] if len(t) else np.zeros(0),
+        stance_z=feet[feet_idx, 1] if len(t) else np.zeros(0),
+        steps=records,
+        status=status,
+        x_final=res.x_final,
+        controller=loop.kind,
+        meta={"robot": r.name},
+    )

@@ -1,0 +1,148 @@
+"""Results of a walking simulation: dense series, per-step records, status.
+
+State layout (as everywhere): ``q = (q_d, q_r..., q_N)``, ``x = (q, dq)``.
+Points of the dense series are the solver's accepted steps (not an output
+grid); each impact appears twice at the same time, pre- and post-impact.
+Positions in the series are relative to the current stance foot; the world
+position of that foot is ``stance_x``/``stance_z`` (the first stance foot at
+the origin).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class WalkStatus:
+    """Why the run ended.  ``ok``: the requested steps/time were done;
+    ``reason`` in plain English; ``t`` [s] and ``step`` (0-based index of the
+    step in progress) where it ended; ``code`` (0, or the failure code of
+    :data:`discwalker.walk.layout.CODES`)."""
+
+    ok: bool
+    reason: str
+    t: float
+    step: int
+    code: int = 0
+
+    @property
+    def message(self) -> str:
+        where = f"at t = {self.t:.4g} s in step {self.step}"
+        return f"{self.reason} {where}" if not self.ok else f"ok: {self.reason} ({where})"
+
+    def __str__(self) -> str:
+        return self.message
+
+    def to_dict(self) -> dict:
+        return {**asdict(self), "message": self.message}
+
+
+@dataclass(frozen=True)
+class StepRecord:
+    """One completed step (ended by an impact).
+
+    ``t_start``/``t_impact`` [s], ``period`` [s]; ``x_minus``/``x_plus``: the
+    state just before / after the impact (after: in the new labels);
+    ``impulse``: ground impulse on the striking foot (tangential, normal)
+    [N s]; ``step_length`` [m] along the ground; ``mean_disc_speed`` [rad/s]:
+    time average of the disc's absolute angular velocity over the step;
+    ``max_torque`` [N m] per actuated coordinate; ``required_friction``: the
+    largest ``|F_t| / F_n`` needed during the step and at its impact;
+    ``min_normal_force`` [N]; ``liftoff_velocity`` [m/s] of the trailing foot;
+    ``int_u2`` [N^2 m^2 s]; ``positive_work`` and ``abs_work`` [J] of the
+    actuators; ``max_dq_d`` [rad/s]; ``min_clearance`` [m] of the swing foot
+    outside the midstance band; ``saturated_time`` [s]; ``sigma_offset``
+    [kg m^2/s] of the controller after this step; ``y_minus``: the controller's
+    coordinates just before impact (for the paper's law ``(h_r, dh_r, b, c)``).
+    """
+
+    index: int
+    t_start: float
+    t_impact: float
+    period: float
+    x_minus: np.ndarray
+    x_plus: np.ndarray
+    impulse: np.ndarray
+    step_length: float
+    mean_disc_speed: float
+    max_torque: np.ndarray
+    required_friction: float
+    min_normal_force: float
+    liftoff_velocity: float
+    int_u2: float
+    positive_work: float
+    abs_work: float
+    max_dq_d: float
+    max_disc_speed: float
+    min_clearance: float
+    saturated_time: float
+    sigma_offset: float
+    y_minus: np.ndarray
+
+    def to_dict(self) -> dict:
+        d = {}
+        for k, v in asdict(self).items():
+            d[k] = v.tolist() if isinstance(v, np.ndarray) else v
+        return d
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """A simulated walk (see module docstring for conventions).
+
+    Series (length N): ``t``, ``q (N, n)``, ``dq (N, n)``, ``u (N, n-1)``,
+    ``grf (N, 2)`` = stance ground reaction (tangential, normal) [N],
+    ``saturated (N,)``, ``y (N, 2 n_r + 2)`` the controller's coordinates,
+    ``swing_height``/``swing_ahead`` [m], ``step_index (N,)``, and the world
+    stance-foot position ``stance_x``, ``stance_z`` [m].
+    """
+
+    coordinates: tuple[str, ...]
+    t: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray
+    u: np.ndarray
+    grf: np.ndarray
+    saturated: np.ndarray
+    y: np.ndarray
+    swing_height: np.ndarray
+    swing_ahead: np.ndarray
+    step_index: np.ndarray
+    stance_x: np.ndarray
+    stance_z: np.ndarray
+    steps: list[StepRecord]
+    status: WalkStatus
+    x_final: np.ndarray
+    controller: str = "passive"
+    meta: dict = field(default_factory=dict)
+
+    @property
+    def n_steps(self) -> int:
+        return len(self.steps)
+
+    def step_table(self) -> dict[str, np.ndarray]:
+        """Per-step quantities as arrays (``period``, ``step_length`` ...)."""
+        keys = ("t_impact", "period", "step_length", "mean_disc_speed", "required_friction",
+                "min_normal_force", "positive_work", "int_u2", "sigma_offset")
+        return {k: np.array([getattr(s, k) for s in self.steps]) for k in keys}
+
+    def to_dict(self, series: bool = False) -> dict:
+        d = {
+            "status": self.status.to_dict(),
+            "controller": self.controller,
+            "coordinates": list(self.coordinates),
+            "steps": [s.to_dict() for s in self.steps],
+            "meta": self.meta,
+        }
+        if series:
+            d["series"] = {
+                "t": self.t.tolist(),
+                "q": self.q.tolist(),
+                "dq": self.dq.tolist(),
+                "u": self.u.tolist(),
+                "grf": self.grf.tolist(),
+            }
+        return d
