@@ -35,7 +35,7 @@ CODE_ZERO_DYNAMICS = 12  # HZD zero-dynamics inertia vanishes
 PIVOT_TOL = 1e-12
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def gains_offsets(oc, nr):
     """Offsets of (Kp, Kv, extras) inside the controller block."""
     okp = oc + 3
@@ -44,7 +44,7 @@ def gains_offsets(oc, nr):
     return okp, okv, oex
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _finish(D, H, ddq, u, free):
     """Solve the last row for ``ddq[free]``, then ``u = (D ddq + H)[:n-1]``."""
     n = D.shape[0]
@@ -65,7 +65,7 @@ def _finish(D, H, ddq, u, free):
     return CODE_OK
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def paper_law(q, dq, D, H, GN, data, og, oc, ost, rs, ddq, u, y, hr_buf):
     """The paper's two-level controller, eqs. (Chap2_LinearInput),
     (Chap2_ControlLaw_Vr), (ControlLaw_vn).
@@ -119,7 +119,7 @@ def paper_law(q, dq, D, H, GN, data, og, oc, ost, rs, ddq, u, y, hr_buf):
     return _finish(D, H, ddq, u, 0)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def hzd_law(q, dq, D, H, GN, data, og, oc, ost, rs, ddq, u, y, hr_buf):
     """Classic hybrid-zero-dynamics control (Westervelt et al. 2007): every
     actuator holds geometry, the disc included: outputs
@@ -171,7 +171,7 @@ def hzd_law(q, dq, D, H, GN, data, og, oc, ost, rs, ddq, u, y, hr_buf):
     return CODE_OK
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def time_law(t, q, dq, D, H, GN, data, og, oc, ost, rs, ddq, u, y, hr_buf):
     """Time-indexed computed torque on ``q_r(t)``, ``q_N(t)`` of the nominal
     trajectory, clock reset at each impact (``tau = t - t_step_start``).
@@ -205,7 +205,7 @@ def time_law(t, q, dq, D, H, GN, data, og, oc, ost, rs, ddq, u, y, hr_buf):
     return _finish(D, H, ddq, u, 0)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def saturate(u, data, olim):
     """Clip ``u`` to the torque limits when saturation is on.
 
@@ -225,7 +225,7 @@ def saturate(u, data, olim):
     return clipped
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def exceeds_limits(u, dq, data, olim, has_disc):
     """0 if within the actuator limits, 1 torque exceeded, 2 disc speed exceeded."""
     for i in range(u.shape[0]):

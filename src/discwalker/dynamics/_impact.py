@@ -26,7 +26,7 @@ from numba import njit
 from ._linalg import solve_inplace
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def plastic_impact(D, mtot, Jcom, Jsw, dq, dq_out, base_vel, impulse, K, rhs):
     """Solve the impact in the *pre-impact labels* (no relabeling).
 

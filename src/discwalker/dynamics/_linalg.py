@@ -13,7 +13,7 @@ import numpy as np
 from numba import njit
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def solve_inplace(A, b):
     """Solve ``A x = b`` in place: ``b`` becomes ``x`` and ``A`` is destroyed.
 

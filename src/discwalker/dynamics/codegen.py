@@ -89,7 +89,11 @@ def _emit_function(name, args, outputs, model, doc):
     used = set()
     for e in [r for _, r in repl] + reduced:
         used |= {s.name for s in e.free_symbols}
-    lines = ["@njit(cache=True, nogil=True)", f"def {name}({', '.join(args)}):", f'    """{doc}"""']
+    lines = [
+        '@njit(cache=True, nogil=True, error_model="numpy")',
+        f"def {name}({', '.join(args)}):",
+        f'    """{doc}"""',
+    ]
     for i, s in enumerate(model.q):
         if s.name in used:
             lines.append(f"    {s.name} = q[{i}]")

@@ -33,7 +33,7 @@ import math
 from numba import njit
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _bernstein_diff_sum(data, off, deg, order, s):
     """``sum_k Delta^order c_k B_{k, deg-order}(s)`` (finite differences of the
     control points; ``order`` in 0, 1, 2)."""
@@ -55,7 +55,7 @@ def _bernstein_diff_sum(data, off, deg, order, s):
     return acc
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def bezier(data, off, deg, s):
     """Bezier polynomial with control points ``data[off:off+deg+1]`` at ``s``:
     returns ``(B, dB/ds, d2B/ds2)``."""
@@ -65,7 +65,7 @@ def bezier(data, off, deg, s):
     return v, d1, d2
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def shape_eval(data, o, qN, h, dh, ddh):
     """``h_r_ref(q_N)`` and its first two q_N-derivatives into ``h, dh, ddh``."""
     qp = data[o]
@@ -90,7 +90,7 @@ def shape_eval(data, o, qN, h, dh, ddh):
         ddh[i] = d2
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def speed_at(data, o, qN):
     """``(V(q_N), V'(q_N))`` with the positive exponential extension."""
     qp = data[o]
@@ -115,7 +115,7 @@ def speed_at(data, o, qN):
     return v, d1 / w
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _clenshaw(data, off, m, u):
     b1 = 0.0
     b2 = 0.0
@@ -126,7 +126,7 @@ def _clenshaw(data, off, m, u):
     return data[off] + u * b1 - b2
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def chebpw_eval(data, o, x):
     """Piecewise Chebyshev function at ``x``: returns ``(f, f', f'')``.
 
@@ -168,7 +168,7 @@ def chebpw_eval(data, o, x):
     return f + df * d + 0.5 * ddf * d * d, df + ddf * d, ddf
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def momentum_ref(data, o, qN, offset):
     """``(S, S', S'')`` at ``q_N``; ``offset`` is added to ``S`` (the
     momentum offset that selects the disc's mean speed)."""

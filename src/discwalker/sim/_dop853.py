@@ -33,7 +33,7 @@ MAX_FACTOR = 10.0
 ERROR_EXPONENT = -1.0 / 8.0  # -1 / (error_estimator_order + 1)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def rms_norm(v):
     s = 0.0
     for i in range(v.shape[0]):
@@ -41,7 +41,7 @@ def rms_norm(v):
     return np.sqrt(s / v.shape[0])
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def select_initial_step(fun, t0, y0, f0, t_bound, max_step, rtol, atol, data, y1, f1):
     """Hairer-Norsett-Wanner II.4 initial step (scipy ``select_initial_step``)."""
     n = y0.shape[0]
@@ -76,7 +76,7 @@ def select_initial_step(fun, t0, y0, f0, t_bound, max_step, rtol, atol, data, y1
     return min(100 * h0, h1, interval, max_step)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def rk_step(fun, t, y, f, h, K, data, ynew, ytmp):
     """One DOP853 step of size ``h``: fills ``K[0:13]`` and ``ynew``."""
     n = y.shape[0]
@@ -97,7 +97,7 @@ def rk_step(fun, t, y, f, h, K, data, ynew, ytmp):
     fun(t + h, ynew.ctypes, K[N_STAGES].ctypes, data.ctypes)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def error_norm(K, h, y, ynew, rtol, atol):
     """scipy's DOP853 error norm (combined 5th and 3rd order estimates)."""
     n = y.shape[0]
@@ -118,7 +118,7 @@ def error_norm(K, h, y, ynew, rtol, atol):
     return abs(h) * e5 / np.sqrt(denom * n)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def dense_coefficients(fun, t_old, h, y_old, y_new, f_new, K, data, F, ytmp):
     """Fill ``F (7, n)`` for the interpolant on ``[t_old, t_old + h]``
     (three extra stages, as scipy's ``_dense_output_impl``)."""
@@ -142,7 +142,7 @@ def dense_coefficients(fun, t_old, h, y_old, y_new, f_new, K, data, F, ytmp):
             F[3 + r, i] = h * acc
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def dense_eval(F, y_old, x, out):
     """Interpolant at ``x = (t - t_old) / h`` in ``[0, 1]`` into ``out``."""
     n = y_old.shape[0]

@@ -55,13 +55,13 @@ ST_MAX_STEPS = 7
 EPS = np.finfo(np.float64).eps
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _g_at(guard, t, t_old, h, F, y_old, ybuf, data):
     dense_eval(F, y_old, (t - t_old) / h, ybuf)
     return guard(t, ybuf.ctypes, data.ctypes)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def locate_event(guard, t_old, h, F, y_old, g_old, g_new, data, ybuf):
     """Brent's method (scipy's ``brentq``) for the guard on the interpolant."""
     xpre = t_old
@@ -119,7 +119,7 @@ def locate_event(guard, t_old, h, F, y_old, g_old, g_new, data, ybuf):
     return xcur
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _record(monitor, t, x, data, out_row, stats, first, T, X, OUT, npts, record):
     code = monitor(t, x.ctypes, data.ctypes, out_row.ctypes, stats.ctypes, first)
     if record:
@@ -130,7 +130,7 @@ def _record(monitor, t, x, data, out_row, stats, first, T, X, OUT, npts, record)
     return code, npts
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def advance(flow, t, y, f, h_abs, t_end, max_step, rtol, atol, K, data, ynew, ytmp):
     """One *accepted* DOP853 step from ``(t, y)`` (scipy's ``_step_impl``).
 
@@ -167,7 +167,7 @@ def advance(flow, t, y, f, h_abs, t_end, max_step, rtol, atol, K, data, ynew, yt
         rejected = True
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def run_hybrid(
     flow,
     guard,
@@ -257,6 +257,9 @@ def run_hybrid(
         )
         if not accepted:
             status = ST_STEP_TOO_SMALL
+            for i in range(n):
+                if not (np.isfinite(f[i]) and np.isfinite(ynew[i])):
+                    status = ST_NONFINITE
             break
         steps += 1
         finite = True
@@ -319,7 +322,7 @@ def run_hybrid(
     return status, code, npts, nev, t, h_abs
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def integrate_plain(flow, x0, t0, t_end, data, rtol, atol, max_step, T, X):
     """Plain DOP853 integration recording accepted steps (no events); for tests.
 

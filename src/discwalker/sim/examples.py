@@ -17,7 +17,7 @@ from .hybrid import HybridSystem
 # data = [length, g, e]
 
 
-@cfunc(sig.FLOW, cache=True)
+@cfunc(sig.FLOW, cache=True, error_model="numpy")
 def _ball_flow(t, x_, dx_, data_):
     x = carray(x_, (2,))
     dx = carray(dx_, (2,))
@@ -25,17 +25,17 @@ def _ball_flow(t, x_, dx_, data_):
     dx[1] = -data_[1]
 
 
-@cfunc(sig.GUARD, cache=True)
+@cfunc(sig.GUARD, cache=True, error_model="numpy")
 def _ball_guard(t, x_, data_):
     return x_[0]
 
 
-@cfunc(sig.ARMED, cache=True)
+@cfunc(sig.ARMED, cache=True, error_model="numpy")
 def _ball_armed(t, x_, data_):
     return 1.0
 
 
-@cfunc(sig.RESET, cache=True)
+@cfunc(sig.RESET, cache=True, error_model="numpy")
 def _ball_reset(t, xm_, xp_, data_, info_):
     xp_[0] = 0.0
     xp_[1] = -data_[2] * xm_[1]
@@ -43,7 +43,7 @@ def _ball_reset(t, xm_, xp_, data_, info_):
     return 0
 
 
-@cfunc(sig.MONITOR, cache=True)
+@cfunc(sig.MONITOR, cache=True, error_model="numpy")
 def _ball_monitor(t, x_, data_, out_, stats_, first):
     out_[0] = 0.5 * x_[1] ** 2 + data_[1] * x_[0]  # energy per unit mass
     if first:

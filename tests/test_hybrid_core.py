@@ -1,0 +1,79 @@
+"""The generic hybrid core on systems with known answers (no walker inside)."""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import carray, cfunc
+from scipy.integrate import solve_ivp
+
+from discwalker.sim import _hybrid
+from discwalker.sim import signatures as sig
+from discwalker.sim.examples import bouncing_ball, bouncing_ball_impact_times
+from discwalker.sim.hybrid import simulate
+
+
+def test_bouncing_ball_event_times_match_the_analytic_ones():
+    g, e, z0 = 9.81, 0.8, 1.0
+    res = simulate(bouncing_ball(g, e), [z0, 0.0], max_events=12, rtol=1e-10, atol=1e-12)
+    assert res.status.ok and res.status.events == 12
+    exact = bouncing_ball_impact_times(z0, g, e, 12)
+    assert np.max(np.abs(res.event_t - exact)) < 1e-12
+    # the reset is the analytic one: v+ = -e v-
+    np.testing.assert_allclose(res.x_plus[:, 1], -e * res.x_minus[:, 1], rtol=1e-15)
+    # impact speeds: e^k sqrt(2 g z0)
+    v = np.sqrt(2 * g * z0) * e ** np.arange(12)
+    np.testing.assert_allclose(res.x_minus[:, 1], -v, rtol=1e-11)
+
+
+def test_event_time_is_located_to_the_solver_tolerance_not_the_grid():
+    # Huge steps (the flow is exactly quadratic, DOP853 integrates it exactly):
+    # the event time must still be exact to rounding, and independent of max_step.
+    ball = bouncing_ball(9.81, 0.8)
+    exact = bouncing_ball_impact_times(1.0, 9.81, 0.8, 3)
+    for max_step in (np.inf, 0.3, 0.01):
+        res = simulate(ball, [1.0, 0.0], max_events=3, rtol=1e-6, atol=1e-6, max_step=max_step)
+        assert np.max(np.abs(res.event_t - exact)) < 1e-13
+
+
+def test_the_guard_needs_a_downward_crossing_from_positive():
+    # Starting exactly on the guard (z = 0, moving up) must not fire at t = 0.
+    res = simulate(bouncing_ball(), [0.0, 3.0], max_events=1, rtol=1e-10, atol=1e-12)
+    assert res.event_t[0] == np.float64(res.event_t[0]) and abs(res.event_t[0] - 6 / 9.81) < 1e-12
+
+
+def test_non_finite_state_is_reported_not_raised():
+    ball = bouncing_ball(np.inf, 0.8)
+    res = simulate(ball, [1.0, 0.0], max_events=2, rtol=1e-8, atol=1e-8)
+    assert not res.status.ok and "non-finite" in res.status.reason
+
+
+def test_time_limit_and_buffer_growth_keep_every_point():
+    ball = bouncing_ball(9.81, 0.9)
+    res = simulate(ball, [1.0, 0.0], max_events=10_000, t_end=5.0, rtol=1e-10, atol=1e-12,
+                   max_step=1e-3, capacity=64)
+    assert res.status.ok and res.status.t == 5.0
+    assert len(res.t) > 5000 and np.all(np.diff(res.t) >= 0)
+
+
+@cfunc(sig.FLOW)
+def _pendulum(t, x_, dx_, data_):
+    x = carray(x_, (2,))
+    dx = carray(dx_, (2,))
+    dx[0] = x[1]
+    dx[1] = -np.sin(x[0]) - 0.1 * x[1]
+
+
+def test_dop853_port_takes_the_same_steps_as_scipy():
+    # scipy's DOP853 (Hairer's controller) is the reference implementation we ported.
+    # Step sizes agree to ~1e-7 only: the error estimate cancels ~10 digits, so
+    # rounding differences (numba's vs numpy's sin, summation order) show there.
+    x0 = np.array([2.5, 0.0])
+    sol = solve_ivp(lambda t, x: [x[1], -np.sin(x[0]) - 0.1 * x[1]], (0, 10), x0,
+                    method="DOP853", rtol=1e-10, atol=1e-10)
+    T = np.empty(10_000)
+    X = np.empty((10_000, 2))
+    n = _hybrid.integrate_plain(_pendulum, x0, 0.0, 10.0, np.array([1.0]), 1e-10, 1e-10,
+                                np.inf, T, X)
+    assert n == sol.t.size
+    np.testing.assert_allclose(T[:n], sol.t, rtol=1e-6)
+    np.testing.assert_allclose(X[:n], sol.y.T, rtol=1e-8, atol=1e-8)
