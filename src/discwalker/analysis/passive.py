@@ -3,8 +3,11 @@
 Poincare section: just after impact.  There the trailing foot is on the
 ground behind the stance foot, which for identical straight legs means
 ``q_r = 2 (q_N - slope)``; the section is parametrized by the rest of the
-state, ``z = (q without q_r and q_d, dq)`` (``q_d`` is cyclic and drops
-out).  The return map walks one step (compiled simulation) and reads ``z``
+state, ``z = (q without q_r and q_d, dq without dq_d)``.  ``q_d`` is cyclic
+and drops out; a free balanced disc keeps its absolute angular velocity
+forever (no torque acts on it, and it does not affect the other bodies), so
+that speed is a constant of the motion (``disc_speed``, default 0), not a
+section coordinate: it would only add the neutral eigenvalue 1.  The return map walks one step (compiled simulation) and reads ``z``
 after the next impact.  The fixed point is found by Newton
 (:func:`discwalker.analysis.fixed_points.newton`).
 """
@@ -24,27 +27,35 @@ from .fixed_points import FixedPoint, ReturnMapError, newton
 class PassiveSection:
     """Coordinates ``z`` on the post-impact section of a passive walker."""
 
-    def __init__(self, robot: Robot):
+    def __init__(self, robot: Robot, disc_speed: float = 0.0):
         self.robot = robot
         self.keep = [i for i, c in enumerate(robot.coordinates) if c not in ("q_r", "q_d")]
+        self.keep_v = [i for i, c in enumerate(robot.coordinates) if c != "q_d"]
         self.ir = robot.index("q_r")
         self.iN = robot.index("q_N")
+        self.disc_speed = disc_speed
 
     def z_from_x(self, x) -> np.ndarray:
         n = self.robot.n
-        return np.concatenate([np.asarray(x)[: n][self.keep], np.asarray(x)[n:]])
+        x = np.asarray(x)
+        return np.concatenate([x[:n][self.keep], x[n:][self.keep_v]])
 
     def x_from_z(self, z) -> np.ndarray:
         r = self.robot
         q = np.zeros(r.n)
+        dq = np.zeros(r.n)
         k = len(self.keep)
         q[self.keep] = z[:k]
         q[self.ir] = 2.0 * (q[self.iN] - r.slope)
-        return np.concatenate([q, z[k:]])
+        dq[self.keep_v] = z[k:]
+        if r.has_disc:  # relative disc speed giving the prescribed absolute one
+            a = r.disc_row()
+            dq[0] = (self.disc_speed - a[1:] @ dq[1:]) / a[0]
+        return np.concatenate([q, dq])
 
     def names(self) -> list[str]:
         c = self.robot.coordinates
-        return [c[i] for i in self.keep] + ["d" + x for x in c]
+        return [c[i] for i in self.keep] + ["d" + c[i] for i in self.keep_v]
 
 
 @dataclass(frozen=True)
@@ -138,6 +149,7 @@ def find_passive_cycle(
     robot: Robot,
     guess=None,
     *,
+    disc_speed: float = 0.0,
     rtol: float = 1e-12,
     tol: float = 1e-10,
     h: float = 1e-6,
@@ -147,7 +159,8 @@ def find_passive_cycle(
 
     ``guess``: a post-impact state ``x = (q, dq)`` near the cycle; by default
     a built-in search walks from a grid of guesses and starts Newton from
-    where the walk settles.  Raises :class:`ReturnMapError` when no gait is
+    where the walk settles.  ``disc_speed`` [rad/s]: the constant absolute
+    angular velocity of a free disc (robots with a disc).  Raises :class:`ReturnMapError` when no gait is
     found.
     """
     if robot.params.environment.slope <= 0:
@@ -155,7 +168,7 @@ def find_passive_cycle(
             f"slope = {robot.slope:g} rad: a passive walker needs a downhill slope > 0"
         )
     loop = ClosedLoop(robot, checks=checks or Checks(friction=False))
-    section = PassiveSection(robot)
+    section = PassiveSection(robot, disc_speed)
     x0 = _search_guess(loop, robot) if guess is None else np.asarray(guess, dtype=float)
     P = return_map(loop, section, rtol)
     fp = newton(P, section.z_from_x(x0), tol=tol, h=h)
