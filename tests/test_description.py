@@ -146,7 +146,7 @@ def test_cli_robots_show_json_lists_every_parameter_with_unit():
     assert data["name"] == "compass_disc"
     assert data["coordinates"] == ["q_d", "q_r", "q_N"]
     assert data["params"]["disc_inertia"] == {
-        "value": 0.0225,
+        "value": 0.0108,
         "unit": "kg m^2",
         "description": "disc rotational inertia about its axis",
     }

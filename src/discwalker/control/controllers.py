@@ -1,0 +1,220 @@
+"""Controllers: the paper's two-level law and the two baselines.
+
+Each controller holds its *model* (a :class:`~discwalker.dynamics.Robot`,
+possibly different from the plant), a :class:`~discwalker.gait.Gait`
+designed on that model, and its gains.  ``blocks()`` packs them for the
+compiled closed loop (:class:`discwalker.walk.system.ClosedLoop`); the laws
+themselves are in :mod:`discwalker.control._kernels`.
+
+* :class:`PaperController` -- Novaes, Pereira da Silva, Rouchon: output
+  ``h = (q_r - h_r_ref(q_N), q_N)``, ``v_r = -Kp h_r - Kv dh_r`` and ``v_N``
+  of eq. (ControlLaw_vn) on ``b = sigma_N - S(q_N)`` and
+  ``c = dq_N - V - (gamma/beta0) S' b``; optional step-to-step disc-speed
+  regulation (the paper's conclusion): after each step the momentum offset
+  moves by ``-k I_d (mean disc speed - target)``.
+* :class:`HZDController` -- classic hybrid zero dynamics (Westervelt,
+  Grizzle et al.): every actuator holds geometry, ``q_d - h_d(q_N)`` included;
+  nothing is left to control the momentum.
+* :class:`TimeController` -- time-indexed computed torque on the nominal
+  ``q_r(t)``, ``q_N(t)``, clock reset at each impact.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..dynamics.robot import Robot
+from ..errors import InputError
+from ..gait.gait import Gait
+from ..walk import layout as L
+from ..walk.system import ControllerBlocks
+
+DEFAULT_KP = 300.0  # 1/s^2: shape error poles at -10 and -30 1/s with KV
+DEFAULT_KV = 40.0  # 1/s
+PAPER_BETA0 = 4.5  # 1/s, paper sec. 5
+PAPER_GAMMA = 0.35  # 1/(kg^2 m^4 s^2), paper sec. 5 (dimensional!)
+
+
+def _matrix(k, nr: int, name: str) -> np.ndarray:
+    a = np.asarray(k, dtype=float)
+    if a.ndim == 0:
+        a = np.eye(nr) * float(a)
+    elif a.ndim == 1:
+        a = np.diag(a)
+    if a.shape != (nr, nr):
+        raise InputError(f"{name} must be a scalar, {nr} diagonal entries or a {nr}x{nr} matrix")
+    if not np.all(np.isfinite(a)) or np.any(np.linalg.eigvals(a + a.T).real <= 0):
+        raise InputError(f"{name} = {a.tolist()}: must be positive definite")
+    return a
+
+
+def _check_pair(model: Robot, gait: Gait) -> None:
+    if not model.has_disc:
+        raise InputError(f"robot {model.name!r} has no disc: the controllers here need one")
+    gait.check_robot(model)
+
+
+@dataclass(frozen=True)
+class PaperController:
+    """The paper's controller (see module docstring); gains in SI units.
+
+    ``kp``, ``kv``: scalars or ``n_r x n_r`` positive-definite matrices.
+    ``beta0`` [1/s] > 0, ``gamma`` [1/(kg^2 m^4 s^2)] > 0.
+    ``regulate_disc``: step-to-step disc-speed regulation, with gain
+    ``regulation_gain`` in (0, 2) (1 = dead-beat on the model) towards
+    ``disc_speed_target`` [rad/s] (default: the gait's mean disc speed).
+    """
+
+    model: Robot
+    gait: Gait
+    beta0: float = PAPER_BETA0
+    gamma: float = PAPER_GAMMA
+    kp: object = DEFAULT_KP
+    kv: object = DEFAULT_KV
+    regulate_disc: bool = False
+    regulation_gain: float = 0.5
+    disc_speed_target: float | None = None
+
+    kind = L.KIND_PAPER
+    name = "paper"
+
+    def __post_init__(self):
+        _check_pair(self.model, self.gait)
+        for k in ("beta0", "gamma"):
+            v = getattr(self, k)
+            if not (np.isfinite(v) and v > 0):
+                raise InputError(f"{k} = {v}: must be > 0")
+        if not 0 < self.regulation_gain < 2:
+            raise InputError(f"regulation gain = {self.regulation_gain}: must be in (0, 2)")
+
+    @property
+    def Kp(self) -> np.ndarray:
+        return _matrix(self.kp, self.model.n_shape, "kp")
+
+    @property
+    def Kv(self) -> np.ndarray:
+        return _matrix(self.kv, self.model.n_shape, "kv")
+
+    @property
+    def target(self) -> float:
+        return self.gait.mean_disc_speed if self.disc_speed_target is None \
+            else float(self.disc_speed_target)
+
+    def gains_block(self, extras=(0.0, 0.0, 0.0, 0.0)) -> np.ndarray:
+        nr = self.model.n_shape
+        reg = [float(self.regulate_disc), self.regulation_gain, self.target]
+        return np.concatenate([[nr, self.beta0, self.gamma], self.Kp.ravel(), self.Kv.ravel(),
+                               list(extras), reg])
+
+    def blocks(self) -> ControllerBlocks:
+        return ControllerBlocks(kind=self.kind, model=self.model, gait=self.gait.pack(),
+                                ctrl=self.gains_block())
+
+    # ---- the paper's coordinates (numpy; for analysis) -----------------------
+    def y(self, q, dq, sigma_offset: float = 0.0) -> np.ndarray:
+        """``y = (h_r, dh_r, b, c)`` (paper eqs. (NewCoordinates), (NewVectorState))."""
+        q = np.asarray(q, float)
+        dq = np.asarray(dq, float)
+        m, g = self.model, self.gait
+        qN, dqN = q[-1], dq[-1]
+        h, dh, _ = g.shape_ref(qN)
+        V, _ = g.V(qN)
+        S, dS, _ = g.S(qN)
+        hr = q[m.shape_slice] - h[0]
+        dhr = dq[m.shape_slice] - dh[0] * dqN
+        b = m.momentum(q, dq) - S[0] - sigma_offset
+        c = dqN - V[0] - self.gamma / self.beta0 * dS[0] * b
+        return np.concatenate([hr, dhr, [b, c]])
+
+    def state_from_y(self, y, qN: float, q_d: float = 0.0, sigma_offset: float = 0.0):
+        """Invert :meth:`y` at a given ``q_N``: returns ``(q, dq)``."""
+        m, g = self.model, self.gait
+        nr = m.n_shape
+        y = np.asarray(y, float)
+        hr, dhr, b, c = y[:nr], y[nr:2 * nr], y[2 * nr], y[2 * nr + 1]
+        h, dh, _ = g.shape_ref(qN)
+        V, _ = g.V(qN)
+        S, dS, _ = g.S(qN)
+        q = np.zeros(m.n)
+        q[0] = q_d
+        q[m.shape_slice] = hr + h[0]
+        q[-1] = qN
+        dq = np.zeros(m.n)
+        dq[-1] = c + V[0] + self.gamma / self.beta0 * dS[0] * b
+        dq[m.shape_slice] = dhr + dh[0] * dq[-1]
+        sigma = b + S[0] + sigma_offset
+        D = m.mass_matrix(q)
+        dq[0] = (sigma - D[-1, 1:] @ dq[1:]) / D[-1, 0]
+        return q, dq
+
+
+@dataclass(frozen=True)
+class HZDController:
+    """Hybrid-zero-dynamics baseline: outputs ``(q_d - h_d(q_N), q_r - h_r(q_N))``.
+
+    Needs a gait whose mean disc speed is 0 (otherwise ``h_d`` is not impact
+    invariant: the disc angle would have to jump)."""
+
+    model: Robot
+    gait: Gait
+    kp: object = DEFAULT_KP
+    kv: object = DEFAULT_KV
+    kp_disc: float = DEFAULT_KP
+    kv_disc: float = DEFAULT_KV
+
+    kind = L.KIND_HZD
+    name = "hzd"
+
+    def __post_init__(self):
+        _check_pair(self.model, self.gait)
+        if self.gait.disc_reference is None:
+            raise InputError("this gait has no disc reference h_d (redesign it)")
+        if abs(self.gait.mean_disc_speed) > 1e-9:
+            raise InputError(
+                f"the HZD baseline needs a gait with mean disc speed 0 (this one: "
+                f"{self.gait.mean_disc_speed:g} rad/s): otherwise h_d(q_N) is not impact invariant"
+            )
+
+    def blocks(self) -> ControllerBlocks:
+        nr = self.model.n_shape
+        Kp = _matrix(self.kp, nr, "kp")
+        Kv = _matrix(self.kv, nr, "kv")
+        ctrl = np.concatenate([[nr, 1.0, 1.0], Kp.ravel(), Kv.ravel(),
+                               [0.0, 0.0, self.kp_disc, self.kv_disc, 0.0, 0.0, 0.0]])
+        return ControllerBlocks(kind=self.kind, model=self.model, gait=self.gait.pack(),
+                                ctrl=ctrl)
+
+
+@dataclass(frozen=True)
+class TimeController:
+    """Time-indexed computed-torque baseline on ``q_r(t)``, ``q_N(t)`` of the
+    nominal trajectory (``t`` since the last impact)."""
+
+    model: Robot
+    gait: Gait
+    kp: object = DEFAULT_KP
+    kv: object = DEFAULT_KV
+    kp_N: float = DEFAULT_KP
+    kv_N: float = DEFAULT_KV
+
+    kind = L.KIND_TIME
+    name = "time"
+
+    def __post_init__(self):
+        _check_pair(self.model, self.gait)
+        if self.gait.time_reference is None:
+            raise InputError("this gait has no time reference q_N(t) (redesign it)")
+
+    def blocks(self) -> ControllerBlocks:
+        nr = self.model.n_shape
+        Kp = _matrix(self.kp, nr, "kp")
+        Kv = _matrix(self.kv, nr, "kv")
+        ctrl = np.concatenate([[nr, 1.0, 1.0], Kp.ravel(), Kv.ravel(),
+                               [self.kp_N, self.kv_N, 0.0, 0.0, 0.0, 0.0, 0.0]])
+        return ControllerBlocks(kind=self.kind, model=self.model, gait=self.gait.pack(),
+                                ctrl=ctrl)
+
+
+CONTROLLERS = {"paper": PaperController, "hzd": HZDController, "time": TimeController}

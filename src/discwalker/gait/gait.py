@@ -1,0 +1,211 @@
+"""The frozen :class:`Gait`: a nominal periodic step of a walker with a disc.
+
+Paper, section 3.  Along the nominal step ``q_N`` runs from ``q_plus`` to
+``q_minus`` (``q_plus < q_minus``) and
+
+* the shape is tied to ``q_N``: ``q_r = h_r_ref(q_N)``, a Bezier polynomial
+  in ``s = (q_N - q_plus) / (q_minus - q_plus)`` (one row per shape
+  coordinate);
+* the speed follows ``dq_N/dt = V(q_N) > 0``, a Bezier polynomial too;
+* the angular momentum about the stance foot follows
+  ``S(q_N) = int_{q_plus}^{q_N} k_2(0, tau) / V(tau) dtau + sigma_plus``
+  with ``k_2 = -G_N`` (a piecewise Chebyshev series, accurate to ~1e-14).
+
+Outside ``[q_plus, q_minus]`` the references continue smoothly (see
+:mod:`discwalker.gait._kernels`): the shape by its C2 Taylor polynomial, ``V``
+by a positive exponential (C1), ``S`` by its own definition on extension
+pieces (so ``dS/dq_N = k_2 / V`` keeps holding there), then C2 Taylor.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from .functions import PiecewiseCheb, bezier_eval
+
+GAIT_FORMAT = "discwalker-gait-1"
+
+
+def params_digest(params_dict: dict) -> str:
+    """Short hash of a robot description (detects a gait used on another robot)."""
+    d = {k: v for k, v in params_dict.items() if k != "robot"}
+    return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:12]
+
+
+@dataclass(frozen=True)
+class Gait:
+    """A designed nominal step (see module docstring).
+
+    ``shape (n_r, deg_h + 1)`` and ``speed (deg_V + 1)`` are Bezier control
+    points; ``momentum`` is ``S`` (including ``sigma_plus``); ``disc_reference``
+    is the nominal relative disc angle ``h_d(q_N)`` (used by the HZD
+    baseline), ``time_reference`` the nominal ``q_N(tau)`` (time baseline).
+    ``info`` holds the diagnostics a researcher checks before trusting the
+    design (period, step length, clearance, torques, friction ...).
+    """
+
+    robot_name: str
+    robot_params: dict
+    coordinates: tuple
+    q_plus: float
+    q_minus: float
+    shape: np.ndarray
+    speed: np.ndarray
+    sigma_plus: float
+    momentum: PiecewiseCheb
+    disc_reference: PiecewiseCheb | None
+    time_reference: PiecewiseCheb | None
+    period: float
+    mean_disc_speed: float
+    info: dict = field(default_factory=dict)
+    settings: dict = field(default_factory=dict)
+
+    # ---- evaluation ------------------------------------------------------
+    @property
+    def width(self) -> float:
+        return self.q_minus - self.q_plus
+
+    @property
+    def n_shape(self) -> int:
+        return self.shape.shape[0]
+
+    def _s(self, qN):
+        return (np.atleast_1d(np.asarray(qN, dtype=float)) - self.q_plus) / self.width
+
+    def shape_ref(self, qN):
+        """``(h, dh/dq_N, d2h/dq_N2)``, each ``(len(qN), n_r)``, with the C2
+        Taylor extension outside the nominal interval."""
+        s = self._s(qN)
+        se = np.clip(s, 0.0, 1.0)
+        d = (s - se) * self.width
+        w = self.width
+        h, dh, ddh = [], [], []
+        for row in self.shape:
+            v = bezier_eval(row, se)
+            d1 = bezier_eval(row, se, 1) / w
+            d2 = bezier_eval(row, se, 2) / w**2
+            h.append(v + d1 * d + 0.5 * d2 * d**2)
+            dh.append(d1 + d2 * d)
+            ddh.append(d2)
+        return np.array(h).T, np.array(dh).T, np.array(ddh).T
+
+    def V(self, qN):
+        """``(V, dV/dq_N)`` with the positive exponential extension."""
+        s = self._s(qN)
+        w = self.width
+        se = np.clip(s, 0.0, 1.0)
+        v = bezier_eval(self.speed, se)
+        dv = bezier_eval(self.speed, se, 1) / w
+        qe = self.q_plus + se * w
+        qn = self.q_plus + s * w
+        out = np.where(s == se, v, v * np.exp(dv / v * (qn - qe)))
+        dout = np.where(s == se, dv, dv / v * out)
+        return out, dout
+
+    def S(self, qN):
+        """``(S, dS/dq_N, d2S/dq_N2)`` [kg m^2/s per rad^k]."""
+        return tuple(self.momentum(qN, k) for k in range(3))
+
+    # ---- packing for the compiled loop -------------------------------------
+    def pack(self) -> np.ndarray:
+        """The flat block read by :mod:`discwalker.gait._kernels`."""
+        nr, m1 = self.shape.shape
+        head = np.zeros(11)
+        blocks = [self.shape.ravel(), self.speed, self.momentum.pack()]
+        offs = []
+        pos = head.size
+        for b in blocks:
+            offs.append(pos)
+            pos += b.size
+        extra = []
+        for ref in (self.disc_reference, self.time_reference):
+            if ref is None:
+                offs.append(-1)
+            else:
+                b = ref.pack()
+                offs.append(pos)
+                extra.append(b)
+                pos += b.size
+        head[:] = [self.q_plus, self.q_minus, nr, m1 - 1, self.speed.size - 1,
+                   offs[0], offs[1], offs[2], offs[3], offs[4], self.period]
+        return np.concatenate([head, *blocks, *extra])
+
+    # ---- persistence -----------------------------------------------------------
+    def to_dict(self) -> dict:
+        return {
+            "format": GAIT_FORMAT,
+            "robot": self.robot_name,
+            "robot_params": self.robot_params,
+            "robot_digest": params_digest(self.robot_params),
+            "coordinates": list(self.coordinates),
+            "q_plus": self.q_plus,
+            "q_minus": self.q_minus,
+            "shape": self.shape.tolist(),
+            "speed": self.speed.tolist(),
+            "sigma_plus": self.sigma_plus,
+            "momentum": self.momentum.to_dict(),
+            "disc_reference": self.disc_reference.to_dict() if self.disc_reference else None,
+            "time_reference": self.time_reference.to_dict() if self.time_reference else None,
+            "period": self.period,
+            "mean_disc_speed": self.mean_disc_speed,
+            "info": self.info,
+            "settings": self.settings,
+        }
+
+    def save(self, path) -> Path:
+        path = Path(path)
+        path.write_text(json.dumps(self.to_dict(), indent=1))
+        return path
+
+    @classmethod
+    def from_dict(cls, d: dict, origin: str = "<dict>") -> Gait:
+        if d.get("format") != GAIT_FORMAT:
+            raise InputError(f"{origin}: not a discwalker gait file (format "
+                             f"{d.get('format')!r}, expected {GAIT_FORMAT!r})")
+        try:
+            return cls(
+                robot_name=d["robot"],
+                robot_params=d["robot_params"],
+                coordinates=tuple(d["coordinates"]),
+                q_plus=float(d["q_plus"]),
+                q_minus=float(d["q_minus"]),
+                shape=np.array(d["shape"], dtype=float),
+                speed=np.array(d["speed"], dtype=float),
+                sigma_plus=float(d["sigma_plus"]),
+                momentum=PiecewiseCheb.from_dict(d["momentum"]),
+                disc_reference=(PiecewiseCheb.from_dict(d["disc_reference"])
+                                if d.get("disc_reference") else None),
+                time_reference=(PiecewiseCheb.from_dict(d["time_reference"])
+                                if d.get("time_reference") else None),
+                period=float(d["period"]),
+                mean_disc_speed=float(d["mean_disc_speed"]),
+                info=d.get("info", {}),
+                settings=d.get("settings", {}),
+            )
+        except (KeyError, TypeError, ValueError) as exc:
+            raise InputError(f"{origin}: malformed gait file ({exc!r})") from None
+
+    @classmethod
+    def load(cls, path) -> Gait:
+        path = Path(path)
+        try:
+            d = json.loads(path.read_text())
+        except OSError as exc:
+            raise InputError(f"{path}: cannot read the gait file ({exc.strerror})") from None
+        except json.JSONDecodeError as exc:
+            raise InputError(f"{path}: not a JSON gait file ({exc})") from None
+        return cls.from_dict(d, str(path))
+
+    def check_robot(self, robot) -> None:
+        """Refuse to use this gait on a robot with another structure."""
+        if tuple(robot.coordinates) != self.coordinates:
+            raise InputError(
+                f"gait designed for {self.robot_name!r} with coordinates {self.coordinates}; "
+                f"robot {robot.name!r} has {robot.coordinates}"
+            )
