@@ -225,9 +225,9 @@ class _Problem:
         I = float(self.wq @ (o["k2"] / o["v"]))
         lam2 = I / (-o["kappa"]) if o["kappa"] != 0 else -1.0
         out = {"lam2": lam2, "I": I, "delta": o["delta"], "kappa": o["kappa"]}
-        if lam2 <= 0:
-            return out, o
-        lam = np.sqrt(lam2)
+        # an infeasible lambda^2 <= 0 still gets an orbit (with |lambda^2|) so
+        # that every constraint stays a continuous function of z
+        lam = np.sqrt(max(abs(lam2), 1e-8))
         V = lam * o["v"]
         dV = lam * o["dv"]
         N = V.size
@@ -304,8 +304,6 @@ class _Problem:
         """Vector of inequality constraints (>= 0) for SLSQP."""
         e, _ = self.evaluate(z)
         c = [e["lam2"] - 1e-4, e["delta"] - 0.05]
-        if "u" not in e:
-            return np.array(c + [-1.0] * (self.s_uniform.size + self.st.n_eval + 3))
         height, ahead = self.swing_foot(z)
         c += list((height - self.clear * self.clearance_profile(ahead)) / self.r.params.leg.length)
         fn = e["grf"][:, 1]
@@ -332,8 +330,6 @@ class _Problem:
 
     def objective(self, z):
         e, _ = self.evaluate(z)
-        if "u" not in e:
-            return 1e6 * (1.0 - e["lam2"])
         f = e[self.st.objective]
         if self.st.objective == "effort":
             f = f / (self.r.total_mass * self.r.params.environment.gravity) ** 2
@@ -382,7 +378,7 @@ def design_gait(robot: Robot, settings: DesignSettings | None = None, **kwargs) 
 
         def speed_gap(z):
             e, _ = prob.evaluate(z)
-            return (ell / e["period"] - st.speed) / st.speed if "u" in e else -1.0
+            return (ell / e["period"] - st.speed) / st.speed
 
         cons.append({"type": "eq", "fun": speed_gap})
     # phase 1: a strictly feasible start, by maximizing the smallest constraint
