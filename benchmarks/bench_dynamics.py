@@ -9,10 +9,10 @@ import sys
 import time
 
 import numpy as np
-from _common import best_time, lambdified_model, report
 from numba import njit
 
 import discwalker as dw
+from _common import best_time, lambdified_model, report
 
 
 def compiled_loop(kern):
@@ -56,8 +56,9 @@ def main() -> dict:
         t_n = best_time(numpy_loop, 3) / m
         results[name] = (t_c, t_n)
         rows.append((f"{name} compiled", f"{t_c * 1e9:8.1f} ns / evaluation"))
-        rows.append((f"{name} plain numpy", f"{t_n * 1e9:8.1f} ns / evaluation "
-                     f"(ratio {t_n / t_c:,.0f}x)"))
+        rows.append(
+            (f"{name} plain numpy", f"{t_n * 1e9:8.1f} ns / evaluation (ratio {t_n / t_c:,.0f}x)")
+        )
     ok = results["compass_gait"][0] <= 100e-9
     rows.append(("target compass_gait <= 100 ns", "MET" if ok else "NOT MET"))
     # warm-cache CLI start

@@ -8,10 +8,10 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from _common import lambdified_model, report
 from scipy.integrate import solve_ivp
 
 import discwalker as dw
+from _common import lambdified_model, report
 from discwalker.analysis.passive import find_passive_cycle
 from discwalker.walk.system import Checks, ClosedLoop
 
@@ -65,10 +65,18 @@ def scipy_walker(r):
         x = np.asarray(x0, float)
         t = 0.0
         for _ in range(steps):
-            a = solve_ivp(rhs, (t, t + 10), x, method="DOP853", rtol=RTOL, atol=RTOL,
-                          events=passed_normal)
-            b = solve_ivp(rhs, (a.t[-1], a.t[-1] + 10), a.y[:, -1], method="DOP853",
-                          rtol=RTOL, atol=RTOL, events=heel_strike)
+            a = solve_ivp(
+                rhs, (t, t + 10), x, method="DOP853", rtol=RTOL, atol=RTOL, events=passed_normal
+            )
+            b = solve_ivp(
+                rhs,
+                (a.t[-1], a.t[-1] + 10),
+                a.y[:, -1],
+                method="DOP853",
+                rtol=RTOL,
+                atol=RTOL,
+                events=heel_strike,
+            )
             t = b.t_events[0][0]
             x = impact(b.y_events[0][0])
         return x

@@ -6,21 +6,26 @@ import functools
 
 import numpy as np
 import pytest
-from conftest import robot
 from scipy.integrate import quad
 
 import discwalker as dw
+from conftest import robot
 from discwalker.control.controllers import PaperController
 from discwalker.gait import _kernels as K
 from discwalker.gait.design import design_gait, nominal_velocity
 from discwalker.gait.gait import Gait
 from discwalker.walk.system import ClosedLoop
 
-CASES = [("compass_disc", 10), ("compass_disc", 12), ("compass_disc", 15),
-         ("torso_disc", 10), ("torso_disc", 13)]
+CASES = [
+    ("compass_disc", 10),
+    ("compass_disc", 12),
+    ("compass_disc", 15),
+    ("torso_disc", 10),
+    ("torso_disc", 13),
+]
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def gait(name, deg, mean_disc_speed=0.0):
     return design_gait(robot(name), step_angle=np.radians(deg), mean_disc_speed=mean_disc_speed)
 
@@ -85,8 +90,9 @@ def test_compiled_and_numpy_evaluations_agree_and_extensions_are_smooth():
     for x in np.linspace(g.q_plus - 0.5, g.q_minus + 0.5, 101):
         K.shape_eval(blk, 0, x, h, dh, ddh)
         hn, dhn, ddhn = g.shape_ref(x)
-        np.testing.assert_allclose([h[0], dh[0], ddh[0]], [hn[0, 0], dhn[0, 0], ddhn[0, 0]],
-                                   rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(
+            [h[0], dh[0], ddh[0]], [hn[0, 0], dhn[0, 0], ddhn[0, 0]], rtol=1e-12, atol=1e-12
+        )
         v, dv = K.speed_at(blk, 0, x)
         vn, dvn = g.V(x)
         np.testing.assert_allclose([v, dv], [vn[0], dvn[0]], rtol=1e-12, atol=1e-12)

@@ -49,8 +49,16 @@ def test_non_finite_state_is_reported_not_raised():
 
 def test_time_limit_and_buffer_growth_keep_every_point():
     ball = bouncing_ball(9.81, 0.9)
-    res = simulate(ball, [1.0, 0.0], max_events=10_000, t_end=5.0, rtol=1e-10, atol=1e-12,
-                   max_step=1e-3, capacity=64)
+    res = simulate(
+        ball,
+        [1.0, 0.0],
+        max_events=10_000,
+        t_end=5.0,
+        rtol=1e-10,
+        atol=1e-12,
+        max_step=1e-3,
+        capacity=64,
+    )
     assert res.status.ok and res.status.t == 5.0
     assert len(res.t) > 5000 and np.all(np.diff(res.t) >= 0)
 
@@ -68,12 +76,19 @@ def test_dop853_port_takes_the_same_steps_as_scipy():
     # Step sizes agree to ~1e-7 only: the error estimate cancels ~10 digits, so
     # rounding differences (numba's vs numpy's sin, summation order) show there.
     x0 = np.array([2.5, 0.0])
-    sol = solve_ivp(lambda t, x: [x[1], -np.sin(x[0]) - 0.1 * x[1]], (0, 10), x0,
-                    method="DOP853", rtol=1e-10, atol=1e-10)
+    sol = solve_ivp(
+        lambda t, x: [x[1], -np.sin(x[0]) - 0.1 * x[1]],
+        (0, 10),
+        x0,
+        method="DOP853",
+        rtol=1e-10,
+        atol=1e-10,
+    )
     T = np.empty(10_000)
     X = np.empty((10_000, 2))
-    n = _hybrid.integrate_plain(_pendulum, x0, 0.0, 10.0, np.array([1.0]), 1e-10, 1e-10,
-                                np.inf, T, X)
+    n = _hybrid.integrate_plain(
+        _pendulum, x0, 0.0, 10.0, np.array([1.0]), 1e-10, 1e-10, np.inf, T, X
+    )
     assert n == sol.t.size
     np.testing.assert_allclose(T[:n], sol.t, rtol=1e-6)
     np.testing.assert_allclose(X[:n], sol.y.T, rtol=1e-8, atol=1e-8)

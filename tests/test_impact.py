@@ -11,6 +11,7 @@ import re
 
 import numpy as np
 import pytest
+
 from conftest import PRESETS, robot
 
 
@@ -35,9 +36,11 @@ def angular_momentum_about(r, q, dq, base_vel, point):
     """Whole-robot angular momentum about ``point`` (world), with the stance
     foot moving at ``base_vel``: sum of m (p - point) x v + I omega."""
     p = r.params
-    bodies = [("stance_leg_com", p.leg.mass, p.leg.inertia, "stance_leg"),
-              ("swing_leg_com", p.leg.mass, p.leg.inertia, "swing_leg"),
-              ("hip", p.hip_mass, 0.0, None)]
+    bodies = [
+        ("stance_leg_com", p.leg.mass, p.leg.inertia, "stance_leg"),
+        ("swing_leg_com", p.leg.mass, p.leg.inertia, "swing_leg"),
+        ("hip", p.hip_mass, 0.0, None),
+    ]
     if p.torso:
         bodies.append(("torso_com", p.torso.mass, p.torso.inertia, "torso"))
     if p.disc:
@@ -75,8 +78,9 @@ def test_impact_conserves_what_physics_says_it_must(name):
         def leg_L(dqv, base, q=q, hip=hip, A=A):
             c = r.point("stance_leg_com", q)
             vc = base + r.point_jacobian("stance_leg_com", q) @ dqv
-            return (r.params.leg.mass * cross(c - hip, vc)
-                    + r.params.leg.inertia * (A["stance_leg"] @ dqv))
+            return r.params.leg.mass * cross(c - hip, vc) + r.params.leg.inertia * (
+                A["stance_leg"] @ dqv
+            )
 
         assert abs(leg_L(imp.dq_old_labels, imp.trailing_velocity) - leg_L(dq, zero)) < 1e-11
         if r.has_disc:

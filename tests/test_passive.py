@@ -7,9 +7,9 @@ import functools
 
 import numpy as np
 import pytest
-from conftest import robot
 
 import discwalker as dw
+from conftest import robot
 from discwalker.analysis.passive import find_passive_cycle
 from discwalker.walk.system import Checks, ClosedLoop
 
@@ -21,7 +21,7 @@ GARCIA_PERIOD = 3.8825
 GARCIA_EIG_MODULUS = 0.589  # |-0.1901 +- 0.5576i| (REFERENCES.md: test loosely)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def compass_cycle():
     return find_passive_cycle(robot("compass_gait"))
 
@@ -33,7 +33,7 @@ def garcia_guess(theta, dtheta):
     return np.array([-2 * theta, qN, -dtheta * (1 - np.cos(2 * theta)), -dtheta])
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def simplest(beta, theta, dtheta):
     r = dw.load_robot("simplest_walker").with_params(leg_mass=beta)
     return find_passive_cycle(r, guess=garcia_guess(theta, dtheta))
@@ -76,8 +76,10 @@ def test_simplest_walker_matches_garcia(beta):
 
 
 def test_simplest_walker_error_shrinks_with_foot_mass():
-    errs = [abs(GARCIA_SLOPE - simplest(b, *GARCIA_LONG).x_plus[1] - GARCIA_LONG[0])
-            for b in (1e-3, 1e-4, 1e-5)]
+    errs = [
+        abs(GARCIA_SLOPE - simplest(b, *GARCIA_LONG).x_plus[1] - GARCIA_LONG[0])
+        for b in (1e-3, 1e-4, 1e-5)
+    ]
     assert errs[0] > 5 * errs[1] > 25 * errs[2]
     mods = np.abs(simplest(1e-5, *GARCIA_LONG).eigenvalues)
     assert abs(mods[0] - GARCIA_EIG_MODULUS) < 0.01 and abs(mods[1] - GARCIA_EIG_MODULUS) < 0.01
@@ -114,8 +116,9 @@ def test_trajectory_series_are_consistent_with_the_robot():
     assert np.all(tr.grf[:, 1] > 0)
     # the world stance foot advances by one step length per step
     steps = np.unique(tr.stance_x)
-    np.testing.assert_allclose(np.diff(steps), [s.step_length * np.cos(r.slope)
-                                                for s in tr.steps], rtol=1e-9)
+    np.testing.assert_allclose(
+        np.diff(steps), [s.step_length * np.cos(r.slope) for s in tr.steps], rtol=1e-9
+    )
     req = max(s.required_friction for s in tr.steps)
     assert 0.05 < req < 0.5
 

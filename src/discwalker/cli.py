@@ -116,6 +116,9 @@ def _register_more(sub) -> None:
 
 
 def main(argv=None) -> int:
+    from . import manifest
+
+    manifest.CURRENT_ARGV[:] = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser()
     try:
         args = parser.parse_args(argv)

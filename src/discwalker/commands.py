@@ -48,14 +48,93 @@ def _cmd_passive(args) -> int:
     print(f"  step length = {cyc.step_length:.10f} m   speed = {cyc.speed:.6f} m/s")
     ev = ", ".join(f"{e.real:+.6f}{e.imag:+.6f}j" for e in cyc.eigenvalues)
     print(f"  eigenvalues = {ev}")
-    print(f"  spectral radius {cyc.fixed_point.spectral_radius:.6f}: "
-          f"{'stable' if cyc.stable else 'unstable'}; Newton residual "
-          f"{cyc.fixed_point.residual:.2e}")
+    print(
+        f"  spectral radius {cyc.fixed_point.spectral_radius:.6f}: "
+        f"{'stable' if cyc.stable else 'unstable'}; Newton residual "
+        f"{cyc.fixed_point.residual:.2e}"
+    )
+    return 0
+
+
+# ------------------------------------------------------------------ design
+DESIGN_KEYS = (
+    "q_plus",
+    "q_minus",
+    "sigma_plus",
+    "period",
+    "step_length",
+    "speed",
+    "mean_disc_speed",
+    "max_torque",
+    "min_clearance",
+    "required_friction",
+    "min_normal_force",
+    "max_abs_disc_speed",
+    "S_range",
+    "speed_ratio_at_impact",
+    "trailing_liftoff_velocity",
+    "step_angle_deg",
+)
+
+
+def gait_summary(gait) -> dict:
+    return {k: gait.info[k] for k in DESIGN_KEYS}
+
+
+def _cmd_design(args) -> int:
+    import time
+    from pathlib import Path
+
+    from .cli import _print_json
+    from .experiment import Experiment, values_from_args
+    from .manifest import write_manifest
+    from .viz.figures import design_figure
+
+    t0 = time.time()
+    exp = Experiment.from_values(values_from_args(args))
+    model = exp.model()
+    gait = exp.gait(model)
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    gait.save(out)
+    figs = design_figure(gait, out.with_suffix(""))
+    write_manifest(
+        out.parent,
+        inputs=exp.given(),
+        resolved={
+            "options": exp.to_dict(),
+            "robot": model.params.to_dict(),
+            "gait": gait_summary(gait),
+        },
+        started=t0,
+        files=[out, *figs],
+    ) if args.manifest else None
+    summary = {**gait_summary(gait), "gait_file": str(out), "figure": [str(f) for f in figs]}
+    if args.json:
+        _print_json(summary)
+        return 0
+    print(f"gait of {model.name}: q_N from {gait.q_plus:+.4f} to {gait.q_minus:+.4f} rad")
+    for k in DESIGN_KEYS[2:]:
+        print(f"  {k:26s} {summary[k]}")
+    print(f"wrote {out} and {', '.join(str(f) for f in figs)}")
     return 0
 
 
 def register(sub) -> None:
     """Add the subcommands to the ``discwalker`` parser."""
+    from .experiment import add_options
+
+    d = sub.add_parser("design", help="design an impact-invariant gait (h_r_ref, V, S)")
+    add_options(d, ("robot", "gait"))
+    d.add_argument(
+        "--out",
+        default="gait.json",
+        help="gait file to write (default gait.json; the figure goes next to it)",
+    )
+    d.add_argument("--manifest", action="store_true", help="also write manifest.json there")
+    d.add_argument("--json", action="store_true", help="machine-readable output")
+    d.set_defaults(func=_cmd_design)
+
     p = sub.add_parser("passive", help="the passive limit cycle of an unactuated walker")
     p.add_argument("--robot", required=True, help="preset name or robot TOML file")
     p.add_argument("--slope", type=float, help="override the ground slope [rad]")

@@ -84,8 +84,9 @@ def eig_sorted(J: np.ndarray) -> np.ndarray:
     return ev[np.argsort(-np.abs(ev), kind="stable")]
 
 
-def newton(P, z0, *, tol: float = 1e-10, max_iter: int = 30, h: float = 1e-6, scale=None
-           ) -> FixedPoint:
+def newton(
+    P, z0, *, tol: float = 1e-10, max_iter: int = 30, h: float = 1e-6, scale=None
+) -> FixedPoint:
     """Newton's method on ``P(z) - z`` with finite-difference Jacobians.
 
     Stops when ``max |P(z) - z| <= tol``; raises :class:`ReturnMapError` when
@@ -98,8 +99,9 @@ def newton(P, z0, *, tol: float = 1e-10, max_iter: int = 30, h: float = 1e-6, sc
         res = float(np.abs(r).max())
         if res <= tol:
             jac = jacobian(P, z, h, scale)
-            return FixedPoint(z=z, residual=res, jacobian=jac,
-                              eigenvalues=eig_sorted(jac.J), iterations=it)
+            return FixedPoint(
+                z=z, residual=res, jacobian=jac, eigenvalues=eig_sorted(jac.J), iterations=it
+            )
         if it == max_iter:
             break
         J = jacobian(P, z, h, scale).J

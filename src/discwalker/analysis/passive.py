@@ -113,8 +113,9 @@ def return_map(loop: ClosedLoop, section: PassiveSection, rtol: float = 1e-12):
         x = section.x_from_z(np.asarray(z, dtype=float))
         tr = loop.simulate(x, steps=1, rtol=rtol, atol=rtol, record=False)
         if not tr.status.ok:
-            raise ReturnMapError(f"the passive step from z = {np.round(z, 6).tolist()} "
-                                 f"failed: {tr.status.message}")
+            raise ReturnMapError(
+                f"the passive step from z = {np.round(z, 6).tolist()} failed: {tr.status.message}"
+            )
         return section.z_from_x(tr.steps[0].x_plus)
 
     return P
@@ -135,8 +136,9 @@ def _search_guess(loop: ClosedLoop, robot: Robot, steps: int = 60) -> np.ndarray
                 dq[robot.index("q_N")] = dqN * w
                 dq[robot.index("q_r")] = (dqN - dsw) * w
                 imp = robot.impact(q, dq)
-                tr = loop.simulate(np.r_[imp.q, imp.dq], steps=steps, rtol=1e-9, atol=1e-9,
-                                   record=False)
+                tr = loop.simulate(
+                    np.r_[imp.q, imp.dq], steps=steps, rtol=1e-9, atol=1e-9, record=False
+                )
                 if tr.status.ok:
                     return tr.steps[-1].x_plus
     raise ReturnMapError(

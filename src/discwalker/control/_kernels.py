@@ -234,4 +234,3 @@ def exceeds_limits(u, dq, data, olim, has_disc):
     if has_disc and abs(dq[0]) > data[olim + 1]:
         return 2
     return 0
-

@@ -99,18 +99,23 @@ class PaperController:
 
     @property
     def target(self) -> float:
-        return self.gait.mean_disc_speed if self.disc_speed_target is None \
+        return (
+            self.gait.mean_disc_speed
+            if self.disc_speed_target is None
             else float(self.disc_speed_target)
+        )
 
     def gains_block(self, extras=(0.0, 0.0, 0.0, 0.0)) -> np.ndarray:
         nr = self.model.n_shape
         reg = [float(self.regulate_disc), self.regulation_gain, self.target]
-        return np.concatenate([[nr, self.beta0, self.gamma], self.Kp.ravel(), self.Kv.ravel(),
-                               list(extras), reg])
+        return np.concatenate(
+            [[nr, self.beta0, self.gamma], self.Kp.ravel(), self.Kv.ravel(), list(extras), reg]
+        )
 
     def blocks(self) -> ControllerBlocks:
-        return ControllerBlocks(kind=self.kind, model=self.model, gait=self.gait.pack(),
-                                ctrl=self.gains_block())
+        return ControllerBlocks(
+            kind=self.kind, model=self.model, gait=self.gait.pack(), ctrl=self.gains_block()
+        )
 
     # ---- the paper's coordinates (numpy; for analysis) -----------------------
     def y(self, q, dq, sigma_offset: float = 0.0) -> np.ndarray:
@@ -133,7 +138,7 @@ class PaperController:
         m, g = self.model, self.gait
         nr = m.n_shape
         y = np.asarray(y, float)
-        hr, dhr, b, c = y[:nr], y[nr:2 * nr], y[2 * nr], y[2 * nr + 1]
+        hr, dhr, b, c = y[:nr], y[nr : 2 * nr], y[2 * nr], y[2 * nr + 1]
         h, dh, _ = g.shape_ref(qN)
         V, _ = g.V(qN)
         S, dS, _ = g.S(qN)
@@ -181,10 +186,15 @@ class HZDController:
         nr = self.model.n_shape
         Kp = _matrix(self.kp, nr, "kp")
         Kv = _matrix(self.kv, nr, "kv")
-        ctrl = np.concatenate([[nr, 1.0, 1.0], Kp.ravel(), Kv.ravel(),
-                               [0.0, 0.0, self.kp_disc, self.kv_disc, 0.0, 0.0, 0.0]])
-        return ControllerBlocks(kind=self.kind, model=self.model, gait=self.gait.pack(),
-                                ctrl=ctrl)
+        ctrl = np.concatenate(
+            [
+                [nr, 1.0, 1.0],
+                Kp.ravel(),
+                Kv.ravel(),
+                [0.0, 0.0, self.kp_disc, self.kv_disc, 0.0, 0.0, 0.0],
+            ]
+        )
+        return ControllerBlocks(kind=self.kind, model=self.model, gait=self.gait.pack(), ctrl=ctrl)
 
 
 @dataclass(frozen=True)
@@ -211,10 +221,15 @@ class TimeController:
         nr = self.model.n_shape
         Kp = _matrix(self.kp, nr, "kp")
         Kv = _matrix(self.kv, nr, "kv")
-        ctrl = np.concatenate([[nr, 1.0, 1.0], Kp.ravel(), Kv.ravel(),
-                               [self.kp_N, self.kv_N, 0.0, 0.0, 0.0, 0.0, 0.0]])
-        return ControllerBlocks(kind=self.kind, model=self.model, gait=self.gait.pack(),
-                                ctrl=ctrl)
+        ctrl = np.concatenate(
+            [
+                [nr, 1.0, 1.0],
+                Kp.ravel(),
+                Kv.ravel(),
+                [self.kp_N, self.kv_N, 0.0, 0.0, 0.0, 0.0, 0.0],
+            ]
+        )
+        return ControllerBlocks(kind=self.kind, model=self.model, gait=self.gait.pack(), ctrl=ctrl)
 
 
 CONTROLLERS = {"paper": PaperController, "hzd": HZDController, "time": TimeController}

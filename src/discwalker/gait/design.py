@@ -215,8 +215,20 @@ class _Problem:
         for i in range(N):
             K.gravity_vector(Q[i], r.p, G)
             k2[i] = -G[-1]
-        return dict(ctrl=ctrl, vshape=vshape, delta=delta, kappa=kappa, q=Q, h=h, dh=dh,
-                    ddh=ddh, v=v, dv=dv, k2=k2, qs=qs)
+        return dict(
+            ctrl=ctrl,
+            vshape=vshape,
+            delta=delta,
+            kappa=kappa,
+            q=Q,
+            h=h,
+            dh=dh,
+            ddh=ddh,
+            v=v,
+            dv=dv,
+            k2=k2,
+            qs=qs,
+        )
 
     def evaluate(self, z):
         """Constraint values (>= 0 feasible) and the objective for ``z``."""
@@ -269,8 +281,19 @@ class _Problem:
             K.point_jdot_dq(q, dq[i], r.p, JD)
             F = M * (J[7] @ ddq[i] + JD[7] + np.array([0.0, g]))
             grf[i] = [F @ tan, F @ nrm]
-        out.update(lam=lam, V=V, dV=dV, dq=dq, ddq=ddq, u=u, S0=S0, height=height,
-                   ahead=ahead, grf=grf, dq_d=dqd)
+        out.update(
+            lam=lam,
+            V=V,
+            dV=dV,
+            dq=dq,
+            ddq=ddq,
+            u=u,
+            S0=S0,
+            height=height,
+            ahead=ahead,
+            grf=grf,
+            dq_d=dqd,
+        )
         out["effort"] = float(self.wq @ ((u**2).sum(axis=1) / V))
         out["peak"] = float(np.abs(u).max())
         out["period"] = float(self.wq @ (1.0 / V))
@@ -283,7 +306,8 @@ class _Problem:
         d = np.abs(ahead)
         ell = 2 * self.r.params.leg.length * np.sin(self.st.step_angle)
         return _smoothstep((d - self.band) / (0.5 * self.band)) * _smoothstep(
-            (ell - d) / (0.25 * ell))
+            (ell - d) / (0.25 * ell)
+        )
 
     def swing_foot(self, z):
         """Swing-foot (height, distance ahead) on a uniform grid of the step."""
@@ -344,14 +368,18 @@ def _smoothstep(x):
 def _fail_message(prob: _Problem, e: dict, st: DesignSettings) -> str:
     a = np.degrees(st.step_angle)
     if e["delta"] <= 0.05:
-        return (f"the impact reverses or stops q_N (speed ratio {e['delta']:.3g}) at step angle "
-                f"{a:g} deg: no forward gait; try a shorter step")
+        return (
+            f"the impact reverses or stops q_N (speed ratio {e['delta']:.3g}) at step angle "
+            f"{a:g} deg: no forward gait; try a shorter step"
+        )
     if e["lam2"] <= 0:
         sign = "negative" if -e["kappa"] > 0 else "positive"
-        return (f"the net gravity impulse over the step is {sign} ({e['I']:.3g} kg m^2/s per "
-                f"unit speed) while the impact changes the momentum by {e['kappa']:.3g} per "
-                f"rad/s: no positive V can make the momentum periodic at step angle {a:g} deg; "
-                "try a shorter step, a downhill slope or more freedom in V (--deg-v)")
+        return (
+            f"the net gravity impulse over the step is {sign} ({e['I']:.3g} kg m^2/s per "
+            f"unit speed) while the impact changes the momentum by {e['kappa']:.3g} per "
+            f"rad/s: no positive V can make the momentum periodic at step angle {a:g} deg; "
+            "try a shorter step, a downhill slope or more freedom in V (--deg-v)"
+        )
     return ""
 
 
@@ -385,17 +413,26 @@ def design_gait(robot: Robot, settings: DesignSettings | None = None, **kwargs) 
     # margin t (epigraph form: c(z) >= t), stopping once t > 0
     if prob.constraints(z0).min() < 0:
         zt = np.r_[z0, prob.constraints(z0).min()]
-        res = minimize(lambda v: -v[-1], zt, method="SLSQP", bounds=bounds + [(-10.0, 1e-3)],
-                       constraints=[{"type": "ineq",
-                                     "fun": lambda v: prob.constraints(v[:-1]) - v[-1]}],
-                       options={"maxiter": 200, "ftol": 1e-12})
+        res = minimize(
+            lambda v: -v[-1],
+            zt,
+            method="SLSQP",
+            bounds=bounds + [(-10.0, 1e-3)],
+            constraints=[{"type": "ineq", "fun": lambda v: prob.constraints(v[:-1]) - v[-1]}],
+            options={"maxiter": 200, "ftol": 1e-12},
+        )
         z0 = res.x[:-1]
         if prob.constraints(z0).min() < 0:
             e0, _ = prob.evaluate(z0)
-            raise DesignError(_fail_message(prob, e0, st)
-                              or _constraint_message(prob, z0, st, res))
-    res = minimize(prob.objective, z0, method="SLSQP", bounds=bounds, constraints=cons,
-                   options={"maxiter": st.max_iter, "ftol": 1e-10})
+            raise DesignError(_fail_message(prob, e0, st) or _constraint_message(prob, z0, st, res))
+    res = minimize(
+        prob.objective,
+        z0,
+        method="SLSQP",
+        bounds=bounds,
+        constraints=cons,
+        options={"maxiter": st.max_iter, "ftol": 1e-10},
+    )
     z = res.x
     e, o = prob.evaluate(z)
     msg = _fail_message(prob, e, st)
@@ -418,22 +455,28 @@ def _constraint_message(prob, z, st, res) -> str:
     parts = []
     height, ahead = prob.swing_foot(z)
     if np.any(height < prob.clear * prob.clearance_profile(ahead) - 1e-9):
-        parts.append(f"the swing foot cannot keep {prob.clear * 100:.3g} cm of clearance away "
-                     "from midstance (try a smaller --clearance or a longer step)")
+        parts.append(
+            f"the swing foot cannot keep {prob.clear * 100:.3g} cm of clearance away "
+            "from midstance (try a smaller --clearance or a longer step)"
+        )
     mu = r.params.environment.friction
     fn = e["grf"][:, 1]
     req = float(np.max(np.abs(e["grf"][:, 0]) / np.maximum(fn, 1e-9)))
     if req > mu or fn.min() <= 0:
-        parts.append(f"the gait needs a friction coefficient {req:.3g} > the robot's {mu:g} "
-                     "or a negative normal force")
+        parts.append(
+            f"the gait needs a friction coefficient {req:.3g} > the robot's {mu:g} "
+            "or a negative normal force"
+        )
     imp = prob._impact_check(e, z)
     if imp["vtrail"] < 0:
         parts.append("the trailing foot would not lift off at impact")
     if imp["mu"] > mu:
         parts.append(f"the impact impulse needs friction {imp['mu']:.3g} > {mu:g}")
     detail = "; ".join(parts) or f"the optimizer stopped: {res.message}"
-    return f"no gait satisfies the constraints at step angle {np.degrees(st.step_angle):g} " \
-           f"deg: {detail}"
+    return (
+        f"no gait satisfies the constraints at step angle {np.degrees(st.step_angle):g} "
+        f"deg: {detail}"
+    )
 
 
 def _build_gait(robot: Robot, prob: _Problem, z, st: DesignSettings) -> Gait:
@@ -446,8 +489,21 @@ def _build_gait(robot: Robot, prob: _Problem, z, st: DesignSettings) -> Gait:
     n = robot.n
     # provisional gait (S = 0) to evaluate the C2/exponential extensions consistently
     stub = PiecewiseCheb((cheb_fit(lambda x: 0 * x, qp, qm),))
-    g0 = Gait(robot.name, robot.params.to_dict(), robot.coordinates, qp, qm, ctrl, speed, 0.0,
-              stub, None, None, 0.0, 0.0)
+    g0 = Gait(
+        robot.name,
+        robot.params.to_dict(),
+        robot.coordinates,
+        qp,
+        qm,
+        ctrl,
+        speed,
+        0.0,
+        stub,
+        None,
+        None,
+        0.0,
+        0.0,
+    )
 
     def sdot(x):
         h, _, _ = g0.shape_ref(x)
@@ -477,8 +533,21 @@ def _build_gait(robot: Robot, prob: _Problem, z, st: DesignSettings) -> Gait:
     # S scales as 1/lambda, so lambda_new^2 = lambda^2 * dS / (-kappa V(q-))
     lam_new = lam * np.sqrt(dS / (-kappa * speed[-1]))
     speed = speed * lam_new / lam
-    g0 = Gait(robot.name, robot.params.to_dict(), robot.coordinates, qp, qm, ctrl, speed, 0.0,
-              stub, None, None, 0.0, 0.0)
+    g0 = Gait(
+        robot.name,
+        robot.params.to_dict(),
+        robot.coordinates,
+        qp,
+        qm,
+        ctrl,
+        speed,
+        0.0,
+        stub,
+        None,
+        None,
+        0.0,
+        0.0,
+    )
     mid = cheb_fit(sdot, qp, qm)
     S_mid = cheb_antiderivative(mid, qp, 0.0)
     S_lo = cheb_antiderivative(cheb_fit(sdot, qp - E, qp), qp, 0.0)
@@ -512,18 +581,48 @@ def _build_gait(robot: Robot, prob: _Problem, z, st: DesignSettings) -> Gait:
     w0 = cheb_fit(lambda x: disc_speed(x, 0.0) / g0.V(x)[0], qp, qm)
     mean0 = float(cheb_antiderivative(w0, qp, 0.0)(qm)) / period
     sigma_plus = (st.mean_disc_speed - mean0) / coef
-    momentum = PiecewiseCheb(tuple(
-        type(p)(p.a, p.b, p.coef + np.r_[sigma_plus, np.zeros(p.coef.size - 1)])
-        for p in momentum0.pieces))
-    g1 = Gait(robot.name, robot.params.to_dict(), robot.coordinates, qp, qm, ctrl, speed,
-              sigma_plus, momentum, None, None, period, st.mean_disc_speed)
+    momentum = PiecewiseCheb(
+        tuple(
+            type(p)(p.a, p.b, p.coef + np.r_[sigma_plus, np.zeros(p.coef.size - 1)])
+            for p in momentum0.pieces
+        )
+    )
+    g1 = Gait(
+        robot.name,
+        robot.params.to_dict(),
+        robot.coordinates,
+        qp,
+        qm,
+        ctrl,
+        speed,
+        sigma_plus,
+        momentum,
+        None,
+        None,
+        period,
+        st.mean_disc_speed,
+    )
     disc_ref = _disc_reference(robot, g1, E)
     time_ref = _time_reference(g1, E)
     info = _diagnostics(robot, g1, prob, st, kappa, delta)
     settings = {k: v for k, v in asdict(st).items()}
-    return Gait(robot.name, robot.params.to_dict(), robot.coordinates, qp, qm, ctrl, speed,
-                sigma_plus, momentum, disc_ref, time_ref, period, st.mean_disc_speed, info,
-                settings)
+    return Gait(
+        robot.name,
+        robot.params.to_dict(),
+        robot.coordinates,
+        qp,
+        qm,
+        ctrl,
+        speed,
+        sigma_plus,
+        momentum,
+        disc_ref,
+        time_ref,
+        period,
+        st.mean_disc_speed,
+        info,
+        settings,
+    )
 
 
 def nominal_velocity(robot: Robot, gait: Gait, qN):
@@ -583,8 +682,16 @@ def _time_reference(gait: Gait, E: float):
         return y[0] - (qm + E)
 
     beyond.terminal = True
-    sol = solve_ivp(f, (0.0, 3 * T), [qp], method="DOP853", rtol=1e-13, atol=1e-14,
-                    dense_output=True, events=beyond)
+    sol = solve_ivp(
+        f,
+        (0.0, 3 * T),
+        [qp],
+        method="DOP853",
+        rtol=1e-13,
+        atol=1e-14,
+        dense_output=True,
+        events=beyond,
+    )
     t_end = float(sol.t[-1])
     g = sol.sol
     mid = cheb_fit(lambda t: g(t)[0], 0.0, T, tol=1e-13)
@@ -624,8 +731,9 @@ def _diagnostics(robot: Robot, gait: Gait, prob: _Problem, st: DesignSettings, k
     qm = prob.qm_full.copy()
     dqm = nominal_velocity(robot, gait, [gait.q_minus])[1][0]
     imp = robot.impact(qm, dqm)
-    req_mu = float(max(np.max(np.abs(grf[:, 0]) / grf[:, 1]),
-                       abs(imp.impulse_tn[0]) / imp.impulse_tn[1]))
+    req_mu = float(
+        max(np.max(np.abs(grf[:, 0]) / grf[:, 1]), abs(imp.impulse_tn[0]) / imp.impulse_tn[1])
+    )
     S = gait.momentum(qs)
     return {
         "q_plus": gait.q_plus,
@@ -644,8 +752,7 @@ def _diagnostics(robot: Robot, gait: Gait, prob: _Problem, st: DesignSettings, k
         "max_abs_dq_d": float(np.abs(DQ[:, 0]).max()),
         "min_clearance": float(height[clear_mid].min()) if np.any(clear_mid) else 0.0,
         "min_clearance_outside_band": float(height[outside].min()),
-        "max_scuff_depth": float(max(0.0, -height[~outside].min())) if np.any(~outside)
-        else 0.0,
+        "max_scuff_depth": float(max(0.0, -height[~outside].min())) if np.any(~outside) else 0.0,
         "required_friction": req_mu,
         "min_normal_force": float(grf[:, 1].min()),
         "trailing_liftoff_velocity": float(imp.trailing_normal_velocity),

@@ -132,8 +132,19 @@ class Gait:
                 offs.append(pos)
                 extra.append(b)
                 pos += b.size
-        head[:] = [self.q_plus, self.q_minus, nr, m1 - 1, self.speed.size - 1,
-                   offs[0], offs[1], offs[2], offs[3], offs[4], self.period]
+        head[:] = [
+            self.q_plus,
+            self.q_minus,
+            nr,
+            m1 - 1,
+            self.speed.size - 1,
+            offs[0],
+            offs[1],
+            offs[2],
+            offs[3],
+            offs[4],
+            self.period,
+        ]
         return np.concatenate([head, *blocks, *extra])
 
     # ---- persistence -----------------------------------------------------------
@@ -166,8 +177,10 @@ class Gait:
     @classmethod
     def from_dict(cls, d: dict, origin: str = "<dict>") -> Gait:
         if d.get("format") != GAIT_FORMAT:
-            raise InputError(f"{origin}: not a discwalker gait file (format "
-                             f"{d.get('format')!r}, expected {GAIT_FORMAT!r})")
+            raise InputError(
+                f"{origin}: not a discwalker gait file (format "
+                f"{d.get('format')!r}, expected {GAIT_FORMAT!r})"
+            )
         try:
             return cls(
                 robot_name=d["robot"],
@@ -179,10 +192,16 @@ class Gait:
                 speed=np.array(d["speed"], dtype=float),
                 sigma_plus=float(d["sigma_plus"]),
                 momentum=PiecewiseCheb.from_dict(d["momentum"]),
-                disc_reference=(PiecewiseCheb.from_dict(d["disc_reference"])
-                                if d.get("disc_reference") else None),
-                time_reference=(PiecewiseCheb.from_dict(d["time_reference"])
-                                if d.get("time_reference") else None),
+                disc_reference=(
+                    PiecewiseCheb.from_dict(d["disc_reference"])
+                    if d.get("disc_reference")
+                    else None
+                ),
+                time_reference=(
+                    PiecewiseCheb.from_dict(d["time_reference"])
+                    if d.get("time_reference")
+                    else None
+                ),
                 period=float(d["period"]),
                 mean_disc_speed=float(d["mean_disc_speed"]),
                 info=d.get("info", {}),

@@ -96,20 +96,17 @@ def _to_trajectory(loop, res, t0: float, steps: int) -> Trajectory:
         t_prev = float(res.event_t[k])
     s = res.status
     if s.ok:
-        reason = (
-            f"walked {ne} step(s)" if ne >= steps else f"reached t_end after {ne} step(s)"
-        )
+        reason = f"walked {ne} step(s)" if ne >= steps else f"reached t_end after {ne} step(s)"
     else:
         reason = s.reason
-    status = WalkStatus(ok=s.ok, reason=reason, t=s.t, step=ne if not s.ok else ne - 1,
-                        code=s.code)
+    status = WalkStatus(ok=s.ok, reason=reason, t=s.t, step=ne if not s.ok else ne - 1, code=s.code)
     # dense series
     t = res.t
     step_index = np.searchsorted(res.event_t, t, side="left") if len(t) else np.zeros(0, int)
     # points exactly at an impact: the pre-impact copy belongs to the old step
     if len(t):
         post = np.zeros(len(t), dtype=bool)
-        post[1:] = (t[1:] == t[:-1])
+        post[1:] = t[1:] == t[:-1]
         step_index = step_index + post
     feet_idx = np.minimum(step_index, ne)
     u = res.out[:, oi["u"] : oi["u"] + nu]

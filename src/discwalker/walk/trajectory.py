@@ -125,8 +125,17 @@ class Trajectory:
 
     def step_table(self) -> dict[str, np.ndarray]:
         """Per-step quantities as arrays (``period``, ``step_length`` ...)."""
-        keys = ("t_impact", "period", "step_length", "mean_disc_speed", "required_friction",
-                "min_normal_force", "positive_work", "int_u2", "sigma_offset")
+        keys = (
+            "t_impact",
+            "period",
+            "step_length",
+            "mean_disc_speed",
+            "required_friction",
+            "min_normal_force",
+            "positive_work",
+            "int_u2",
+            "sigma_offset",
+        )
         return {k: np.array([getattr(s, k) for s in self.steps]) for k in keys}
 
     def to_dict(self, series: bool = False) -> dict:

@@ -1,0 +1,259 @@
+"""Experiments: every choice of a run in one validated object.
+
+The same option names are used on the command line (``--step-angle``) and in
+experiment files (``step_angle = 12``): :data:`OPTIONS` is the single list of
+them, with their types, units, defaults and meaning.  An :class:`Experiment`
+resolves them into the objects of the library: the plant, the controller's
+model, the gait, the controller and the initial state.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError
+
+
+@dataclass(frozen=True)
+class Option:
+    name: str  # python / TOML name; the CLI flag is --name-with-dashes
+    type: type
+    default: object
+    help: str
+    group: str
+    choices: tuple | None = None
+
+    @property
+    def flag(self) -> str:
+        return "--" + self.name.replace("_", "-")
+
+
+OPTIONS: tuple[Option, ...] = (
+    # robot
+    Option("robot", str, "compass_disc", "preset name or robot TOML file", "robot"),
+    Option("slope", float, None, "override the ground slope [rad]", "robot"),
+    # gait
+    Option("gait", str, None, "gait file written by 'discwalker design' (else design one)", "gait"),
+    Option("step_angle", float, 12.0, "half the inter-leg angle at impact [deg]", "gait"),
+    Option(
+        "mean_disc_speed",
+        float,
+        0.0,
+        "time average of the disc's absolute speed over a step [rad/s]",
+        "gait",
+    ),
+    Option("deg_h", int, 6, "Bezier degree of the shape h_r_ref", "gait"),
+    Option("deg_v", int, 4, "Bezier degree of the speed reference V", "gait"),
+    Option("objective", str, "effort", "design objective", "gait", ("effort", "peak")),
+    Option("walk_speed", float, None, "target walking speed [m/s]", "gait"),
+    Option("clearance", float, None, "required swing-foot clearance [m]", "gait"),
+    Option("torso_angle", float, 0.0, "torso lean at impact [deg]", "gait"),
+    # controller
+    Option("controller", str, "paper", "control law", "controller", ("paper", "hzd", "time")),
+    Option("beta0", float, 4.5, "paper: decay rate of c [1/s]", "controller"),
+    Option("gamma", float, 0.35, "paper: momentum gain [1/(kg^2 m^4 s^2)]", "controller"),
+    Option("kp", float, 300.0, "shape stiffness Kp [1/s^2]", "controller"),
+    Option("kv", float, 40.0, "shape damping Kv [1/s]", "controller"),
+    Option("regulate_disc", bool, False, "paper: step-to-step disc-speed regulation", "controller"),
+    Option(
+        "regulation_gain", float, 0.5, "paper: disc-speed regulation gain in (0, 2)", "controller"
+    ),
+    Option("disc_target", float, None, "paper: target mean disc speed [rad/s]", "controller"),
+    Option("saturate", bool, False, "clip torques at the robot's limits", "controller"),
+    # plant
+    Option(
+        "plant_error",
+        str,
+        None,
+        "parametric error of the plant, e.g. 'masses=+10%,inertias=-10%' or "
+        "'random=10%,seed=3' (see docs)",
+        "plant",
+    ),
+    # initial state and run
+    Option("from_rest", str, None, "start at rest at 'QN_DEG,QR_DEG' (paper: -10,-20)", "run"),
+    Option("from_orbit", bool, False, "start on the nominal orbit just after impact", "run"),
+    Option("push", float, None, "impulsive change of dq_N at mid-step of step 2 [rad/s]", "run"),
+    Option("steps", int, 50, "number of steps", "run"),
+    Option("rtol", float, 1e-9, "integrator relative (and absolute) tolerance", "run"),
+)
+
+OPTION_BY_NAME = {o.name: o for o in OPTIONS}
+
+
+def add_options(parser, groups) -> None:
+    """Add the options of ``groups`` to an argparse parser."""
+    for o in OPTIONS:
+        if o.group not in groups:
+            continue
+        if o.type is bool:
+            parser.add_argument(o.flag, dest=o.name, action="store_true", default=None, help=o.help)
+        else:
+            parser.add_argument(
+                o.flag,
+                dest=o.name,
+                type=o.type,
+                default=None,
+                choices=o.choices,
+                help=f"{o.help} (default {o.default})",
+            )
+
+
+def values_from_args(args) -> dict:
+    """The options given on the command line (``None`` = not given)."""
+    return {
+        o.name: getattr(args, o.name) for o in OPTIONS if getattr(args, o.name, None) is not None
+    }
+
+
+def check_values(values: dict, origin: str) -> dict:
+    """Validate names and types of option values (from a file or the CLI)."""
+    out = {}
+    for k, v in values.items():
+        o = OPTION_BY_NAME.get(k)
+        if o is None:
+            raise InputError(
+                f"{origin}: unknown option {k!r}; allowed: {', '.join(OPTION_BY_NAME)}"
+            )
+        if v is None:
+            continue
+        if o.type is float and isinstance(v, int) and not isinstance(v, bool):
+            v = float(v)
+        if o.name == "from_rest" and isinstance(v, list):
+            v = ",".join(str(x) for x in v)
+        if not isinstance(v, o.type) or (o.type is not bool and isinstance(v, bool)):
+            raise InputError(f"{origin}: option {k!r} = {v!r}: expected {o.type.__name__}")
+        if o.choices and v not in o.choices:
+            raise InputError(f"{origin}: option {k!r} = {v!r}: allowed {', '.join(o.choices)}")
+        out[k] = v
+    return out
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """Resolved option values (defaults filled from :data:`OPTIONS`)."""
+
+    values: dict = field(default_factory=dict)
+
+    @classmethod
+    def from_values(cls, values: dict, origin: str = "command line") -> Experiment:
+        v = {o.name: o.default for o in OPTIONS}
+        v.update(check_values(values, origin))
+        if v["from_rest"] is not None and v["from_orbit"]:
+            raise InputError(f"{origin}: give either from_rest or from_orbit, not both")
+        return cls(v)
+
+    def __getitem__(self, k):
+        return self.values[k]
+
+    def given(self) -> dict:
+        defaults = {o.name: o.default for o in OPTIONS}
+        return {k: v for k, v in self.values.items() if v != defaults[k]}
+
+    # ---- objects ----------------------------------------------------------------
+    def model(self):
+        """The controller's model robot (the nominal description)."""
+        from .dynamics.robot import load_robot
+
+        r = load_robot(self["robot"])
+        if self["slope"] is not None:
+            r = r.with_params(slope=self["slope"])
+        return r
+
+    def plant(self, model=None):
+        """The simulated robot: the model, perturbed by ``plant_error``."""
+        from .control.errors import apply_plant_error
+
+        model = model or self.model()
+        return apply_plant_error(model, self["plant_error"])
+
+    def design_settings(self):
+        from .gait.design import DesignSettings
+
+        return DesignSettings(
+            step_angle=np.radians(self["step_angle"]),
+            mean_disc_speed=self["mean_disc_speed"],
+            deg_h=self["deg_h"],
+            deg_v=self["deg_v"],
+            objective=self["objective"],
+            speed=self["walk_speed"],
+            clearance=self["clearance"],
+            torso_angle=np.radians(self["torso_angle"]),
+        )
+
+    def gait(self, model=None):
+        from .gait.design import design_gait
+        from .gait.gait import Gait
+
+        model = model or self.model()
+        if self["gait"] is not None:
+            g = Gait.load(self["gait"])
+            g.check_robot(model)
+            return g
+        return design_gait(model, self.design_settings())
+
+    def controller(self, model, gait):
+        from .control.controllers import HZDController, PaperController, TimeController
+
+        kind = self["controller"]
+        if kind == "paper":
+            return PaperController(
+                model,
+                gait,
+                beta0=self["beta0"],
+                gamma=self["gamma"],
+                kp=self["kp"],
+                kv=self["kv"],
+                regulate_disc=self["regulate_disc"],
+                regulation_gain=self["regulation_gain"],
+                disc_speed_target=self["disc_target"],
+            )
+        if kind == "hzd":
+            return HZDController(model, gait, kp=self["kp"], kv=self["kv"])
+        return TimeController(model, gait, kp=self["kp"], kv=self["kv"])
+
+    def initial_state(self, model, gait) -> np.ndarray:
+        """``x0 = (q, dq)``: at rest at ``from_rest`` (default: the paper's
+        -10, -20 deg) or on the nominal orbit just after impact."""
+        from .gait.design import nominal_velocity
+
+        if self["from_orbit"]:
+            Q, DQ = nominal_velocity(model, gait, [gait.q_plus])
+            return np.r_[Q[0], DQ[0]]
+        text = self["from_rest"] or "-10,-20"
+        try:
+            qN, qr = (float(x) for x in text.replace(" ", "").split(","))
+        except ValueError:
+            raise InputError(
+                f"from_rest = {text!r}: expected 'QN_DEG,QR_DEG', e.g. '-10,-20'"
+            ) from None
+        q = np.zeros(model.n)
+        q[model.index("q_N")] = np.radians(qN)
+        q[model.index("q_r")] = np.radians(qr)
+        if model.n_shape > 1:  # torso upright
+            q[model.index("q_t")] = q[model.index("q_N")] - np.radians(self["torso_angle"])
+        if abs(model.swing_foot_height(q)) > 1e-9:
+            raise InputError(
+                f"from_rest = {text!r}: both feet must be on the ground (symmetric stance: "
+                f"q_r = 2 (q_N - slope) in degrees, e.g. '-10,-20' on level ground)"
+            )
+        return np.r_[q, np.zeros(model.n)]
+
+    def to_dict(self) -> dict:
+        return dict(self.values)
+
+    def replace(self, **changes) -> Experiment:
+        return dataclasses.replace(self, values={**self.values, **changes})
+
+
+def resolve_path(p: str | None, base: Path) -> str | None:
+    """Paths in an experiment file are relative to the file."""
+    if p is None:
+        return None
+    path = Path(p)
+    if not path.is_absolute() and (base / path).exists():
+        return str(base / path)
+    return p

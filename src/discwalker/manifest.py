@@ -1,0 +1,82 @@
+"""Run manifests: what was asked, what it resolved to, and how to rerun it.
+
+Every output directory gets ``manifest.json`` with the inputs as given, the
+resolved parameters (every option value, the robot descriptions), package
+versions, the seed, the wall time and the exact command that reproduces it.
+"""
+
+from __future__ import annotations
+
+import json
+import platform
+import shlex
+import sys
+import time
+from importlib import metadata
+from pathlib import Path
+
+PACKAGES = (
+    "discwalker",
+    "numpy",
+    "scipy",
+    "sympy",
+    "numba",
+    "matplotlib",
+    "dask",
+    "distributed",
+    "xarray",
+)
+
+# set by the CLI entry point: the argv of the current command
+CURRENT_ARGV: list[str] = []
+
+
+def versions() -> dict:
+    out = {"python": platform.python_version()}
+    for p in PACKAGES:
+        try:
+            out[p] = metadata.version(p)
+        except metadata.PackageNotFoundError:
+            out[p] = None
+    return out
+
+
+def command_line(argv=None) -> str:
+    return shlex.join(["discwalker", *(CURRENT_ARGV if argv is None else argv)])
+
+
+def write_manifest(
+    out_dir, *, inputs: dict, resolved: dict, started: float, seed=None, status=None, files=None
+) -> Path:
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    m = {
+        "command": command_line(),
+        "cwd": str(Path.cwd()),
+        "inputs": inputs,
+        "resolved": resolved,
+        "seed": seed,
+        "versions": versions(),
+        "platform": platform.platform(),
+        "started": time.strftime("%Y-%m-%dT%H:%M:%S%z", time.localtime(started)),
+        "wall_time_s": round(time.time() - started, 3),
+        "status": status,
+        "files": sorted(str(f) for f in (files or [])),
+    }
+    p = out_dir / "manifest.json"
+    p.write_text(json.dumps(m, indent=2, default=_default))
+    return p
+
+
+def _default(o):
+    import numpy as np
+
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, (np.floating, np.integer, np.bool_)):
+        return o.item()
+    return str(o)
+
+
+def stderr(msg: str) -> None:
+    print(msg, file=sys.stderr, flush=True)
