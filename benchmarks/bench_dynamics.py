@@ -23,7 +23,7 @@ def compiled_loop(kern):
         D = np.empty((q.size, q.size))
         h = np.empty(q.size)
         acc = 0.0
-        for i in range(n):
+        for _ in range(n):
             q[0] += 1e-9  # defeat hoisting
             mass_matrix(q, p, D)
             bias(q, dq, p, h)
@@ -43,7 +43,7 @@ def main() -> dict:
         loop = compiled_loop(r.kernels)
         loop(q.copy(), dq, r.p, 10)
         n = 2_000_000
-        t_c = best_time(lambda loop=loop, q=q, dq=dq, r=r: loop(q.copy(), dq, r.p, n), 3) / n
+        t_c = best_time(lambda loop=loop, q=q, dq=dq, r=r, n=n: loop(q.copy(), dq, r.p, n), 3) / n
         f = lambdified_model(r.structure)
         p = list(r.p)
         m = 20_000

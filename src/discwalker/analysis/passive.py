@@ -7,8 +7,9 @@ state, ``z = (q without q_r and q_d, dq without dq_d)``.  ``q_d`` is cyclic
 and drops out; a free balanced disc keeps its absolute angular velocity
 forever (no torque acts on it, and it does not affect the other bodies), so
 that speed is a constant of the motion (``disc_speed``, default 0), not a
-section coordinate: it would only add the neutral eigenvalue 1.  The return map walks one step (compiled simulation) and reads ``z``
-after the next impact.  The fixed point is found by Newton
+section coordinate: it would only add the neutral eigenvalue 1.  The return
+map walks one step (compiled simulation) and reads ``z`` after the next
+impact.  The fixed point is found by Newton
 (:func:`discwalker.analysis.fixed_points.newton`).
 """
 
@@ -162,8 +163,8 @@ def find_passive_cycle(
     ``guess``: a post-impact state ``x = (q, dq)`` near the cycle; by default
     a built-in search walks from a grid of guesses and starts Newton from
     where the walk settles.  ``disc_speed`` [rad/s]: the constant absolute
-    angular velocity of a free disc (robots with a disc).  Raises :class:`ReturnMapError` when no gait is
-    found.
+    angular velocity of a free disc (robots with a disc).  Raises
+    :class:`ReturnMapError` when no gait is found.
     """
     if robot.params.environment.slope <= 0:
         raise InputError(

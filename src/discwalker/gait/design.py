@@ -196,7 +196,7 @@ class _Problem:
     # ---- the nominal orbit on the grid -----------------------------------------
     def orbit(self, z, sigma_plus=0.0, qs=None):
         """All nominal quantities along the step for parameters ``z``."""
-        r, nr, n = self.r, self.nr, self.n
+        r, n = self.r, self.n
         ctrl, vshape, delta, kappa = self.unpack(z)
         qs = self.qs if qs is None else qs
         ss = (qs - self.q_plus) / self.w
