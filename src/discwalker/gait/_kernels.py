@@ -13,11 +13,15 @@ o+7   offset of the momentum reference ``S`` (piecewise Chebyshev)
 o+8   offset of the HZD disc reference ``h_d`` (piecewise Chebyshev) or -1
 o+9   offset of the nominal ``q_N(tau)`` (piecewise Chebyshev) or -1
 o+10  nominal period ``T``
+o+11  continuation margin ``m`` (in units of ``s``)
 ====  ==============================================================
 
 Extensions outside ``[q_plus, q_minus]`` (a perturbed robot leaves the
-nominal interval): the shape continues by its second-order Taylor polynomial
-at the end (C2), the speed by ``V(q) = V_e exp(V'_e / V_e (q - q_e))`` (C1 and
+nominal interval): for ``s`` in ``[-m, 1 + m]`` the Bezier polynomials are
+simply continued (analytic, so the return map stays smooth across the
+nominal impact points and finite differences converge at second order);
+beyond, the shape continues by its second-order Taylor polynomial at the
+margin (C2), the speed by ``V(q) = V_e exp(V'_e / V_e (q - q_e))`` (C1 and
 positive), the piecewise-Chebyshev functions by their own extension pieces
 and then by a second-order Taylor polynomial (C2).
 
@@ -74,12 +78,13 @@ def shape_eval(data, o, qN, h, dh, ddh):
     deg = int(data[o + 3])
     oc = o + int(data[o + 5])
     w = qm - qp
+    mg = data[o + 11]
     s = (qN - qp) / w
     se = s
-    if s < 0.0:
-        se = 0.0
-    elif s > 1.0:
-        se = 1.0
+    if s < -mg:
+        se = -mg
+    elif s > 1.0 + mg:
+        se = 1.0 + mg
     ds = (s - se) * w
     for i in range(nr):
         v, d1, d2 = bezier(data, oc + i * (deg + 1), deg, se)
@@ -92,24 +97,21 @@ def shape_eval(data, o, qN, h, dh, ddh):
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def speed_at(data, o, qN):
-    """``(V(q_N), V'(q_N))`` with the positive exponential extension."""
+    """``(V(q_N), V'(q_N))``: Bezier continued over the margin, then the
+    positive exponential extension."""
     qp = data[o]
     qm = data[o + 1]
     deg = int(data[o + 4])
     oc = o + int(data[o + 6])
+    mg = data[o + 11]
     w = qm - qp
     s = (qN - qp) / w
-    if s < 0.0:
-        v, d1, _ = bezier(data, oc, deg, 0.0)
+    if s < -mg or s > 1.0 + mg:
+        se = -mg if s < -mg else 1.0 + mg
+        v, d1, _ = bezier(data, oc, deg, se)
         d1 /= w
         r = d1 / v
-        e = v * math.exp(r * (qN - qp))
-        return e, r * e
-    if s > 1.0:
-        v, d1, _ = bezier(data, oc, deg, 1.0)
-        d1 /= w
-        r = d1 / v
-        e = v * math.exp(r * (qN - qm))
+        e = v * math.exp(r * (qN - (qp + se * w)))
         return e, r * e
     v, d1, _ = bezier(data, oc, deg, s)
     return v, d1 / w

@@ -487,27 +487,34 @@ def _build_gait(robot: Robot, prob: _Problem, z, st: DesignSettings) -> Gait:
     speed = lam * vshape
     qp, qm = prob.q_plus, prob.q_minus
     n = robot.n
-    # provisional gait (S = 0) to evaluate the C2/exponential extensions consistently
+    w = qm - qp
+    margin = _continuation_margin(speed)
+    ext = {"margin": margin}
+    E = max(st.extension, 1.5 * margin * w)
+    a_lo, a_hi = qp - margin * w, qm + margin * w  # references analytic on [a_lo, a_hi]
     stub = PiecewiseCheb((cheb_fit(lambda x: 0 * x, qp, qm),))
-    g0 = Gait(
-        robot.name,
-        robot.params.to_dict(),
-        robot.coordinates,
-        qp,
-        qm,
-        ctrl,
-        speed,
-        0.0,
-        stub,
-        None,
-        None,
-        0.0,
-        0.0,
-    )
 
-    def sdot(x):
-        h, _, _ = g0.shape_ref(x)
-        V, _ = g0.V(x)
+    def provisional(speed):  # a gait with S = 0, to evaluate the extensions consistently
+        return Gait(
+            robot.name,
+            robot.params.to_dict(),
+            robot.coordinates,
+            qp,
+            qm,
+            ctrl,
+            speed,
+            0.0,
+            stub,
+            None,
+            None,
+            0.0,
+            0.0,
+            settings=ext,
+        )
+
+    def sdot(g, x):
+        h, _, _ = g.shape_ref(x)
+        V, _ = g.V(x)
         Q = np.zeros((x.size, n))
         Q[:, robot.shape_slice] = h
         Q[:, -1] = x
@@ -518,12 +525,14 @@ def _build_gait(robot: Robot, prob: _Problem, z, st: DesignSettings) -> Gait:
             out[i] = -G[-1] / V[i]
         return out
 
-    E = st.extension
-    mid = cheb_fit(sdot, qp, qm)
-    S_mid = cheb_antiderivative(mid, qp, 0.0)
-    S_lo = cheb_antiderivative(cheb_fit(sdot, qp - E, qp), qp, 0.0)
-    S_hi = cheb_antiderivative(cheb_fit(sdot, qm, qm + E), qm, float(S_mid(qm)))
-    dS = float(S_mid(qm))  # = S(q-) - S(q+) = -kappa V(q-)
+    def momentum_pieces(g):
+        f = lambda x: sdot(g, x)  # noqa: E731
+        mid = cheb_antiderivative(cheb_fit(f, a_lo, a_hi), qp, 0.0)
+        lo = cheb_antiderivative(cheb_fit(f, qp - E, a_lo), a_lo, float(mid(a_lo)))
+        hi = cheb_antiderivative(cheb_fit(f, a_hi, qm + E), a_hi, float(mid(a_hi)))
+        return PiecewiseCheb((lo, mid, hi))
+
+    dS = float(momentum_pieces(provisional(speed))(qm)[0])  # S(q-) - S(q+) = -kappa V(q-)
     if abs(dS - (-kappa * speed[-1])) > 1e-6 * (1 + abs(dS)):
         raise DesignError(
             f"internal: momentum periodicity not met accurately ({dS:.6g} vs "
@@ -531,28 +540,9 @@ def _build_gait(robot: Robot, prob: _Problem, z, st: DesignSettings) -> Gait:
         )
     # refine lambda so the Chebyshev-accurate momentum condition holds to 1e-13:
     # S scales as 1/lambda, so lambda_new^2 = lambda^2 * dS / (-kappa V(q-))
-    lam_new = lam * np.sqrt(dS / (-kappa * speed[-1]))
-    speed = speed * lam_new / lam
-    g0 = Gait(
-        robot.name,
-        robot.params.to_dict(),
-        robot.coordinates,
-        qp,
-        qm,
-        ctrl,
-        speed,
-        0.0,
-        stub,
-        None,
-        None,
-        0.0,
-        0.0,
-    )
-    mid = cheb_fit(sdot, qp, qm)
-    S_mid = cheb_antiderivative(mid, qp, 0.0)
-    S_lo = cheb_antiderivative(cheb_fit(sdot, qp - E, qp), qp, 0.0)
-    S_hi = cheb_antiderivative(cheb_fit(sdot, qm, qm + E), qm, float(S_mid(qm)))
-    momentum0 = PiecewiseCheb((S_lo, S_mid, S_hi))
+    speed = speed * np.sqrt(dS / (-kappa * speed[-1]))
+    g0 = provisional(speed)
+    momentum0 = momentum_pieces(g0)
     # mean absolute disc speed over a step with sigma_plus = 0, then shift
     T_piece = cheb_fit(lambda x: 1.0 / g0.V(x)[0], qp, qm)
     period = float(cheb_antiderivative(T_piece, qp, 0.0)(qm))
@@ -601,11 +591,12 @@ def _build_gait(robot: Robot, prob: _Problem, z, st: DesignSettings) -> Gait:
         None,
         period,
         st.mean_disc_speed,
+        settings=ext,
     )
-    disc_ref = _disc_reference(robot, g1, E)
+    disc_ref = _disc_reference(robot, g1, (qp - E, a_lo, a_hi, qm + E))
     time_ref = _time_reference(g1, E)
     info = _diagnostics(robot, g1, prob, st, kappa, delta)
-    settings = {k: v for k, v in asdict(st).items()}
+    settings = {**asdict(st), **ext}
     return Gait(
         robot.name,
         robot.params.to_dict(),
@@ -648,19 +639,33 @@ def nominal_velocity(robot: Robot, gait: Gait, qN):
     return Q, DQ
 
 
-def _disc_reference(robot: Robot, gait: Gait, E: float):
+def _disc_reference(robot: Robot, gait: Gait, breaks):
     """Nominal relative disc angle ``h_d(q_N)`` with ``h_d(q_plus) = 0``;
-    periodic under relabeling only when the mean disc speed is 0."""
-    qp, qm = gait.q_plus, gait.q_minus
+    periodic under relabeling only when the mean disc speed is 0.
+    ``breaks = (a, b, c, d)``: pieces [a, b], [b, c] (analytic), [c, d]."""
+    a, b, c, d = breaks
 
     def rate(x):  # dq_d / dq_N along the orbit
         _, DQ = nominal_velocity(robot, _without_disc_ref(gait), x)
         return DQ[:, 0] / gait.V(x)[0]
 
-    mid = cheb_antiderivative(cheb_fit(rate, qp, qm), qp, 0.0)
-    lo = cheb_antiderivative(cheb_fit(rate, qp - E, qp), qp, 0.0)
-    hi = cheb_antiderivative(cheb_fit(rate, qm, qm + E), qm, float(mid(qm)))
+    mid = cheb_antiderivative(cheb_fit(rate, b, c), gait.q_plus, 0.0)
+    lo = cheb_antiderivative(cheb_fit(rate, a, b), b, float(mid(b)))
+    hi = cheb_antiderivative(cheb_fit(rate, c, d), c, float(mid(c)))
     return PiecewiseCheb((lo, mid, hi))
+
+
+def _continuation_margin(speed, start: float = 0.25) -> float:
+    """Largest margin ``m <= start`` (halving) over which the continued Bezier
+    speed stays above half its smallest nominal value."""
+    vmin = bezier_eval(speed, np.linspace(0, 1, 101)).min()
+    m = start
+    while m > 1e-3:
+        s_ext = np.r_[np.linspace(-m, 0, 26), np.linspace(1, 1 + m, 26)]
+        if bezier_eval(speed, s_ext).min() >= 0.5 * vmin:
+            return m
+        m /= 2
+    return 0.0
 
 
 def _without_disc_ref(gait: Gait) -> Gait:

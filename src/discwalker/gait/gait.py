@@ -12,9 +12,10 @@ Paper, section 3.  Along the nominal step ``q_N`` runs from ``q_plus`` to
   with ``k_2 = -G_N`` (a piecewise Chebyshev series, accurate to ~1e-14).
 
 Outside ``[q_plus, q_minus]`` the references continue smoothly (see
-:mod:`discwalker.gait._kernels`): the shape by its C2 Taylor polynomial, ``V``
-by a positive exponential (C1), ``S`` by its own definition on extension
-pieces (so ``dS/dq_N = k_2 / V`` keeps holding there), then C2 Taylor.
+:mod:`discwalker.gait._kernels`): over a margin the Bezier polynomials are
+simply continued (analytic), further out the shape by its C2 Taylor
+polynomial and ``V`` by a positive exponential (C1); ``S`` keeps its
+definition ``dS/dq_N = k_2 / V`` on extension pieces, then C2 Taylor.
 """
 
 from __future__ import annotations
@@ -78,11 +79,16 @@ class Gait:
     def _s(self, qN):
         return (np.atleast_1d(np.asarray(qN, dtype=float)) - self.q_plus) / self.width
 
+    @property
+    def margin(self) -> float:
+        """Continuation margin (units of ``s``) of the Bezier polynomials."""
+        return float(self.settings.get("margin", 0.0))
+
     def shape_ref(self, qN):
-        """``(h, dh/dq_N, d2h/dq_N2)``, each ``(len(qN), n_r)``, with the C2
-        Taylor extension outside the nominal interval."""
+        """``(h, dh/dq_N, d2h/dq_N2)``, each ``(len(qN), n_r)``: the Bezier
+        polynomial continued over the margin, then its C2 Taylor extension."""
         s = self._s(qN)
-        se = np.clip(s, 0.0, 1.0)
+        se = np.clip(s, -self.margin, 1.0 + self.margin)
         d = (s - se) * self.width
         w = self.width
         h, dh, ddh = [], [], []
@@ -96,10 +102,10 @@ class Gait:
         return np.array(h).T, np.array(dh).T, np.array(ddh).T
 
     def V(self, qN):
-        """``(V, dV/dq_N)`` with the positive exponential extension."""
+        """``(V, dV/dq_N)``: Bezier over the margin, then a positive exponential."""
         s = self._s(qN)
         w = self.width
-        se = np.clip(s, 0.0, 1.0)
+        se = np.clip(s, -self.margin, 1.0 + self.margin)
         v = bezier_eval(self.speed, se)
         dv = bezier_eval(self.speed, se, 1) / w
         qe = self.q_plus + se * w
@@ -116,7 +122,7 @@ class Gait:
     def pack(self) -> np.ndarray:
         """The flat block read by :mod:`discwalker.gait._kernels`."""
         nr, m1 = self.shape.shape
-        head = np.zeros(11)
+        head = np.zeros(12)
         blocks = [self.shape.ravel(), self.speed, self.momentum.pack()]
         offs = []
         pos = head.size
@@ -144,6 +150,7 @@ class Gait:
             offs[3],
             offs[4],
             self.period,
+            self.margin,
         ]
         return np.concatenate([head, *blocks, *extra])
 

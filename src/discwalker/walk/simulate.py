@@ -21,13 +21,15 @@ def simulate(
     atol: float = 1e-9,
     max_step: float = np.inf,
     record: bool = True,
+    state=None,
 ) -> Trajectory:
     """Walk ``steps`` steps (or until ``t_end``) from ``x0 = (q, dq)``.
 
     The run never raises for a failure of the robot: a fall, a slip or a
     violated limit ends it early and is reported in ``Trajectory.status``
     with the time and the step.  ``record=False`` keeps only the per-step
-    records (fast, for sweeps).
+    records (fast, for sweeps).  ``state``: controller state to resume from
+    (``Trajectory.controller_state`` of a previous run).
     """
     r = loop.plant
     x0 = np.asarray(x0, dtype=float)
@@ -38,7 +40,7 @@ def simulate(
         )
     if steps < 1:
         raise InputError(f"steps = {steps}: must be >= 1")
-    system = loop.hybrid_system(t0, x0[: r.n])
+    system = loop.hybrid_system(t0, x0[: r.n], state)
     res = simulate_hybrid(
         system,
         x0,
@@ -50,10 +52,15 @@ def simulate(
         max_step=max_step,
         record=record,
     )
-    return _to_trajectory(loop, res, t0, steps)
+    ost = int(system.data[L.H_STATE])
+    t_first = t0 if state is None else float(state[L.ST_T_START])
+    first_index = 0 if state is None else int(state[L.ST_STEPS])
+    return _to_trajectory(
+        loop, res, t_first, first_index, steps, system.data[ost : ost + L.STATE_LEN].copy()
+    )
 
 
-def _to_trajectory(loop, res, t0: float, steps: int) -> Trajectory:
+def _to_trajectory(loop, res, t0: float, first_index: int, steps: int, state) -> Trajectory:
     r = loop.plant
     n, nu, nr = r.n, r.n - 1, r.n_shape
     oi = L.out_index(nu, nr)
@@ -69,7 +76,7 @@ def _to_trajectory(loop, res, t0: float, steps: int) -> Trajectory:
         st, info = res.stats[k], res.info[k]
         records.append(
             StepRecord(
-                index=k,
+                index=first_index + k,
                 t_start=t_prev,
                 t_impact=float(res.event_t[k]),
                 period=float(res.event_t[k] - t_prev),
@@ -99,7 +106,9 @@ def _to_trajectory(loop, res, t0: float, steps: int) -> Trajectory:
         reason = f"walked {ne} step(s)" if ne >= steps else f"reached t_end after {ne} step(s)"
     else:
         reason = s.reason
-    status = WalkStatus(ok=s.ok, reason=reason, t=s.t, step=ne if not s.ok else ne - 1, code=s.code)
+    status = WalkStatus(
+        ok=s.ok, reason=reason, t=s.t, step=first_index + (ne if not s.ok else ne - 1), code=s.code
+    )
     # dense series
     t = res.t
     step_index = np.searchsorted(res.event_t, t, side="left") if len(t) else np.zeros(0, int)
@@ -129,4 +138,45 @@ def _to_trajectory(loop, res, t0: float, steps: int) -> Trajectory:
         x_final=res.x_final,
         controller=loop.kind,
         meta={"robot": r.name},
+        controller_state=state,
+    )
+
+
+def concatenate(parts: list[Trajectory]) -> Trajectory:
+    """Join consecutive runs (each resumed from the previous one's final state
+    and controller state) into one trajectory; the last part's status wins."""
+    first = parts[0]
+    cat = np.concatenate
+    feet_x0 = 0.0
+    feet_z0 = 0.0
+    sx, sz, si = [], [], []
+    idx0 = 0
+    for p in parts:
+        sx.append(p.stance_x + feet_x0)
+        sz.append(p.stance_z + feet_z0)
+        si.append(p.step_index + idx0)
+        if len(p.stance_x):
+            feet_x0 = float(sx[-1][-1])
+            feet_z0 = float(sz[-1][-1])
+        idx0 = int(si[-1][-1]) if len(si[-1]) else idx0
+    return Trajectory(
+        coordinates=first.coordinates,
+        t=cat([p.t for p in parts]),
+        q=cat([p.q for p in parts]),
+        dq=cat([p.dq for p in parts]),
+        u=cat([p.u for p in parts]),
+        grf=cat([p.grf for p in parts]),
+        saturated=cat([p.saturated for p in parts]),
+        y=cat([p.y for p in parts]),
+        swing_height=cat([p.swing_height for p in parts]),
+        swing_ahead=cat([p.swing_ahead for p in parts]),
+        step_index=cat(si),
+        stance_x=cat(sx),
+        stance_z=cat(sz),
+        steps=[s for p in parts for s in p.steps],
+        status=parts[-1].status,
+        x_final=parts[-1].x_final,
+        controller=first.controller,
+        meta={**first.meta, "segments": len(parts)},
+        controller_state=parts[-1].controller_state,
     )

@@ -190,17 +190,22 @@ class ClosedLoop:
         out[int(out[L.H_STATE]) + L.ST_SIGMA_OFFSET] = self.blocks.sigma_offset
         return out
 
-    def data(self, t0: float = 0.0, q0=None) -> np.ndarray:
+    def data(self, t0: float = 0.0, q0=None, state=None) -> np.ndarray:
         """A fresh copy of the data vector (the reset map mutates it), with the
-        step clock and disc-angle reference initialized at ``(t0, q0)``."""
+        step clock and disc-angle reference initialized at ``(t0, q0)``, or
+        with the controller ``state`` (a vector of :data:`layout.STATE_LEN`
+        values, as returned in ``Trajectory.controller_state``) to resume."""
         d = self._data.copy()
         ost = int(d[L.H_STATE])
+        if state is not None:
+            d[ost : ost + L.STATE_LEN] = state
+            return d
         d[ost + L.ST_T_START] = t0
         if q0 is not None and self.plant.has_disc:
             d[ost + L.ST_DISC_START] = float(self.plant.disc_row() @ np.asarray(q0))
         return d
 
-    def hybrid_system(self, t0: float = 0.0, q0=None) -> HybridSystem:
+    def hybrid_system(self, t0: float = 0.0, q0=None, state=None) -> HybridSystem:
         m = self.loop
         nu = self.plant.n - 1
         return HybridSystem(
@@ -210,7 +215,7 @@ class ClosedLoop:
             reset=m.reset,
             monitor=m.monitor,
             n_state=2 * self.plant.n,
-            data=self.data(t0, q0),
+            data=self.data(t0, q0, state),
             n_out=L.out_index(nu, self.plant.n_shape)["len"],
             n_info=L.N_INFO,
             n_stats=L.stats_index(nu)["len"],

@@ -118,6 +118,7 @@ class Trajectory:
     x_final: np.ndarray
     controller: str = "passive"
     meta: dict = field(default_factory=dict)
+    controller_state: np.ndarray | None = None
 
     @property
     def n_steps(self) -> int:

@@ -1,0 +1,134 @@
+"""Poincare return map of a controlled walker, on the impact surface.
+
+Section (paper sec. 4): just *before* impact, ``S = {swing foot on the
+ground ahead}``.  Two coordinate charts on it:
+
+* the paper's ``y = (h_r, dh_r, b, c)`` (eq. (NewVectorState)), with ``q_N^-``
+  fixed by the guard: for identical straight legs the swing foot touches the
+  ground ahead exactly when ``q_r = 2 (q_N - slope)``, so ``q_N^-`` solves
+  ``2 (q_N - slope) = h_r + h_r_ref(q_N)``;
+* full state ``z = (q_r..., dq)`` (``q_d`` is cyclic and drops out;
+  ``q_N = slope + q_r / 2``).
+
+``P(y)`` applies the impact map of the *plant*, walks one step under the
+controller and reads the chart at the next impact.  The two charts give
+similar Jacobians (same eigenvalues), a consistency check.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq
+
+from ..walk.system import ClosedLoop
+from .fixed_points import FixedPoint, ReturnMapError, newton
+
+
+class ControlledSection:
+    """Charts ``y`` and ``z`` on the pre-impact section (see module doc)."""
+
+    def __init__(self, plant, controller):
+        self.plant = plant
+        self.ctrl = controller
+        self.model = controller.model
+        self.gait = controller.gait
+        self.nr = plant.n_shape
+        self.ir = plant.index("q_r")
+
+    # ---- paper chart -----------------------------------------------------
+    def q_minus(self, hr_leg: float) -> float:
+        """``q_N`` where the swing foot lands for a leg shape error ``hr_leg``."""
+        g, s = self.gait, self.plant.slope
+
+        def f(qN):
+            return 2 * (qN - s) - (hr_leg + g.shape_ref(qN)[0][0, 0])
+
+        # the root nearest the nominal q_N^- where the foot comes down (f' > 0)
+        w = g.q_minus - g.q_plus
+        grid = np.linspace(g.q_minus - 0.35 * w, g.q_minus + (0.35 + g.margin) * w, 141)
+        fv = np.array([f(x) for x in grid])
+        ups = np.nonzero((fv[:-1] < 0) & (fv[1:] >= 0))[0]
+        if ups.size == 0:
+            raise ReturnMapError(f"no landing configuration near q_N^- for h_r = {hr_leg:g}")
+        k = ups[np.argmin(np.abs(grid[ups] - g.q_minus))]
+        return brentq(f, grid[k], grid[k + 1], xtol=1e-15, rtol=1e-15)
+
+    def x_from_y(self, y) -> np.ndarray:
+        qN = self.q_minus(float(y[0]))
+        q, dq = self.ctrl.state_from_y(y, qN)
+        return np.r_[q, dq]
+
+    def y_from_x(self, x) -> np.ndarray:
+        n = self.plant.n
+        return self.ctrl.y(x[:n], x[n:])
+
+    # ---- full-state chart ---------------------------------------------------
+    def x_from_z(self, z) -> np.ndarray:
+        r = self.plant
+        n = r.n
+        q = np.zeros(n)
+        q[r.shape_slice] = z[: self.nr]
+        q[-1] = r.slope + q[self.ir] / 2
+        return np.r_[q, z[self.nr :]]
+
+    def z_from_x(self, x) -> np.ndarray:
+        n = self.plant.n
+        return np.r_[x[:n][self.plant.shape_slice], x[n:]]
+
+
+#: difference step of the controlled return-map Jacobians: the map is smooth
+#: (analytic references near the impact), so central differences converge as
+#: h^2 until the integrator's error (rtol 1e-12) / h takes over near 1e-6.
+JACOBIAN_STEP = 1e-5
+
+
+def return_map(loop: ClosedLoop, section: ControlledSection, chart: str = "y", rtol: float = 1e-12):
+    """``P``: pre-impact chart point -> next pre-impact chart point."""
+    r = loop.plant
+    to_x = section.x_from_y if chart == "y" else section.x_from_z
+    from_x = section.y_from_x if chart == "y" else section.z_from_x
+
+    def P(v):
+        x = to_x(np.asarray(v, dtype=float))
+        imp = r.impact(x[: r.n], x[r.n :])
+        tr = loop.simulate(np.r_[imp.q, imp.dq], steps=1, rtol=rtol, atol=rtol, record=False)
+        if not tr.status.ok:
+            raise ReturnMapError(
+                f"the step from {np.round(v, 6).tolist()} failed: {tr.status.message}"
+            )
+        return from_x(tr.steps[0].x_minus)
+
+    return P
+
+
+@dataclass(frozen=True)
+class ControlledCycle:
+    """Fixed point of the controlled return map in both charts."""
+
+    y: FixedPoint
+    z: FixedPoint
+    x_minus: np.ndarray
+
+    @property
+    def eigenvalues(self) -> np.ndarray:
+        return self.y.eigenvalues
+
+    @property
+    def spectral_radius(self) -> float:
+        return self.y.spectral_radius
+
+
+def controlled_cycle(
+    plant, controller, *, rtol: float = 1e-12, tol: float = 1e-10, h: float = JACOBIAN_STEP
+) -> ControlledCycle:
+    """Newton on the return map (paper chart, then full-state chart) from
+    ``y = 0`` (the designed orbit: the fixed point when plant = model)."""
+    loop = ClosedLoop(plant, controller.blocks())
+    sec = ControlledSection(plant, controller)
+    ny = 2 * plant.n_shape + 2
+    fy = newton(return_map(loop, sec, "y", rtol), np.zeros(ny), tol=tol, h=h)
+    x = sec.x_from_y(fy.z)
+    fz = newton(return_map(loop, sec, "z", rtol), sec.z_from_x(x), tol=tol, h=h)
+    return ControlledCycle(y=fy, z=fz, x_minus=x)
