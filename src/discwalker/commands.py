@@ -120,6 +120,98 @@ def _cmd_design(args) -> int:
     return 0
 
 
+# ------------------------------------------------------------------ simulate
+def _walk_json(run) -> dict:
+    from .runs import step_rows
+
+    return {
+        "status": run.trajectory.status.to_dict(),
+        "controller": run.experiment["controller"],
+        "metrics": run.metrics,
+        "steps": step_rows(run.trajectory),
+    }
+
+
+def _cmd_simulate(args) -> int:
+    import time
+    from pathlib import Path
+
+    from .cli import _print_json
+    from .experiment import Experiment, values_from_args
+    from .manifest import write_manifest
+    from .runs import run_walk, write_walk
+
+    t0 = time.time()
+    exp = Experiment.from_values(values_from_args(args))
+    run = run_walk(exp)
+    tr = run.trajectory
+    files = []
+    if args.out:
+        out = Path(args.out)
+        files = write_walk(run, out, figures=not args.no_figures, animation=args.animate)
+        files.append(run.gait.save(out / "gait.json"))
+        files.append(
+            write_manifest(
+                out,
+                inputs=exp.given(),
+                resolved={
+                    "options": exp.to_dict(),
+                    "robot": run.model.params.to_dict(),
+                    "plant": run.plant.params.to_dict(),
+                    "gait": gait_summary(run.gait),
+                },
+                started=t0,
+                status=tr.status.to_dict(),
+                files=files,
+            )
+        )
+    if args.json:
+        _print_json(_walk_json(run))
+    else:
+        m = run.metrics
+        print(f"{run.plant.name}, {exp['controller']} controller: {tr.status.message}")
+        for k in (
+            "steps",
+            "steps_to_converge",
+            "paper_converged_at",
+            "final_period",
+            "peak_torque",
+            "required_friction",
+            "final_mean_disc_speed",
+            "disc_speed_drift_per_step",
+            "cost_of_transport",
+        ):
+            if k in m:
+                print(f"  {k:27s} {m[k]}")
+        if files:
+            print(f"wrote {len(files)} files in {args.out}")
+    return 0 if tr.status.ok else 1
+
+
+# ------------------------------------------------------------------ compare / reproduce
+def _cmd_compare(args) -> int:
+    from pathlib import Path
+
+    from .compare import claims_table
+    from .experiment import Experiment, values_from_args
+
+    exp = Experiment.from_values(values_from_args(args))
+    table = claims_table(exp, steps=exp["steps"])
+    print(table.markdown())
+    if args.out:
+        files = table.write(Path(args.out))
+        print(f"wrote {', '.join(str(f) for f in files)}")
+    return 0
+
+
+def _cmd_reproduce(args) -> int:
+    from .reproduce import print_summary, reproduce
+
+    summary = reproduce(args.out, animate=not args.no_animation, log=lambda m: print(m, flush=True))
+    print_summary(summary, args.out)
+    return 0 if all(r["ok"] for r in summary["runs"].values()) else 1
+
+
 def register(sub) -> None:
     """Add the subcommands to the ``discwalker`` parser."""
     from .experiment import add_options
@@ -134,6 +226,24 @@ def register(sub) -> None:
     d.add_argument("--manifest", action="store_true", help="also write manifest.json there")
     d.add_argument("--json", action="store_true", help="machine-readable output")
     d.set_defaults(func=_cmd_design)
+
+    s = sub.add_parser("simulate", help="simulate a controlled walk")
+    add_options(s, ("robot", "gait", "controller", "plant", "run"))
+    s.add_argument("--out", help="result directory (trajectory, steps, figures, manifest)")
+    s.add_argument("--animate", action="store_true", help="also write the animation")
+    s.add_argument("--no-figures", action="store_true", help="skip the figures")
+    s.add_argument("--json", action="store_true", help="machine-readable output")
+    s.set_defaults(func=_cmd_simulate)
+
+    c = sub.add_parser("compare", help="the claims table: paper vs HZD vs time-indexed")
+    add_options(c, ("robot", "gait", "controller", "run"))
+    c.add_argument("--out", help="directory for claims.md/.csv/.json")
+    c.set_defaults(func=_cmd_compare)
+
+    rp = sub.add_parser("reproduce", help="reproduce the paper's simulations (the main job)")
+    rp.add_argument("--out", default="results/reproduce", help="output directory")
+    rp.add_argument("--no-animation", action="store_true", help="skip the animation")
+    rp.set_defaults(func=_cmd_reproduce)
 
     p = sub.add_parser("passive", help="the passive limit cycle of an unactuated walker")
     p.add_argument("--robot", required=True, help="preset name or robot TOML file")

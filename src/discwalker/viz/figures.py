@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
 from .style import COLORS, figure, save
@@ -42,3 +44,119 @@ def design_figure(gait, stem):
     ax[1, 2].axhline(0, color="k", lw=0.8)
     ax[1, 2].set(xlabel="q_N [deg]", ylabel="swing foot height [mm]", title="clearance")
     return save(fig, stem)
+
+
+Y_LABELS = {
+    "paper": ("h_r [rad]", "dh_r/dt [rad/s]", "b [kg m^2/s]", "c [rad/s]"),
+    "hzd": ("q_r error [rad]", "dq_r error [rad/s]", "q_d error [rad]", "dq_d error [rad/s]"),
+    "time": ("q_r error [rad]", "dq_r error [rad/s]", "q_N error [rad]", "dq_N error [rad/s]"),
+}
+
+
+def _broken(tr, *cols):
+    """Copies of the series with NaN between pre- and post-impact points, so
+    lines are not drawn across the jumps of the impact map."""
+    t = tr.t
+    jump = np.nonzero(t[1:] == t[:-1])[0] + 1
+    return [np.insert(np.asarray(c, dtype=float), jump, np.nan) for c in cols]
+
+
+def _shade_impacts(ax, tr):
+    for s in tr.steps:
+        ax.axvline(s.t_impact, color="0.75", lw=0.5, zorder=0)
+
+
+def walk_figures(run, out, title=None):
+    """Figures of a controlled walk (like the paper's, and more):
+
+    ``states``: the controller's coordinates against time (for the paper's law
+    ``h_r, dh_r, b, c``); ``motion``: ``q_N``, ``dq_N`` against time, the phase
+    portrait ``(q_N, dq_N)`` with ``V(q_N)``, ``sigma_N`` against ``S(q_N)``;
+    ``effort``: disc speed, torques (saturation shaded) and the friction the
+    ground must supply.  Returns the written paths."""
+    tr, r, g = run.trajectory, run.plant, run.gait
+    kind = run.experiment["controller"]
+    title = title or f"{r.name}, {kind} controller: {tr.status.message}"
+    t = tr.t
+    nr = r.n_shape
+    files = []
+    fig, ax = figure(2, 2, title)
+    labels = Y_LABELS[kind]
+    for k, (a, lab) in enumerate(zip(ax.ravel(), labels, strict=True)):
+        cols = range(k * nr, (k + 1) * nr) if k < 2 else [2 * nr + k - 2]
+        for j, c in enumerate(cols):
+            a.plot(t, tr.y[:, c], color=COLORS[j])
+        _shade_impacts(a, tr)
+        a.set(xlabel="t [s]", ylabel=lab)
+    files += save(fig, Path(out) / "states")
+
+    qN, dqN = tr.q[:, -1], tr.dq[:, -1]
+    sigma = np.array([r.momentum(q, dq) for q, dq in zip(tr.q, tr.dq, strict=True)])
+    fig, ax = figure(2, 2, title)
+    ax[0, 0].plot(t, np.degrees(qN), color=COLORS[0])
+    ax[0, 0].set(xlabel="t [s]", ylabel="q_N [deg]")
+    ax[0, 1].plot(t, dqN, color=COLORS[0], label="dq_N")
+    ax[0, 1].plot(t, g.V(qN)[0], color=COLORS[1], lw=0.8, ls="--", label="V(q_N)")
+    ax[0, 1].set(xlabel="t [s]", ylabel="dq_N [rad/s]")
+    ax[0, 1].legend()
+    qs = np.linspace(g.q_plus, g.q_minus, 200)
+    bq, bdq, bsig = _broken(tr, qN, dqN, sigma)
+    ax[1, 0].plot(np.degrees(bq), bdq, color=COLORS[0], lw=0.8, label="walk")
+    ax[1, 0].plot(np.degrees(qs), g.V(qs)[0], color=COLORS[1], lw=1.6, label="V(q_N)")
+    ax[1, 0].set(xlabel="q_N [deg]", ylabel="dq_N [rad/s]", title="phase portrait")
+    ax[1, 0].legend()
+    ax[1, 1].plot(np.degrees(bq), bsig, color=COLORS[0], lw=0.8, label="sigma_N (plant)")
+    ax[1, 1].plot(np.degrees(qs), g.S(qs)[0], color=COLORS[1], lw=1.6, label="S(q_N)")
+    final_offset = tr.steps[-1].sigma_offset if tr.steps else 0.0
+    if final_offset:
+        ax[1, 1].plot(
+            np.degrees(qs),
+            g.S(qs)[0] + final_offset,
+            color=COLORS[3],
+            lw=1.0,
+            ls="--",
+            label="S + final offset",
+        )
+    ax[1, 1].set(xlabel="q_N [deg]", ylabel="momentum [kg m^2/s]", title="sigma_N vs S")
+    ax[1, 1].legend()
+    files += save(fig, Path(out) / "motion")
+
+    fig, ax = figure(2, 2, title)
+    wd = tr.dq @ r.disc_row() if r.has_disc else np.zeros_like(t)
+    ax[0, 0].plot(t, wd, color=COLORS[1], label="absolute")
+    if r.has_disc:
+        ax[0, 0].plot(t, tr.dq[:, 0], color=COLORS[5], lw=0.7, label="relative dq_d")
+    ax[0, 0].set(xlabel="t [s]", ylabel="disc speed [rad/s]")
+    ax[0, 0].legend()
+    for j, c in enumerate(r.coordinates[:-1]):
+        ax[0, 1].plot(t, tr.u[:, j], color=COLORS[j], label=f"u on {c}")
+    if tr.saturated.any():
+        ax[0, 1].fill_between(
+            t,
+            0,
+            1,
+            where=tr.saturated,
+            color="0.6",
+            alpha=0.3,
+            transform=ax[0, 1].get_xaxis_transform(),
+            label="saturated",
+        )
+    ax[0, 1].set(xlabel="t [s]", ylabel="torque [N m]")
+    ax[0, 1].legend()
+    mu = np.abs(tr.grf[:, 0]) / np.maximum(tr.grf[:, 1], 1e-9)
+    ax[1, 0].plot(t, mu, color=COLORS[2])
+    ax[1, 0].axhline(r.params.environment.friction, color="k", ls="--", lw=0.8, label="robot's mu")
+    ax[1, 0].set(xlabel="t [s]", ylabel="|F_t| / F_n [-]", title="friction needed")
+    ax[1, 0].legend()
+    k = np.arange(1, tr.n_steps + 1)
+    ax[1, 1].plot(
+        k,
+        [s.mean_disc_speed for s in tr.steps],
+        "o-",
+        ms=3,
+        color=COLORS[1],
+        label="mean disc speed",
+    )
+    ax[1, 1].set(xlabel="step", ylabel="mean disc speed [rad/s]", title="per step")
+    files += save(fig, Path(out) / "effort")
+    return files

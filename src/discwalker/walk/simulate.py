@@ -174,9 +174,17 @@ def concatenate(parts: list[Trajectory]) -> Trajectory:
         stance_x=cat(sx),
         stance_z=cat(sz),
         steps=[s for p in parts for s in p.steps],
-        status=parts[-1].status,
+        status=_joined_status(parts),
         x_final=parts[-1].x_final,
         controller=first.controller,
         meta={**first.meta, "segments": len(parts)},
         controller_state=parts[-1].controller_state,
     )
+
+
+def _joined_status(parts) -> WalkStatus:
+    last = parts[-1].status
+    if not last.ok:
+        return last
+    total = sum(p.n_steps for p in parts)
+    return WalkStatus(ok=True, reason=f"walked {total} step(s)", t=last.t, step=last.step, code=0)

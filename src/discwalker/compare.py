@@ -1,0 +1,131 @@
+"""The claims table: the paper's controller against honest baselines.
+
+Same robot, same nominal gait (designed on the model), same scenarios:
+
+* ``rest``: the paper's start, at rest at q_N = -10 deg, q_r = -20 deg;
+* ``push``: on the orbit, a horizontal hip impulse of 1 N s at mid-step 2;
+* ``model error``: on the orbit, plant masses +10 %, inertias -10 %;
+* ``model error + rest``: both.
+
+Controllers: the paper's law (with and without step-to-step disc-speed
+regulation), classic HZD (the disc angle held as a function of q_N) and
+time-indexed computed torque.  For each run: steps walked, steps to settle
+on a periodic orbit, actuator effort, peak torque, disc drift, cost of
+transport (see :mod:`discwalker.analysis.metrics`).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+from .runs import run_walk
+
+SCENARIOS = {
+    "rest": {"from_rest": "-10,-20"},
+    "push": {"from_orbit": True, "push": 1.0},
+    "model error": {"from_orbit": True, "plant_error": "masses=+10%,inertias=-10%"},
+    "model error + rest": {"from_rest": "-10,-20", "plant_error": "masses=+10%,inertias=-10%"},
+}
+CONTROLLERS = {
+    "paper": {"controller": "paper"},
+    "paper + disc regulation": {"controller": "paper", "regulate_disc": True},
+    "hzd": {"controller": "hzd"},
+    "time": {"controller": "time"},
+}
+COLUMNS = [
+    ("steps", "steps walked", "{:d}"),
+    ("steps_to_converge", "steps to settle", "{}"),
+    ("positive_work_per_step", "positive work / step [J]", "{:.2f}"),
+    ("int_u2_per_step", "int u^2 dt / step [N^2 m^2 s]", "{:.1f}"),
+    ("peak", "peak torque [N m]", "{:.1f}"),
+    ("final_mean_disc_speed", "final mean disc speed [rad/s]", "{:.3g}"),
+    ("disc_speed_drift_per_step", "disc speed drift [rad/s / step]", "{:.3g}"),
+    ("disc_angle_drift_per_step", "disc angle drift [rad / step]", "{:.3g}"),
+    ("cost_of_transport", "cost of transport [-]", "{:.2f}"),
+    ("period_error", "period error [-]", "{:+.3f}"),
+]
+
+
+@dataclass
+class ClaimsTable:
+    rows: list[dict]
+
+    def markdown(self) -> str:
+        head = "| scenario | controller | " + " | ".join(c[1] for c in COLUMNS) + " | status |"
+        sep = "|" + "---|" * (len(COLUMNS) + 3)
+        lines = [head, sep]
+        for r in self.rows:
+            cells = []
+            for key, _, fmt in COLUMNS:
+                v = r.get(key)
+                cells.append("-" if v is None else fmt.format(v))
+            lines.append(
+                f"| {r['scenario']} | {r['controller']} | "
+                + " | ".join(cells)
+                + f" | {r['status']} |"
+            )
+        return "\n".join(lines) + "\n"
+
+    def write(self, out: Path) -> list[Path]:
+        out = Path(out)
+        out.mkdir(parents=True, exist_ok=True)
+        p1 = out / "claims.md"
+        p1.write_text(self.markdown())
+        p2 = out / "claims.json"
+        p2.write_text(json.dumps(self.rows, indent=1))
+        p3 = out / "claims.csv"
+        with p3.open("w", newline="") as f:
+            w = csv.DictWriter(
+                f, fieldnames=["scenario", "controller", "status"] + [c[0] for c in COLUMNS]
+            )
+            w.writeheader()
+            for r in self.rows:
+                w.writerow({k: r.get(k) for k in w.fieldnames})
+        return [p1, p2, p3]
+
+
+def claims_table(base_experiment, gait=None, steps: int = 50, progress=None) -> ClaimsTable:
+    """Run every controller on every scenario (see module docstring)."""
+    model = base_experiment.model()
+    gait = gait or base_experiment.gait(model)
+    rows = []
+    for sname, sopts in SCENARIOS.items():
+        for cname, copts in CONTROLLERS.items():
+            exp = base_experiment.replace(
+                **{
+                    "from_rest": None,
+                    "from_orbit": False,
+                    "push": None,
+                    "plant_error": None,
+                    "regulate_disc": False,
+                    "steps": steps,
+                    **sopts,
+                    **copts,
+                }
+            )
+            run = run_walk(exp, gait=gait, model=model, record=False)
+            m = run.metrics
+            n = max(m.get("steps", 0), 1)
+            rows.append(
+                {
+                    "scenario": sname,
+                    "controller": cname,
+                    "status": run.trajectory.status.message,
+                    "steps": m.get("steps", 0),
+                    "steps_to_converge": m.get("steps_to_converge"),
+                    "positive_work_per_step": m.get("positive_work_per_step"),
+                    "int_u2_per_step": m["int_u2"] / n if "int_u2" in m else None,
+                    "peak": max(m["peak_torque"]) if "peak_torque" in m else None,
+                    "final_mean_disc_speed": m.get("final_mean_disc_speed"),
+                    "disc_speed_drift_per_step": m.get("disc_speed_drift_per_step"),
+                    "disc_angle_drift_per_step": m.get("disc_angle_drift_per_step"),
+                    "cost_of_transport": m.get("cost_of_transport"),
+                    "period_error": m.get("period_error"),
+                }
+            )
+            if progress:
+                progress(rows[-1])
+    return ClaimsTable(rows)

@@ -1,0 +1,168 @@
+"""Running an :class:`~discwalker.experiment.Experiment` and writing its results.
+
+``run_walk`` resolves the experiment (model, plant, gait, controller, initial
+state), simulates, and returns a :class:`WalkRun` holding everything needed
+to report it.  ``write_walk`` writes a result directory: ``trajectory.npz``
+(the dense series), ``steps.json``/``steps.csv`` (per-step records),
+``summary.json``, figures and, on request, the animation.  Files are written
+as soon as they are computed, so a failure later loses nothing.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .analysis.metrics import paper_converged_at, walk_metrics
+from .analysis.scenarios import run_with_push
+
+
+@dataclass
+class WalkRun:
+    experiment: object
+    model: object
+    plant: object
+    gait: object
+    controller: object
+    trajectory: object
+    metrics: dict
+
+
+def run_walk(exp, gait=None, model=None, record: bool = True) -> WalkRun:
+    """Simulate ``exp`` (designing its gait unless ``gait`` is given)."""
+    from .walk.system import ClosedLoop
+
+    model = model or exp.model()
+    gait = gait or exp.gait(model)
+    plant = exp.plant(model)
+    ctrl = exp.controller(model, gait)
+    x0 = exp.initial_state(model, gait)
+    loop = ClosedLoop(plant, ctrl.blocks(), saturate=exp["saturate"])
+    tr = run_with_push(loop, x0, exp["steps"], exp["push"], rtol=exp["rtol"], record=record)
+    m = walk_metrics(tr, plant, gait.period)
+    if exp["controller"] == "paper":
+        m["paper_converged_at"] = paper_converged_at(tr, plant, gait.info["S_range"])
+    return WalkRun(exp, model, plant, gait, ctrl, tr, m)
+
+
+def step_rows(tr) -> list[dict]:
+    rows = []
+    for s in tr.steps:
+        d = s.to_dict()
+        rows.append(
+            {
+                "step": s.index,
+                "t_impact": s.t_impact,
+                "period": s.period,
+                "y_minus": d["y_minus"],
+                "mean_disc_speed": s.mean_disc_speed,
+                "max_torque": d["max_torque"],
+                "required_friction": s.required_friction,
+                "step_length": s.step_length,
+                "positive_work": s.positive_work,
+                "int_u2": s.int_u2,
+                "sigma_offset": s.sigma_offset,
+                "min_clearance": s.min_clearance,
+                "saturated_time": s.saturated_time,
+            }
+        )
+    return rows
+
+
+def write_walk(
+    run: WalkRun, out: Path, figures: bool = True, animation: bool = False, title: str | None = None
+) -> list[Path]:
+    """Write the result directory of ``run``; returns the files written."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    tr = run.trajectory
+    files = []
+    p = out / "trajectory.npz"
+    np.savez_compressed(
+        p,
+        t=tr.t,
+        q=tr.q,
+        dq=tr.dq,
+        u=tr.u,
+        grf=tr.grf,
+        y=tr.y,
+        saturated=tr.saturated,
+        stance_x=tr.stance_x,
+        stance_z=tr.stance_z,
+        step_index=tr.step_index,
+        coordinates=np.array(tr.coordinates),
+    )
+    files.append(p)
+    rows = step_rows(tr)
+    p = out / "steps.json"
+    p.write_text(json.dumps(rows, indent=1))
+    files.append(p)
+    p = out / "steps.csv"
+    with p.open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(
+            [
+                "step",
+                "t_impact",
+                "period",
+                "mean_disc_speed",
+                "required_friction",
+                "step_length",
+                "positive_work",
+                "int_u2",
+                "sigma_offset",
+            ]
+        )
+        for r in rows:
+            w.writerow(
+                [
+                    r[k]
+                    for k in (
+                        "step",
+                        "t_impact",
+                        "period",
+                        "mean_disc_speed",
+                        "required_friction",
+                        "step_length",
+                        "positive_work",
+                        "int_u2",
+                        "sigma_offset",
+                    )
+                ]
+            )
+    files.append(p)
+    p = out / "summary.json"
+    p.write_text(
+        json.dumps(
+            {
+                "status": tr.status.to_dict(),
+                "metrics": run.metrics,
+                "robot": run.plant.params.to_dict(),
+                "controller": run.experiment["controller"],
+            },
+            indent=1,
+            default=_default,
+        )
+    )
+    files.append(p)
+    if figures and len(tr.t):
+        from .viz.figures import walk_figures
+
+        files += walk_figures(run, out, title=title)
+    if animation and len(tr.t):
+        from .viz.animation import animate
+
+        files += animate(run.plant, tr, out / "animation")
+    return files
+
+
+def _default(o):
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, (np.floating, np.integer, np.bool_)):
+        return o.item()
+    return str(o)
