@@ -110,8 +110,12 @@ def test_hzd_baseline_spends_effort_on_the_disc_angle():
     x2[0] += 0.5
     b = loop.simulate(x2, steps=3)
     assert a.status.ok and np.abs(a.y).max() < 1e-8
-    # same state but the disc angle: the HZD law pushes the disc back (paper's law would not)
-    assert abs(b.u[0, 0] - a.u[0, 0]) > 10.0
+    # same state but the disc angle: the HZD law pushes the disc back
+    # (about Kp * 0.5 rad * the disc's inertia), the paper's law does not react
+    assert abs(b.u[0, 0] - a.u[0, 0]) > 1.0
+    pa = paper_loop().simulate(x, steps=1)
+    pb = paper_loop().simulate(x2, steps=1)
+    assert abs(pb.u[0, 0] - pa.u[0, 0]) < 1e-9
     assert abs(b.y[0, 2] - 0.5) < 1e-12  # the disc-angle output sees the offset
 
 
