@@ -10,8 +10,8 @@ import functools
 
 import numpy as np
 import pytest
-from conftest import robot
 
+from conftest import robot
 from discwalker.analysis.metrics import paper_converged_at, walk_metrics
 from discwalker.control import _kernels as CK
 from discwalker.control.controllers import HZDController, PaperController, TimeController
@@ -23,7 +23,7 @@ from discwalker.walk.system import ClosedLoop
 REST = np.r_[0.0, np.radians(-20), np.radians(-10), 0.0, 0.0, 0.0]  # paper, sec. 5
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def gait():
     return design_gait(robot("compass_disc"), step_angle=np.radians(12))
 
@@ -65,8 +65,9 @@ def test_every_sign_combination_of_10_percent_errors_walks_and_settles():
     for spec in specs:
         plant = apply_plant_error(r, spec)
         for reg in (False, True):
-            tr = paper_loop(plant, regulate_disc=reg).simulate(REST, steps=50, rtol=1e-9,
-                                                              atol=1e-9, record=False)
+            tr = paper_loop(plant, regulate_disc=reg).simulate(
+                REST, steps=50, rtol=1e-9, atol=1e-9, record=False
+            )
             assert tr.status.ok and tr.n_steps == 50, (spec, tr.status)
             last = [s.period for s in tr.steps[-5:]]
             assert np.ptp(last) < 1e-6  # settled on a periodic orbit
@@ -80,7 +81,8 @@ def test_disc_regulation_drives_the_mean_disc_speed_to_its_target():
     plant = apply_plant_error(r, "masses=+10%,inertias=-10%")
     off = paper_loop(plant).simulate(on_orbit(), steps=30, record=False)
     on = paper_loop(plant, regulate_disc=True, disc_speed_target=3.0).simulate(
-        on_orbit(), steps=30, record=False)
+        on_orbit(), steps=30, record=False
+    )
     assert abs(off.steps[-1].mean_disc_speed) > 0.3  # a model error biases the disc
     assert abs(on.steps[-1].mean_disc_speed - 3.0) < 1e-6
     # the offset converged too
@@ -122,8 +124,9 @@ def test_hzd_baseline_spends_effort_on_the_disc_angle():
 def test_time_baseline_drifts_the_disc_under_model_errors_paper_does_not():
     r, g = robot("compass_disc"), gait()
     plant = apply_plant_error(r, "masses=+10%,inertias=-10%")
-    tb = ClosedLoop(plant, TimeController(r, g).blocks()).simulate(on_orbit(), steps=30,
-                                                                   record=False)
+    tb = ClosedLoop(plant, TimeController(r, g).blocks()).simulate(
+        on_orbit(), steps=30, record=False
+    )
     pb = paper_loop(plant).simulate(on_orbit(), steps=30, record=False)
     mt, mp = walk_metrics(tb, plant), walk_metrics(pb, plant)
     assert abs(mt["disc_speed_drift_per_step"]) > 0.1  # rad/s per step, growing without bound
