@@ -212,6 +212,47 @@ def _cmd_reproduce(args) -> int:
     return 0 if all(r["ok"] for r in summary["runs"].values()) else 1
 
 
+# ------------------------------------------------------------------ poincare
+def _cmd_poincare(args) -> int:
+    from .analysis.poincare import poincare_report
+    from .cli import _print_json
+    from .experiment import Experiment, values_from_args
+
+    exp = Experiment.from_values(values_from_args(args))
+    model = exp.model()
+    plant = exp.plant(model)
+    ctrl = None
+    if model.has_disc:
+        ctrl = exp.controller(model, exp.gait(model))
+    rep = poincare_report(plant, ctrl)
+    if args.json:
+        _print_json(rep)
+        return 0
+    print(
+        f"Poincare return map of {plant.name} ({rep['kind']}), section "
+        f"{rep['fixed_point']['section']}"
+    )
+    for k in (
+        "eigenvalues_numeric",
+        "eigenvalues_full_state",
+        "eigenvalues_closed_form",
+        "eigenvalues_as_printed",
+    ):
+        if rep.get(k) is not None:
+            ev = ", ".join(f"{a:+.6f}{b:+.6f}j" for a, b in rep[k])
+            print(f"  {k:24s} {ev}")
+    if "closed_form_max_rel_diff" in rep:
+        print(
+            f"  numeric vs closed form: max entry difference {rep['closed_form_max_rel_diff']:.2e}"
+            " of the largest entry"
+        )
+    print(
+        f"  spectral radius {rep['spectral_radius']:.6f}: "
+        f"{'stable' if rep['spectral_radius'] < 1 else 'unstable'}"
+    )
+    return 0
+
+
 def register(sub) -> None:
     """Add the subcommands to the ``discwalker`` parser."""
     from .experiment import add_options
@@ -234,6 +275,11 @@ def register(sub) -> None:
     s.add_argument("--no-figures", action="store_true", help="skip the figures")
     s.add_argument("--json", action="store_true", help="machine-readable output")
     s.set_defaults(func=_cmd_simulate)
+
+    pc = sub.add_parser("poincare", help="fixed point and eigenvalues of the return map")
+    add_options(pc, ("robot", "gait", "controller", "plant"))
+    pc.add_argument("--json", action="store_true", help="machine-readable output")
+    pc.set_defaults(func=_cmd_poincare)
 
     c = sub.add_parser("compare", help="the claims table: paper vs HZD vs time-indexed")
     add_options(c, ("robot", "gait", "controller", "run"))

@@ -337,3 +337,58 @@ def closed_form_jacobian(model, ctrl) -> ClosedForm:
     else:
         Php, Dyp = np.full_like(Phi, np.nan), np.full_like(Dy, np.nan)
     return ClosedForm(Phi=Phi, Delta=Dy, Phi_printed=Php, Delta_printed=Dyp, T=T, psi_T=psiT)
+
+
+# ---------------------------------------------------------------------------- references
+def variational_transition(ctrl, rtol: float = 1e-12) -> np.ndarray:
+    """``Phi_y`` by integrating the paper's ``dy/dq_N = Xi(q_N) y`` column by
+    column with scipy (independent of the closed-form entries)."""
+    from scipy.integrate import solve_ivp
+
+    model, gait = ctrl.model, ctrl.gait
+    nr = model.n_shape
+    m = 2 * nr + 2
+    Kp, Kv = ctrl.Kp, ctrl.Kv
+    beta0, r = ctrl.beta0, ctrl.gamma / ctrl.beta0
+
+    def Xi(qN):
+        V = float(gait.V(qN)[0][0])
+        dS = float(gait.S(qN)[1][0])
+        X = np.zeros((m, m))
+        X[:nr, nr : 2 * nr] = np.eye(nr)
+        X[nr : 2 * nr, :nr] = -Kp
+        X[nr : 2 * nr, nr : 2 * nr] = -Kv
+        X[2 * nr, :nr] = _f2(model, gait, qN)
+        X[2 * nr, 2 * nr] = -r * dS**2
+        X[2 * nr, 2 * nr + 1] = -dS
+        X[2 * nr + 1, 2 * nr + 1] = -beta0
+        return X / V
+
+    sol = solve_ivp(
+        lambda q, y: (Xi(q) @ y.reshape(m, m)).ravel(),
+        (gait.q_plus, gait.q_minus),
+        np.eye(m).ravel(),
+        method="DOP853",
+        rtol=rtol,
+        atol=rtol,
+    )
+    return sol.y[:, -1].reshape(m, m)
+
+
+def numeric_impact_linearization(section, h: float = 1e-6) -> np.ndarray:
+    """``Delta_y`` by central differences of the real impact map in ``y``."""
+    plant, ctrl = section.plant, section.ctrl
+    n = plant.n
+    m = 2 * plant.n_shape + 2
+
+    def f(y):
+        x = section.x_from_y(y)
+        imp = plant.impact(x[:n], x[n:])
+        return ctrl.y(imp.q, imp.dq)
+
+    cols = []
+    for j in range(m):
+        e = np.zeros(m)
+        e[j] = h
+        cols.append((f(e) - f(-e)) / (2 * h))
+    return np.column_stack(cols)

@@ -26,16 +26,35 @@ from ..walk.system import ClosedLoop
 from .fixed_points import FixedPoint, ReturnMapError, newton
 
 
-class ControlledSection:
-    """Charts ``y`` and ``z`` on the pre-impact section (see module doc)."""
+class PreImpactSection:
+    """Full-state chart ``z = (q_r..., dq)`` on the pre-impact section, for any
+    walker (``q_d`` cyclic, ``q_N = slope + q_r / 2`` from the guard)."""
+
+    def __init__(self, plant):
+        self.plant = plant
+        self.nr = plant.n_shape
+        self.ir = plant.index("q_r")
+
+    def x_from_z(self, z) -> np.ndarray:
+        r = self.plant
+        q = np.zeros(r.n)
+        q[r.shape_slice] = z[: self.nr]
+        q[-1] = r.slope + q[self.ir] / 2
+        return np.r_[q, z[self.nr :]]
+
+    def z_from_x(self, x) -> np.ndarray:
+        n = self.plant.n
+        return np.r_[x[:n][self.plant.shape_slice], x[n:]]
+
+
+class ControlledSection(PreImpactSection):
+    """Adds the paper's chart ``y`` (see module doc) for a controlled walker."""
 
     def __init__(self, plant, controller):
-        self.plant = plant
+        super().__init__(plant)
         self.ctrl = controller
         self.model = controller.model
         self.gait = controller.gait
-        self.nr = plant.n_shape
-        self.ir = plant.index("q_r")
 
     # ---- paper chart -----------------------------------------------------
     def q_minus(self, hr_leg: float) -> float:
@@ -63,19 +82,6 @@ class ControlledSection:
     def y_from_x(self, x) -> np.ndarray:
         n = self.plant.n
         return self.ctrl.y(x[:n], x[n:])
-
-    # ---- full-state chart ---------------------------------------------------
-    def x_from_z(self, z) -> np.ndarray:
-        r = self.plant
-        n = r.n
-        q = np.zeros(n)
-        q[r.shape_slice] = z[: self.nr]
-        q[-1] = r.slope + q[self.ir] / 2
-        return np.r_[q, z[self.nr :]]
-
-    def z_from_x(self, x) -> np.ndarray:
-        n = self.plant.n
-        return np.r_[x[:n][self.plant.shape_slice], x[n:]]
 
 
 #: difference step of the controlled return-map Jacobians: the map is smooth
@@ -132,3 +138,71 @@ def controlled_cycle(
     x = sec.x_from_y(fy.z)
     fz = newton(return_map(loop, sec, "z", rtol), sec.z_from_x(x), tol=tol, h=h)
     return ControlledCycle(y=fy, z=fz, x_minus=x)
+
+
+def _eig_list(ev) -> list:
+    return [[float(e.real), float(e.imag)] for e in ev]
+
+
+def poincare_report(plant, controller=None) -> dict:
+    """Fixed point and eigenvalues of the return map, as a JSON-ready dict.
+
+    Controlled walkers: numeric (paper chart, checked against the full-state
+    chart) and closed form (corrected and as printed) when the plant is the
+    controller's model.  Passive walkers: the limit cycle on the post-impact
+    section, checked against the pre-impact full-state chart.
+    """
+    from .closed_form import closed_form_jacobian
+
+    if controller is None:
+        from ..walk.system import Checks
+        from .passive import find_passive_cycle
+
+        cyc = find_passive_cycle(plant)
+        loop = ClosedLoop(plant, checks=Checks(friction=False))
+        sec = PreImpactSection(plant)
+        tr = loop.simulate(cyc.x_plus, steps=1, rtol=1e-12, atol=1e-12, record=False)
+        fz = newton(return_map(loop, sec, "z"), sec.z_from_x(tr.steps[0].x_minus), h=1e-6)
+        n = plant.n
+        return {
+            "kind": "passive",
+            "fixed_point": {
+                "q": cyc.x_plus[:n].tolist(),
+                "dq": cyc.x_plus[n:].tolist(),
+                "section": "just after impact",
+            },
+            "eigenvalues_numeric": _eig_list(cyc.eigenvalues),
+            "eigenvalues_full_state": _eig_list(fz.eigenvalues),
+            "eigenvalues_closed_form": None,
+            "eigenvalues_as_printed": None,
+            "spectral_radius": cyc.fixed_point.spectral_radius,
+            "residual": cyc.fixed_point.residual,
+            "period": cyc.period,
+        }
+    cyc = controlled_cycle(plant, controller)
+    out = {
+        "kind": controller.name,
+        "fixed_point": {
+            "y": cyc.y.z.tolist(),
+            "x_minus": cyc.x_minus.tolist(),
+            "section": "just before impact, y = (h_r, dh_r, b, c)",
+        },
+        "eigenvalues_numeric": _eig_list(cyc.eigenvalues),
+        "eigenvalues_full_state": _eig_list(cyc.z.eigenvalues),
+        "jacobian_numeric": cyc.y.jacobian.J.tolist(),
+        "jacobian_step_change": cyc.y.jacobian.rel_change,
+        "spectral_radius": cyc.spectral_radius,
+        "residual": cyc.y.residual,
+        "eigenvalues_closed_form": None,
+        "eigenvalues_as_printed": None,
+    }
+    if controller.name == "paper" and np.array_equal(plant.p, controller.model.p):
+        cf = closed_form_jacobian(plant, controller)
+        J = cyc.y.jacobian.J
+        out["eigenvalues_closed_form"] = _eig_list(cf.eigenvalues())
+        out["jacobian_closed_form"] = cf.corrected.tolist()
+        out["closed_form_max_rel_diff"] = float(np.abs(J - cf.corrected).max() / np.abs(J).max())
+        if np.all(np.isfinite(cf.as_printed)):
+            out["eigenvalues_as_printed"] = _eig_list(cf.eigenvalues(printed=True))
+            out["jacobian_as_printed"] = cf.as_printed.tolist()
+    return out

@@ -1,0 +1,129 @@
+"""The paper's closed-form linearization against independent computations.
+
+References: the numerical Jacobian of the full nonlinear return map
+(compiled hybrid simulation, finite differences with a step-convergence
+check), scipy's integration of the paper's variational equation
+dy/dq_N = Xi y, and finite differences of the real impact map.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+
+from conftest import robot
+from discwalker.analysis import closed_form as CF
+from discwalker.analysis.poincare import ControlledSection, controlled_cycle, poincare_report
+from discwalker.control.controllers import PaperController
+from discwalker.gait.design import design_gait
+
+
+@functools.cache
+def ctrl():
+    r = robot("compass_disc")
+    return PaperController(r, design_gait(r, step_angle=np.radians(12)))  # paper's gains
+
+
+@functools.cache
+def numeric():
+    return controlled_cycle(robot("compass_disc"), ctrl())
+
+
+def test_numeric_and_corrected_closed_form_jacobians_agree_entry_by_entry():
+    c = ctrl()
+    cyc = numeric()
+    assert cyc.y.residual <= 1e-10  # Newton on the return map
+    assert cyc.y.jacobian.rel_change < 1e-4  # converged over the difference step
+    J = cyc.y.jacobian.J
+    cf = CF.closed_form_jacobian(c.model, c)
+    assert np.abs(J - cf.corrected).max() <= 1e-4 * np.abs(J).max()
+    assert np.all(np.abs(cyc.eigenvalues) < 1.0)
+    # the full-state chart gives the same spectrum (similar maps)
+    np.testing.assert_allclose(
+        np.sort(cyc.z.eigenvalues.real), np.sort(cyc.eigenvalues.real), atol=1e-4
+    )
+
+
+def test_corrected_transition_matches_the_variational_equation():
+    c = ctrl()
+    Phi, T, _ = CF.flow_transition(c)
+    np.testing.assert_allclose(Phi, CF.variational_transition(c), atol=1e-10)
+    assert abs(T - c.gait.period) < 1e-10  # zeta at the end of the step is the period
+    # the explicit g formulas (with alpha = (Kv +- sqrt(Kv^2 - 4 Kp)) / 2) equal expm
+    g = CF.scalar_entries(c)
+    np.testing.assert_allclose(
+        [
+            g["g_pp"],
+            g["g_pv"],
+            g["g_vp"],
+            g["g_vv"],
+            g["g_bp"],
+            g["g_bv"],
+            g["g_bb"],
+            g["g_bc"],
+            g["g_cc"],
+        ],
+        [
+            Phi[0, 0],
+            Phi[0, 1],
+            Phi[1, 0],
+            Phi[1, 1],
+            Phi[2, 0],
+            Phi[2, 1],
+            Phi[2, 2],
+            Phi[2, 3],
+            Phi[3, 3],
+        ],
+        rtol=1e-9,
+        atol=1e-13,
+    )
+
+
+def test_printed_entries_are_wrong_in_the_documented_ways():
+    c = ctrl()
+    Phi, _, _ = CF.flow_transition(c)
+    Pp, _, _ = CF.flow_transition(c, printed=True)
+    # unaffected by the typos: g_bb and g_cc
+    assert abs(Pp[2, 2] - Phi[2, 2]) < 1e-14 and abs(Pp[3, 3] - Phi[3, 3]) < 1e-14
+    # g_bc: the printed sign is wrong
+    assert abs(Pp[2, 3] + Phi[2, 3]) < 1e-14 and abs(Phi[2, 3]) > 1e-3
+    # alpha without 1/2: the printed g_pp is the corrected one for doubled roots
+    assert abs(Pp[0, 0] - Phi[0, 0]) > 0.5 * abs(Phi[0, 0])
+    # g_bp printed with the wrong combination of exponentials and sign
+    assert np.sign(Pp[2, 0]) != np.sign(Phi[2, 0])
+
+
+def test_impact_linearization_matches_finite_differences_of_the_impact():
+    c = ctrl()
+    sec = ControlledSection(c.model, c)
+    Dn = CF.numeric_impact_linearization(sec)
+    D = CF.impact_linearization(c)
+    assert np.abs(D - Dn).max() < 1e-6 * np.abs(Dn).max()
+    # the printed Delta_p keeps only the velocity part: its h_r column is wrong
+    Dp = CF.impact_linearization(c, printed=True)
+    assert abs(Dp[0, 0] - Dn[0, 0]) > 0.1 and np.abs(Dp[:, 1:] - Dn[:, 1:]).max() < 1e-6
+
+
+def test_derivative_of_delta_omega_matches_finite_differences():
+    r = robot("compass_disc")
+    g = np.random.default_rng(5)
+    for _ in range(5):
+        q = np.array([g.uniform(-1, 1), 2 * 0.2, 0.2]) + np.r_[0, g.normal(0, 0.05, 2)]
+        om = g.normal(0, 1, 3)
+        A = CF.impact_velocity_derivative(r, q, om)
+        h = 1e-6
+        FD = np.column_stack(
+            [
+                (r.delta_omega(q + h * e) @ om - r.delta_omega(q - h * e) @ om) / (2 * h)
+                for e in np.eye(3)
+            ]
+        )
+        assert np.abs(A - FD).max() < 1e-7 * (1 + np.abs(FD).max())
+
+
+def test_passive_eigenvalues_agree_on_both_sections():
+    rep = poincare_report(robot("compass_gait"))
+    a = np.array(rep["eigenvalues_numeric"])
+    b = np.array(rep["eigenvalues_full_state"])
+    assert np.abs(a - b).max() < 1e-6 and rep["spectral_radius"] < 1
