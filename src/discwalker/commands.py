@@ -253,6 +253,112 @@ def _cmd_poincare(args) -> int:
     return 0
 
 
+# ------------------------------------------------------------------ sweeps
+def _range(text, what):
+    v = _floats(text, what, 2)
+    return [v[0], v[1]]
+
+
+def _sweep_spec(args, kind: str) -> dict:
+    from .experiment import Experiment, values_from_args
+
+    exp = Experiment.from_values(values_from_args(args))
+    if exp["controller"] != "paper" and kind == "basin" and args.mode == "y":
+        raise InputError("--mode y perturbs the paper's coordinates: use --controller paper")
+    model = exp.model()
+    gait = exp.gait(model)
+    spec = {
+        "kind": kind,
+        "experiment": {k: v for k, v in exp.to_dict().items() if k != "gait"},
+        "gait": gait.to_dict(),
+        "steps": int(exp["steps"]),
+    }
+    spec["gait"]["info"] = {k: gait.info[k] for k in ("S_range", "period")}
+    if kind == "basin":
+        try:
+            nx, ny = (int(v) for v in args.grid.lower().split("x"))
+        except ValueError:
+            raise InputError(f"--grid {args.grid!r}: expected NxM, e.g. 21x21") from None
+        if nx < 1 or ny < 1 or nx * ny > 10_000_000:
+            raise InputError(f"--grid {args.grid!r}: N and M must be >= 1")
+        if args.mode == "rest":
+            x = _range(args.x_range, "--x-range") if args.x_range else [-20.0, 0.0]
+            y = _range(args.y_range, "--y-range") if args.y_range else [-45.0, -5.0]
+            spec["grid"] = {"mode": "rest", "nx": nx, "ny": ny, "x": x, "y": y}
+        else:
+            comps = [c.strip() for c in args.components.split(",")]
+            if len(comps) != 2:
+                raise InputError(f"--components {args.components!r}: give two of h_r, dh_r, b, c")
+            sr = gait.info["S_range"]
+            default = {"h_r": [-0.2, 0.2], "dh_r": [-2.0, 2.0], "b": [-sr, sr], "c": [-1.0, 1.0]}
+            for c in comps:
+                if c not in default:
+                    raise InputError(f"--components: {c!r} is not one of h_r, dh_r, b, c")
+            x = _range(args.x_range, "--x-range") if args.x_range else default[comps[0]]
+            y = _range(args.y_range, "--y-range") if args.y_range else default[comps[1]]
+            spec["grid"] = {"mode": "y", "components": comps, "nx": nx, "ny": ny, "x": x, "y": y}
+    else:
+        if args.samples < 1:
+            raise InputError(f"--samples {args.samples}: must be >= 1")
+        if not 0 < args.level < 1:
+            raise InputError(f"--level {args.level}: must be in (0, 1) (0.1 = +-10 %)")
+        spec.update(samples=int(args.samples), level=float(args.level), seed=int(args.seed))
+    return spec
+
+
+def _cmd_sweep(args, kind: str) -> int:
+    import time
+    from pathlib import Path
+
+    from .analysis.sweeps import export, run_sweep, summarize
+    from .cli import _print_json
+    from .manifest import write_manifest
+
+    t0 = time.time()
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers {args.workers}: must be >= 1")
+    spec = _sweep_spec(args, kind)
+    out = Path(args.out)
+    res = run_sweep(
+        spec,
+        out,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        resume=args.resume,
+        chunk=args.chunk,
+        progress=not args.quiet,
+    )
+    files = export(res)
+    if kind == "basin":
+        from .viz.figures import basin_figure
+
+        files += basin_figure(res, out / "basin")
+    summary = summarize(res)
+    files.append(
+        write_manifest(
+            out,
+            inputs={k: v for k, v in vars(args).items() if k != "func"},
+            resolved={"spec": {k: v for k, v in spec.items() if k != "gait"}},
+            started=t0,
+            status=summary,
+            files=files,
+        )
+    )
+    if args.json:
+        _print_json(summary)
+    else:
+        c = summary["counts"]
+        print(
+            f"{kind}: {summary['runs']} runs ({summary['computed_now']} computed now) in "
+            f"{summary['wall_time_s']:.1f} s: {c['converged']} converged, {c['walking']} "
+            f"walking, {c['failed']} failed, {c['invalid']} invalid starts"
+        )
+        for reason, n in sorted(summary["failure_reasons"].items(), key=lambda kv: -kv[1]):
+            print(f"  {n:6d} x {reason}")
+        print(f"wrote {', '.join(str(f) for f in files)}")
+    return 0
+
+
 def register(sub) -> None:
     """Add the subcommands to the ``discwalker`` parser."""
     from .experiment import add_options
@@ -280,6 +386,44 @@ def register(sub) -> None:
     add_options(pc, ("robot", "gait", "controller", "plant"))
     pc.add_argument("--json", action="store_true", help="machine-readable output")
     pc.set_defaults(func=_cmd_poincare)
+
+    for kind in ("basin", "montecarlo"):
+        h = (
+            "basin of attraction: a grid of initial conditions"
+            if kind == "basin"
+            else "Monte Carlo robustness to parametric errors"
+        )
+        b = sub.add_parser(kind, help=h)
+        add_options(b, ("robot", "gait", "controller", "run"))
+        if kind == "basin":
+            b.add_argument("--grid", default="21x21", help="NxM grid (default 21x21)")
+            b.add_argument(
+                "--mode",
+                choices=["rest", "y"],
+                default="rest",
+                help="rest: start at rest at (q_N, q_r) [deg]; y: perturb the fixed "
+                "point in two components of y = (h_r, dh_r, b, c)",
+            )
+            b.add_argument("--components", default="h_r,b", help="for --mode y (default h_r,b)")
+            b.add_argument("--x-range", help="first axis range 'A,B'")
+            b.add_argument("--y-range", help="second axis range 'A,B'")
+        else:
+            b.add_argument("--samples", type=int, default=32, help="number of draws")
+            b.add_argument(
+                "--level",
+                type=float,
+                default=0.1,
+                help="each mass and inertia scaled by U(1 - level, 1 + level)",
+            )
+            b.add_argument("--seed", type=int, default=0, help="seed of the first draw")
+        b.add_argument("--workers", type=int, help="local Dask worker processes (default: cores)")
+        b.add_argument("--scheduler", help="address of an existing Dask scheduler")
+        b.add_argument("--resume", action="store_true", help="continue an interrupted sweep")
+        b.add_argument("--chunk", type=int, help="runs per Dask task")
+        b.add_argument("--out", required=True, help="result directory (sweep.sqlite, ...)")
+        b.add_argument("--quiet", action="store_true", help="no progress bar")
+        b.add_argument("--json", action="store_true", help="machine-readable summary")
+        b.set_defaults(func=lambda a, k=kind: _cmd_sweep(a, k))
 
     c = sub.add_parser("compare", help="the claims table: paper vs HZD vs time-indexed")
     add_options(c, ("robot", "gait", "controller", "run"))

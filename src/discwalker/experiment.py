@@ -64,6 +64,14 @@ OPTIONS: tuple[Option, ...] = (
     ),
     Option("disc_target", float, None, "paper: target mean disc speed [rad/s]", "controller"),
     Option("saturate", bool, False, "clip torques at the robot's limits", "controller"),
+    Option(
+        "ideal_ground",
+        bool,
+        False,
+        "pinned, bilateral stance foot (the paper's model): no friction-cone and no "
+        "normal-force checks",
+        "run",
+    ),
     # plant
     Option(
         "plant_error",
@@ -214,6 +222,18 @@ class Experiment:
         if kind == "hzd":
             return HZDController(model, gait, kp=self["kp"], kv=self["kv"])
         return TimeController(model, gait, kp=self["kp"], kv=self["kv"])
+
+    def checks(self):
+        from .walk.system import Checks
+
+        ideal = bool(self["ideal_ground"])
+        return Checks(friction=not ideal, normal=not ideal)
+
+    def closed_loop(self, plant, ctrl):
+        """The compiled closed loop of ``ctrl`` on ``plant`` with this run's checks."""
+        from .walk.system import ClosedLoop
+
+        return ClosedLoop(plant, ctrl.blocks(), saturate=self["saturate"], checks=self.checks())
 
     def initial_state(self, model, gait) -> np.ndarray:
         """``x0 = (q, dq)``: at rest at ``from_rest`` (default: the paper's

@@ -34,14 +34,12 @@ class WalkRun:
 
 def run_walk(exp, gait=None, model=None, record: bool = True) -> WalkRun:
     """Simulate ``exp`` (designing its gait unless ``gait`` is given)."""
-    from .walk.system import ClosedLoop
-
     model = model or exp.model()
     gait = gait or exp.gait(model)
     plant = exp.plant(model)
     ctrl = exp.controller(model, gait)
     x0 = exp.initial_state(model, gait)
-    loop = ClosedLoop(plant, ctrl.blocks(), saturate=exp["saturate"])
+    loop = exp.closed_loop(plant, ctrl)
     tr = run_with_push(loop, x0, exp["steps"], exp["push"], rtol=exp["rtol"], record=record)
     m = walk_metrics(tr, plant, gait.period)
     if exp["controller"] == "paper":

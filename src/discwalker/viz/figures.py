@@ -160,3 +160,70 @@ def walk_figures(run, out, title=None):
     ax[1, 1].set(xlabel="step", ylabel="mean disc speed [rad/s]", title="per step")
     files += save(fig, Path(out) / "effort")
     return files
+
+
+def basin_figure(result, stem):
+    """Map of a basin sweep: steps to converge (colour), failures and invalid
+    starts (grey shades), the paper's start marked when it lies on the map."""
+    from matplotlib.colors import ListedColormap
+
+    from ..analysis.sweeps import _axis_names, grid_axes
+
+    spec = result.spec
+    xs, ys = grid_axes(spec)
+    conv = np.full((len(ys), len(xs)), np.nan)
+    cat = np.full((len(ys), len(xs)), np.nan)
+    for r in result.rows:
+        if r["status"] == "converged":
+            conv[r["iy"], r["ix"]] = r["converged_at"] + 1
+        elif r["status"] == "walking":
+            cat[r["iy"], r["ix"]] = 2
+        elif r["status"] == "failed":
+            cat[r["iy"], r["ix"]] = 1
+        else:
+            cat[r["iy"], r["ix"]] = 0
+    xname, yname = _axis_names(spec)
+    units = {
+        "q_N_deg": "q_N [deg]",
+        "q_r_deg": "q_r [deg]",
+        "h_r": "h_r [rad]",
+        "dh_r": "dh_r [rad/s]",
+        "b": "b [kg m^2/s]",
+        "c": "c [rad/s]",
+    }
+    fig, ax = figure(
+        1,
+        1,
+        f"basin of attraction ({spec['grid']['mode']} starts, {spec['steps']} steps)",
+        size=(6.4, 4.8),
+    )
+    a = ax[0, 0]
+    ext = [xs[0], xs[-1], ys[0], ys[-1]]
+    a.imshow(
+        cat,
+        origin="lower",
+        extent=ext,
+        aspect="auto",
+        interpolation="nearest",
+        cmap=ListedColormap(["#f0f0f0", "#9a9a9a", "#e8a33d"]),
+        vmin=0,
+        vmax=2,
+    )
+    im = a.imshow(
+        conv, origin="lower", extent=ext, aspect="auto", interpolation="nearest", cmap="viridis_r"
+    )
+    fig.colorbar(im, ax=a, label="steps to converge")
+    if spec["grid"]["mode"] == "rest":
+        a.plot([-10], [-20], "r*", ms=12, label="paper's start")
+        a.legend(loc="upper left")
+    a.set(xlabel=units.get(xname, xname), ylabel=units.get(yname, yname))
+    a.text(
+        0.99,
+        0.01,
+        "light grey: invalid start, dark grey: failed, orange: walking, not converged",
+        transform=a.transAxes,
+        ha="right",
+        va="bottom",
+        fontsize=7,
+    )
+    return save(fig, stem)

@@ -1,0 +1,71 @@
+"""On-disk store of sweep results (SQLite): incremental, resumable.
+
+One row per run, keyed by its index in the sweep's deterministic task list;
+the sweep's specification is stored with its hash so that ``--resume`` only
+ever continues *the same* sweep.  Rows are committed as soon as a chunk of
+runs completes (WAL journal), so an interrupted or killed sweep keeps every
+finished run, and resuming computes only the missing ones.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import sqlite3
+from pathlib import Path
+
+from ..errors import InputError
+
+
+def spec_hash(spec: dict) -> str:
+    return hashlib.sha256(json.dumps(spec, sort_keys=True).encode()).hexdigest()
+
+
+class SweepStore:
+    """``sweep.sqlite`` in a result directory (see module docstring)."""
+
+    def __init__(self, path, spec: dict, resume: bool):
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        existed = self.path.exists()
+        self.db = sqlite3.connect(self.path, timeout=30)
+        self.db.execute("PRAGMA journal_mode=WAL")
+        self.db.execute("CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT)")
+        self.db.execute("CREATE TABLE IF NOT EXISTS runs (idx INTEGER PRIMARY KEY, row TEXT)")
+        h = spec_hash(spec)
+        old = self.db.execute("SELECT value FROM meta WHERE key='hash'").fetchone()
+        n_done = self.db.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
+        if old is not None and old[0] != h:
+            self.db.close()
+            raise InputError(
+                f"{self.path} holds a different sweep (other options); use another --out "
+                "directory, or remove the store to start over"
+            )
+        if existed and n_done and not resume:
+            self.db.close()
+            raise InputError(
+                f"{self.path} already holds {n_done} runs of this sweep; add --resume to "
+                "continue it, or remove the directory to start over"
+            )
+        with self.db:
+            self.db.execute("INSERT OR REPLACE INTO meta VALUES ('hash', ?)", (h,))
+            self.db.execute(
+                "INSERT OR REPLACE INTO meta VALUES ('spec', ?)",
+                (json.dumps(spec, sort_keys=True),),
+            )
+
+    def done(self) -> set[int]:
+        return {r[0] for r in self.db.execute("SELECT idx FROM runs")}
+
+    def write(self, rows: list[dict]) -> None:
+        with self.db:  # one transaction per completed chunk
+            self.db.executemany(
+                "INSERT OR REPLACE INTO runs VALUES (?, ?)",
+                [(int(r["idx"]), json.dumps(r, sort_keys=True)) for r in rows],
+            )
+
+    def rows(self) -> list[dict]:
+        return [json.loads(r[0]) for r in self.db.execute("SELECT row FROM runs ORDER BY idx")]
+
+    def close(self) -> None:
+        self.db.close()
