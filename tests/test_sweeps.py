@@ -1,0 +1,115 @@
+"""Sweeps: real Dask local clusters, a real kill and resume, exports."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+import xarray as xr
+
+BASIN = ["basin", "--grid", "10x8", "--steps", "12", "--ideal-ground", "--rtol", "1e-8",
+         "--workers", "1", "--chunk", "2", "--quiet"]
+
+
+def cli(*args, **kw):
+    return subprocess.run([sys.executable, "-m", "discwalker.cli", *args], capture_output=True,
+                          text=True, **kw)
+
+
+def rows_in(path):
+    if not path.exists():
+        return 0
+    try:
+        with sqlite3.connect(path, timeout=1) as db:
+            return db.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
+    except sqlite3.OperationalError:
+        return 0
+
+
+def store_rows(path):
+    with sqlite3.connect(path) as db:
+        return [json.loads(r[0]) for r in db.execute("SELECT row FROM runs ORDER BY idx")]
+
+
+def test_basin_killed_halfway_and_resumed_equals_the_uninterrupted_sweep(tmp_path):
+    full = tmp_path / "full"
+    res = cli(*BASIN, "--out", str(full))
+    assert res.returncode == 0, res.stderr
+    total = 80
+    reference = store_rows(full / "sweep.sqlite")
+    assert len(reference) == total
+
+    killed = tmp_path / "killed"
+    proc = subprocess.Popen([sys.executable, "-m", "discwalker.cli", *BASIN, "--out",
+                             str(killed)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    db = killed / "sweep.sqlite"
+    deadline = time.time() + 120
+    while rows_in(db) < 20 and time.time() < deadline and proc.poll() is None:
+        time.sleep(0.02)
+    os.killpg(proc.pid, signal.SIGKILL)  # the CLI, its Dask scheduler and workers
+    proc.wait()
+    partial = rows_in(db)
+    assert 20 <= partial < total, f"kill landed at {partial} of {total} rows"
+    res = cli(*BASIN, "--out", str(killed), "--resume", "--json")
+    assert res.returncode == 0, res.stderr
+    summary = json.loads(res.stdout)
+    assert summary["computed_now"] == total - partial  # nothing computed twice
+    assert store_rows(db) == reference  # row for row
+
+
+def test_resume_refuses_another_sweep_and_existing_results(tmp_path):
+    out = tmp_path / "b"
+    assert cli(*BASIN, "--out", str(out)).returncode == 0
+    again = cli(*BASIN, "--out", str(out))
+    assert again.returncode == 2 and "--resume" in again.stderr
+    other = cli(*[a if a != "12" else "11" for a in BASIN], "--out", str(out), "--resume")
+    assert other.returncode == 2 and "different sweep" in other.stderr
+
+
+def test_basin_exports_netcdf_csv_and_map(tmp_path):
+    out = tmp_path / "b"
+    res = cli(*BASIN[:-3], "--workers", "2", "--out", str(out), "--json")
+    assert res.returncode == 0, res.stderr
+    s = json.loads(res.stdout)
+    ds = xr.open_dataset(out / "results.nc", engine="scipy")
+    assert ds["status"].shape == (8, 10)
+    codes = json.loads(ds.attrs["status_codes"])
+    assert int((ds["status"] == codes["converged"]).sum()) == s["counts"]["converged"]
+    # invalid starts are exactly those with the swing foot under the ground: q_r > 2 q_N
+    qN, qr = np.meshgrid(ds["q_N_deg"], ds["q_r_deg"])
+    invalid = ds["status"].values == codes["invalid"]
+    assert np.array_equal(invalid, qr > 2 * qN + 1e-9)
+    lines = (out / "results.csv").read_text().splitlines()
+    assert len(lines) == 81 and lines[0].startswith("idx,")
+    assert (out / "basin.png").stat().st_size > 10_000
+    m = json.loads((out / "manifest.json").read_text())
+    assert m["command"].startswith("discwalker basin")
+
+
+def test_montecarlo_reports_success_rate_and_orbit_statistics(tmp_path):
+    out = tmp_path / "mc"
+    res = cli("montecarlo", "--samples", "6", "--steps", "25", "--level", "0.1", "--seed", "7",
+              "--from-orbit", "--workers", "1", "--quiet", "--json", "--out", str(out))
+    assert res.returncode == 0, res.stderr
+    s = json.loads(res.stdout)
+    assert s["runs"] == 6 and s["success_rate"] == 1.0
+    assert 0.6 < s["final_period"]["mean"] < 0.75
+    ds = xr.open_dataset(out / "results.nc", engine="scipy")
+    f = ds["factor_leg_mass"].values
+    assert np.all((0.9 <= f) & (f <= 1.1)) and np.unique(f).size == 6  # seeded, distinct
+
+
+@pytest.mark.parametrize("bad,needle", [(["--grid", "10by8"], "--grid"),
+                                        (["--workers", "0"], "--workers"),
+                                        (["--mode", "y", "--components", "h_r,zz"], "zz")])
+def test_bad_sweep_options_exit_2_with_one_line(tmp_path, bad, needle):
+    res = cli("basin", *bad, "--out", str(tmp_path / "x"))
+    assert res.returncode == 2 and needle in res.stderr and "Traceback" not in res.stderr
