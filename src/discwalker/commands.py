@@ -359,6 +359,63 @@ def _cmd_sweep(args, kind: str) -> int:
     return 0
 
 
+# ------------------------------------------------------------------ gains
+def _cmd_gains(args) -> int:
+    import json
+    import time
+    from pathlib import Path
+
+    import numpy as np
+
+    from .analysis.gains import gain_study, robustness_map, suggested_gamma
+    from .cli import _print_json
+    from .experiment import Experiment, values_from_args
+    from .manifest import write_manifest
+    from .viz.figures import gains_figure, robustness_figure
+
+    t0 = time.time()
+    exp = Experiment.from_values(values_from_args(args))
+    if exp["controller"] != "paper":
+        raise InputError("gain studies are for the paper's controller (--controller paper)")
+    model = exp.model()
+    gait = exp.gait(model)
+    ctrl = exp.controller(model, gait)
+    study = gain_study(ctrl, n=args.points)
+    study["suggested_gamma_5pct"] = suggested_gamma(ctrl, 0.05)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    files = gains_figure(study, out / "gains")
+    if args.robustness:
+        gammas = np.array([0.05, 0.1, 0.2, 0.35, 0.7, 1.4, 2.8])
+        levels = np.array([0.0, 0.05, 0.1, 0.15, 0.2, 0.3])
+        study["robustness"] = robustness_map(exp, gait, gammas, levels, draws=args.draws)
+        files += robustness_figure(study["robustness"], out / "robustness")
+    p = out / "gains.json"
+    p.write_text(json.dumps(study, indent=1))
+    files.append(p)
+    files.append(
+        write_manifest(
+            out, inputs=exp.given(), resolved={"options": exp.to_dict()}, started=t0, files=files
+        )
+    )
+    if args.json:
+        _print_json(study)
+        return 0
+    print(f"psi_T = int S'^2 dt over a step = {study['psi_T']:.4g} (kg m^2/s)^2 s")
+    print(f"spectral radius at the given gains: {study['base_spectral_radius']:.4f}")
+    print(
+        f"gamma for a 20x per-step momentum contraction at beta0 = {ctrl.beta0:g}: "
+        f"{study['suggested_gamma_5pct']:.4g}"
+    )
+    for name, d in study["studies"].items():
+        rho = np.array(d["spectral_radius"])
+        stable = np.array(d["values"])[rho < 1]
+        rng = f"{stable.min():.3g} .. {stable.max():.3g}" if stable.size else "none"
+        print(f"  {name:17s} stable for {rng} (min radius {np.nanmin(rho):.3f})")
+    print(f"wrote {', '.join(str(f) for f in files)}")
+    return 0
+
+
 def register(sub) -> None:
     """Add the subcommands to the ``discwalker`` parser."""
     from .experiment import add_options
@@ -424,6 +481,19 @@ def register(sub) -> None:
         b.add_argument("--quiet", action="store_true", help="no progress bar")
         b.add_argument("--json", action="store_true", help="machine-readable summary")
         b.set_defaults(func=lambda a, k=kind: _cmd_sweep(a, k))
+
+    gn = sub.add_parser("gains", help="gain studies: spectral radius vs gains; robustness map")
+    add_options(gn, ("robot", "gait", "controller", "run"))
+    gn.add_argument("--points", type=int, default=25, help="values per gain (default 25)")
+    gn.add_argument(
+        "--robustness",
+        action="store_true",
+        help="also the map of gamma against the parametric error level",
+    )
+    gn.add_argument("--draws", type=int, default=8, help="random draws per robustness cell")
+    gn.add_argument("--out", default="gains", help="output directory")
+    gn.add_argument("--json", action="store_true", help="machine-readable output")
+    gn.set_defaults(func=_cmd_gains)
 
     c = sub.add_parser("compare", help="the claims table: paper vs HZD vs time-indexed")
     add_options(c, ("robot", "gait", "controller", "run"))

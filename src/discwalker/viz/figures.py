@@ -227,3 +227,59 @@ def basin_figure(result, stem):
         fontsize=7,
     )
     return save(fig, stem)
+
+
+def gains_figure(study, stem):
+    """Spectral radius of the closed-form Poincare map against each gain."""
+    labels = {
+        "gamma_over_beta0": "gamma / beta0 [1/(kg^2 m^4 s)]",
+        "beta0": "beta0 [1/s] (gamma/beta0 fixed)",
+        "kp": "Kp [1/s^2]",
+        "kv": "Kv [1/s]",
+    }
+    base = study["base"]
+    mark = {
+        "gamma_over_beta0": base["gamma"] / base["beta0"],
+        "beta0": base["beta0"],
+        "kp": base["kp"],
+        "kv": base["kv"],
+    }
+    fig, ax = figure(
+        2,
+        2,
+        f"spectral radius of the Poincare map (paper's gains: {study['base_spectral_radius']:.3f})",
+    )
+    for a, (name, d) in zip(ax.ravel(), study["studies"].items(), strict=True):
+        a.semilogx(d["values"], d["spectral_radius"], "o-", ms=3, color=COLORS[0])
+        a.axhline(1.0, color=COLORS[1], lw=0.8, ls="--", label="unit circle")
+        a.axvline(mark[name], color="k", lw=0.8, ls=":", label="paper / default")
+        a.set(xlabel=labels[name], ylabel="spectral radius [-]")
+        a.legend()
+    return save(fig, stem)
+
+
+def robustness_figure(rmap, stem):
+    """Share of random plant-error draws that keep walking, gamma x error level."""
+    fig, ax = figure(
+        1,
+        1,
+        f"walking from rest for {rmap['steps']} steps ({rmap['draws']} seeded draws per cell)",
+        size=(6.0, 4.2),
+    )
+    a = ax[0, 0]
+    g, lv = np.array(rmap["gammas"]), 100 * np.array(rmap["levels"])
+    im = a.pcolormesh(
+        np.arange(len(g) + 1) - 0.5,
+        np.arange(len(lv) + 1) - 0.5,
+        np.array(rmap["success"]),
+        cmap="RdYlGn",
+        vmin=0,
+        vmax=1,
+    )
+    a.set_xticks(range(len(g)), [f"{v:.3g}" for v in g])
+    a.set_yticks(range(len(lv)), [f"{v:.0f}" for v in lv])
+    a.set(
+        xlabel="gamma [1/(kg^2 m^4 s^2)] (beta0 = 4.5 1/s)", ylabel="parametric error level [+- %]"
+    )
+    fig.colorbar(im, ax=a, label="fraction walking")
+    return save(fig, stem)

@@ -1,0 +1,123 @@
+"""Gain studies: how ``gamma / beta0``, ``beta0``, ``Kp`` and ``Kv`` set stability.
+
+The closed-form linearization (:mod:`discwalker.analysis.closed_form`) makes
+a spectral radius cost milliseconds, so each gain is swept over decades
+around the paper's values with the others fixed.
+
+**Scaling rule.**  On the orbit the momentum error ``b`` obeys
+``db/dt = -(gamma/beta0) S'^2 b + ...``, so over one step it shrinks by
+``g_bb = exp(-(gamma/beta0) psi_T)`` with ``psi_T = int S'^2 dt`` (units
+``(kg m^2/s)^2 s``), a property of the robot and its gait alone.  A per-step
+contraction ``rho`` therefore needs ``gamma / beta0 = ln(1/rho) / psi_T``:
+the gains scale with the inverse square of the robot's momentum scale.  The
+same quantity bounds the transient: far from the orbit the controller asks
+for ``dq_N = V + (gamma/beta0) S' b``, an extra speed of about
+``(gamma/beta0) |S'| |b|``, which must stay a fraction of ``V`` for the stance
+foot to keep its grip.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from . import closed_form as CF
+
+PARAMS = ("gamma_over_beta0", "beta0", "kp", "kv")
+
+
+def spectral_radius(ctrl) -> float:
+    """Spectral radius of the corrected closed-form Poincare Jacobian."""
+    Phi, _, _ = CF.flow_transition(ctrl)
+    return float(np.abs(np.linalg.eigvals(Phi @ CF.impact_linearization(ctrl))).max())
+
+
+def psi_T(ctrl) -> float:
+    """``psi_T = int S'^2 dt`` over the nominal step [(kg m^2/s)^2 s]."""
+    return CF.flow_transition(ctrl)[2]
+
+
+def with_gain(ctrl, name: str, value: float):
+    if name == "gamma_over_beta0":
+        return replace(ctrl, gamma=value * ctrl.beta0)
+    if name == "beta0":  # keep gamma/beta0 (the momentum rate) fixed
+        return replace(ctrl, beta0=value, gamma=ctrl.gamma / ctrl.beta0 * value)
+    return replace(ctrl, **{name: value})
+
+
+def default_values(ctrl, name: str, n: int = 25) -> np.ndarray:
+    base = {
+        "gamma_over_beta0": ctrl.gamma / ctrl.beta0,
+        "beta0": ctrl.beta0,
+        "kp": float(np.asarray(ctrl.kp)),
+        "kv": float(np.asarray(ctrl.kv)),
+    }[name]
+    lo, hi = {"kp": (0.05, 20.0), "kv": (0.1, 10.0)}.get(name, (0.01, 100.0))
+    return base * np.logspace(np.log10(lo), np.log10(hi), n)
+
+
+def gain_study(ctrl, n: int = 25) -> dict:
+    """Spectral radius against each gain (others at ``ctrl``'s values)."""
+    out = {
+        "base": {
+            "beta0": ctrl.beta0,
+            "gamma": ctrl.gamma,
+            "kp": float(np.asarray(ctrl.kp)),
+            "kv": float(np.asarray(ctrl.kv)),
+        },
+        "base_spectral_radius": spectral_radius(ctrl),
+        "psi_T": psi_T(ctrl),
+        "studies": {},
+    }
+    for name in PARAMS:
+        vals = default_values(ctrl, name, n)
+        rho = []
+        for v in vals:
+            c = with_gain(ctrl, name, float(v))
+            try:
+                rho.append(spectral_radius(c))
+            except (ValueError, np.linalg.LinAlgError):
+                rho.append(float("nan"))
+        out["studies"][name] = {"values": vals.tolist(), "spectral_radius": rho}
+    return out
+
+
+def suggested_gamma(ctrl, contraction: float = 0.05) -> float:
+    """``gamma`` giving the per-step momentum contraction ``contraction``
+    at ``ctrl``'s ``beta0`` (scaling rule of the module docstring)."""
+    return ctrl.beta0 * np.log(1.0 / contraction) / psi_T(ctrl)
+
+
+def robustness_map(exp, gait, gammas, levels, draws: int = 8, steps: int = 30) -> dict:
+    """Fraction of seeded random plant-error draws (each mass and inertia
+    scaled by ``U(1 - level, 1 + level)``) that walk ``steps`` steps from the
+    paper's start, for each ``gamma`` (``beta0`` fixed) and error level."""
+    from ..control.errors import apply_plant_error
+
+    model = exp.model()
+    x0 = exp.initial_state(model, gait)
+    ok = np.zeros((len(levels), len(gammas)))
+    for j, gam in enumerate(gammas):
+        ctrl = exp.replace(gamma=float(gam)).controller(model, gait)
+        for i, lev in enumerate(levels):
+            n_ok = 0
+            for k in range(draws):
+                plant = (
+                    apply_plant_error(model, f"random={lev * 100:g}%,seed={k}") if lev else model
+                )
+                tr = exp.closed_loop(plant, ctrl).simulate(
+                    x0, steps=steps, rtol=1e-8, atol=1e-8, record=False
+                )
+                n_ok += bool(tr.status.ok)
+                if not lev:
+                    n_ok = draws * n_ok
+                    break
+            ok[i, j] = n_ok / draws
+    return {
+        "gammas": list(map(float, gammas)),
+        "levels": list(map(float, levels)),
+        "success": ok.tolist(),
+        "draws": draws,
+        "steps": steps,
+    }
