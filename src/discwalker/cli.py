@@ -91,6 +91,7 @@ def _cmd_robots(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The argparse parser of the ``discwalker`` command."""
     p = _Parser(
         prog="discwalker",
         description="Planar bipeds with an inertial disc: describe, design, control, "
@@ -116,6 +117,7 @@ def _register_more(sub) -> None:
 
 
 def main(argv=None) -> int:
+    """Entry point of the ``discwalker`` command; returns the exit code."""
     from . import manifest
 
     manifest.CURRENT_ARGV[:] = list(sys.argv[1:] if argv is None else argv)

@@ -78,6 +78,7 @@ DESIGN_KEYS = (
 
 
 def gait_summary(gait) -> dict:
+    """The headline numbers of a gait (keys of ``design --json``)."""
     return {k: gait.info[k] for k in DESIGN_KEYS}
 
 

@@ -54,6 +54,7 @@ class ClaimsTable:
     rows: list[dict]
 
     def markdown(self) -> str:
+        """The table as Markdown."""
         head = "| scenario | controller | " + " | ".join(c[1] for c in COLUMNS) + " | status |"
         sep = "|" + "---|" * (len(COLUMNS) + 3)
         lines = [head, sep]
@@ -70,6 +71,7 @@ class ClaimsTable:
         return "\n".join(lines) + "\n"
 
     def write(self, out: Path) -> list[Path]:
+        """Write ``claims.md``, ``claims.json`` and ``claims.csv`` into ``out``."""
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)
         p1 = out / "claims.md"

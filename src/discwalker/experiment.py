@@ -158,6 +158,7 @@ class Experiment:
         return self.values[k]
 
     def given(self) -> dict:
+        """The option values that differ from the defaults."""
         defaults = {o.name: o.default for o in OPTIONS}
         return {k: v for k, v in self.values.items() if v != defaults[k]}
 
@@ -179,6 +180,7 @@ class Experiment:
         return apply_plant_error(model, self["plant_error"])
 
     def design_settings(self):
+        """Gait design settings from the options (angles in degrees)."""
         from .gait.design import DesignSettings
 
         return DesignSettings(
@@ -193,6 +195,7 @@ class Experiment:
         )
 
     def gait(self, model=None):
+        """Load the ``gait`` file, or design a gait on ``model``."""
         from .gait.design import design_gait
         from .gait.gait import Gait
 
@@ -204,6 +207,7 @@ class Experiment:
         return design_gait(model, self.design_settings())
 
     def controller(self, model, gait):
+        """The controller named by ``controller`` with the given gains."""
         from .control.controllers import HZDController, PaperController, TimeController
 
         kind = self["controller"]
@@ -224,6 +228,7 @@ class Experiment:
         return TimeController(model, gait, kp=self["kp"], kv=self["kv"])
 
     def checks(self):
+        """Validity checks (relaxed with ``ideal_ground``)."""
         from .walk.system import Checks
 
         ideal = bool(self["ideal_ground"])
@@ -263,9 +268,11 @@ class Experiment:
         return np.r_[q, np.zeros(model.n)]
 
     def to_dict(self) -> dict:
+        """All option values (a plain dict)."""
         return dict(self.values)
 
     def replace(self, **changes) -> Experiment:
+        """A copy with some option values changed."""
         return dataclasses.replace(self, values={**self.values, **changes})
 
 

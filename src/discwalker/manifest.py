@@ -32,6 +32,7 @@ CURRENT_ARGV: list[str] = []
 
 
 def versions() -> dict:
+    """Versions of Python and of the packages that matter."""
     out = {"python": platform.python_version()}
     for p in PACKAGES:
         try:
@@ -42,12 +43,14 @@ def versions() -> dict:
 
 
 def command_line(argv=None) -> str:
+    """The shell command that reproduces the current run."""
     return shlex.join(["discwalker", *(CURRENT_ARGV if argv is None else argv)])
 
 
 def write_manifest(
     out_dir, *, inputs: dict, resolved: dict, started: float, seed=None, status=None, files=None
 ) -> Path:
+    """Write ``manifest.json`` into ``out_dir`` (see module docstring)."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     m = {
@@ -79,4 +82,5 @@ def _default(o):
 
 
 def stderr(msg: str) -> None:
+    """Print a progress message on stderr."""
     print(msg, file=sys.stderr, flush=True)

@@ -48,6 +48,7 @@ def run_walk(exp, gait=None, model=None, record: bool = True) -> WalkRun:
 
 
 def step_rows(tr) -> list[dict]:
+    """Per-step records as JSON-ready dicts (keys of ``simulate --json``)."""
     rows = []
     for s in tr.steps:
         d = s.to_dict()

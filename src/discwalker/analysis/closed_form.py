@@ -73,6 +73,7 @@ class ClosedForm:
         return self.Phi_printed @ self.Delta_printed
 
     def eigenvalues(self, printed: bool = False) -> np.ndarray:
+        """Eigenvalues of the corrected (or the as-printed) map, by decreasing modulus."""
         return eig_sorted(self.as_printed if printed else self.corrected)
 
 

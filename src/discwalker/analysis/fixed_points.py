@@ -80,6 +80,7 @@ class FixedPoint:
 
 
 def eig_sorted(J: np.ndarray) -> np.ndarray:
+    """Eigenvalues of ``J`` sorted by decreasing modulus."""
     ev = np.linalg.eigvals(J)
     return ev[np.argsort(-np.abs(ev), kind="stable")]
 

@@ -39,6 +39,7 @@ def psi_T(ctrl) -> float:
 
 
 def with_gain(ctrl, name: str, value: float):
+    """A copy of ``ctrl`` with one gain changed (``beta0`` keeps ``gamma/beta0``)."""
     if name == "gamma_over_beta0":
         return replace(ctrl, gamma=value * ctrl.beta0)
     if name == "beta0":  # keep gamma/beta0 (the momentum rate) fixed
@@ -47,6 +48,7 @@ def with_gain(ctrl, name: str, value: float):
 
 
 def default_values(ctrl, name: str, n: int = 25) -> np.ndarray:
+    """Log-spaced values of gain ``name`` over decades around ``ctrl``'s value."""
     base = {
         "gamma_over_beta0": ctrl.gamma / ctrl.beta0,
         "beta0": ctrl.beta0,

@@ -37,11 +37,13 @@ class PassiveSection:
         self.disc_speed = disc_speed
 
     def z_from_x(self, x) -> np.ndarray:
+        """Section coordinates ``z`` of a post-impact state ``x = (q, dq)``."""
         n = self.robot.n
         x = np.asarray(x)
         return np.concatenate([x[:n][self.keep], x[n:][self.keep_v]])
 
     def x_from_z(self, z) -> np.ndarray:
+        """The post-impact state ``x = (q, dq)`` of section coordinates ``z``."""
         r = self.robot
         q = np.zeros(r.n)
         dq = np.zeros(r.n)
@@ -55,6 +57,7 @@ class PassiveSection:
         return np.concatenate([q, dq])
 
     def names(self) -> list[str]:
+        """Names of the components of ``z``."""
         c = self.robot.coordinates
         return [c[i] for i in self.keep] + ["d" + c[i] for i in self.keep_v]
 
@@ -87,6 +90,7 @@ class PassiveCycle:
         return self.step_length / self.period
 
     def to_dict(self, coordinates) -> dict:
+        """JSON-ready dict (keys of ``discwalker passive --json``)."""
         n = len(coordinates)
         return {
             "robot": self.robot,

@@ -36,6 +36,7 @@ class PreImpactSection:
         self.ir = plant.index("q_r")
 
     def x_from_z(self, z) -> np.ndarray:
+        """Pre-impact state ``x`` of the full-state chart point ``z``."""
         r = self.plant
         q = np.zeros(r.n)
         q[r.shape_slice] = z[: self.nr]
@@ -43,6 +44,7 @@ class PreImpactSection:
         return np.r_[q, z[self.nr :]]
 
     def z_from_x(self, x) -> np.ndarray:
+        """Full-state chart point ``z`` of a pre-impact state ``x``."""
         n = self.plant.n
         return np.r_[x[:n][self.plant.shape_slice], x[n:]]
 
@@ -75,11 +77,13 @@ class ControlledSection(PreImpactSection):
         return brentq(f, grid[k], grid[k + 1], xtol=1e-15, rtol=1e-15)
 
     def x_from_y(self, y) -> np.ndarray:
+        """Pre-impact state ``x`` (on the guard) of the paper's coordinates ``y``."""
         qN = self.q_minus(float(y[0]))
         q, dq = self.ctrl.state_from_y(y, qN)
         return np.r_[q, dq]
 
     def y_from_x(self, x) -> np.ndarray:
+        """The paper's coordinates ``y = (h_r, dh_r, b, c)`` of a state ``x``."""
         n = self.plant.n
         return self.ctrl.y(x[:n], x[n:])
 

@@ -18,6 +18,7 @@ from ..errors import InputError
 
 
 def spec_hash(spec: dict) -> str:
+    """SHA-256 of a sweep specification (canonical JSON)."""
     return hashlib.sha256(json.dumps(spec, sort_keys=True).encode()).hexdigest()
 
 
@@ -55,9 +56,11 @@ class SweepStore:
             )
 
     def done(self) -> set[int]:
+        """Indices of the runs already stored."""
         return {r[0] for r in self.db.execute("SELECT idx FROM runs")}
 
     def write(self, rows: list[dict]) -> None:
+        """Store ``rows`` in one transaction (committed on return)."""
         with self.db:  # one transaction per completed chunk
             self.db.executemany(
                 "INSERT OR REPLACE INTO runs VALUES (?, ?)",
@@ -65,7 +68,9 @@ class SweepStore:
             )
 
     def rows(self) -> list[dict]:
+        """All stored rows, ordered by run index."""
         return [json.loads(r[0]) for r in self.db.execute("SELECT row FROM runs ORDER BY idx")]
 
     def close(self) -> None:
+        """Close the database."""
         self.db.close()

@@ -46,12 +46,14 @@ _CACHE: dict = {}
 
 # ---------------------------------------------------------------- tasks
 def task_count(spec: dict) -> int:
+    """Number of runs of a sweep specification."""
     if spec["kind"] == "basin":
         return int(spec["grid"]["nx"]) * int(spec["grid"]["ny"])
     return int(spec["samples"])
 
 
 def grid_axes(spec: dict):
+    """The two axes (values) of a basin grid."""
     g = spec["grid"]
     return (
         np.linspace(g["x"][0], g["x"][1], int(g["nx"])),
@@ -265,6 +267,7 @@ def run_sweep(
 
 # ---------------------------------------------------------------- summaries, export
 def summarize(result: SweepResult) -> dict:
+    """Counts per status, failure reasons and statistics of the settled orbits."""
     rows = result.rows
     counts = {s: sum(r["status"] == s for r in rows) for s in STATUS}
     out = {

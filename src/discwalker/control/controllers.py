@@ -106,6 +106,7 @@ class PaperController:
         )
 
     def gains_block(self, extras=(0.0, 0.0, 0.0, 0.0)) -> np.ndarray:
+        """The controller block of the data vector (layout in ``control/_kernels.py``)."""
         nr = self.model.n_shape
         reg = [float(self.regulate_disc), self.regulation_gain, self.target]
         return np.concatenate(
@@ -113,6 +114,7 @@ class PaperController:
         )
 
     def blocks(self) -> ControllerBlocks:
+        """Model, packed gait and gains for :class:`~discwalker.walk.system.ClosedLoop`."""
         return ControllerBlocks(
             kind=self.kind, model=self.model, gait=self.gait.pack(), ctrl=self.gains_block()
         )
@@ -183,6 +185,7 @@ class HZDController:
             )
 
     def blocks(self) -> ControllerBlocks:
+        """Model, packed gait and gains for :class:`~discwalker.walk.system.ClosedLoop`."""
         nr = self.model.n_shape
         Kp = _matrix(self.kp, nr, "kp")
         Kv = _matrix(self.kv, nr, "kv")
@@ -218,6 +221,7 @@ class TimeController:
             raise InputError("this gait has no time reference q_N(t) (redesign it)")
 
     def blocks(self) -> ControllerBlocks:
+        """Model, packed gait and gains for :class:`~discwalker.walk.system.ClosedLoop`."""
         nr = self.model.n_shape
         Kp = _matrix(self.kp, nr, "kp")
         Kv = _matrix(self.kv, nr, "kv")

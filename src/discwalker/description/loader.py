@@ -38,6 +38,7 @@ def preset_names() -> list[str]:
 
 
 def preset_path(name: str) -> Path:
+    """Path of the TOML file of preset ``name``."""
     root = resources.files("discwalker.description") / "presets"
     return Path(str(root / f"{name}.toml"))
 

@@ -238,6 +238,7 @@ class Limits:
             check_number("limits.max_disc_speed", self.max_disc_speed, "rad/s", gt=0)
 
     def as_dict(self) -> dict:
+        """Plain dict (the TOML layout)."""
         d: dict = {"torque": dict(self.torque)}
         if self.max_disc_speed is not None:
             d["max_disc_speed"] = self.max_disc_speed

@@ -49,6 +49,7 @@ _FINGERPRINT: list[str] = []
 
 
 def cache_root() -> Path:
+    """Directory of generated and compiled code (see module docstring)."""
     env = os.environ.get("DISCWALKER_CACHE_DIR")
     if env:
         return Path(env)

@@ -95,6 +95,7 @@ class Robot:
         return self.params.total_mass
 
     def index(self, coordinate: str) -> int:
+        """Position of ``coordinate`` in ``q``."""
         try:
             return self.coordinates.index(coordinate)
         except ValueError:
@@ -213,6 +214,7 @@ class Robot:
         return out[self._point_index(name)]
 
     def point_velocity(self, name: str, q, dq) -> np.ndarray:
+        """World velocity ``J(q) dq`` of a named point."""
         return self.point_jacobian(name, q) @ self._vec(dq, "dq")
 
     @cached_property
@@ -349,6 +351,7 @@ class Robot:
         return self.omega_matrix(q) @ self._vec(dq, "dq")
 
     def dq_from_omega(self, q, omega) -> np.ndarray:
+        """``dq`` from ``omega = (sigma_N, dq_r, dq_N)`` at ``q``."""
         return np.linalg.solve(self.omega_matrix(q), np.asarray(omega, dtype=float))
 
     def delta_omega(self, q) -> np.ndarray:

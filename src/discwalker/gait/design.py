@@ -83,6 +83,7 @@ class DesignSettings:
     max_iter: int = 200
 
     def check(self) -> None:
+        """Raise :class:`~discwalker.errors.InputError` for out-of-range settings."""
         if not (np.isfinite(self.step_angle) and 0.01 < self.step_angle < 0.7):
             raise InputError(
                 f"step angle = {np.degrees(self.step_angle):g} deg: must be between "

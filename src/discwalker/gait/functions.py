@@ -123,6 +123,7 @@ class PiecewiseCheb:
         return np.array(out)
 
     def to_dict(self) -> list:
+        """JSON-ready list of pieces."""
         return [{"a": p.a, "b": p.b, "coef": p.coef.tolist()} for p in self.pieces]
 
     @classmethod

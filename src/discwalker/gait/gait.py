@@ -156,6 +156,7 @@ class Gait:
 
     # ---- persistence -----------------------------------------------------------
     def to_dict(self) -> dict:
+        """JSON-ready dict (the gait file format)."""
         return {
             "format": GAIT_FORMAT,
             "robot": self.robot_name,
@@ -177,6 +178,7 @@ class Gait:
         }
 
     def save(self, path) -> Path:
+        """Write the gait file (JSON) and return its path."""
         path = Path(path)
         path.write_text(json.dumps(self.to_dict(), indent=1))
         return path

@@ -76,6 +76,7 @@ class Checks:
     liftoff_tol: float = 1e-6
 
     def block(self, robot: Robot, saturating: bool) -> np.ndarray:
+        """The checks block of the data vector for ``robot``."""
         L_leg = robot.params.leg.length
         b = np.zeros(L.CHECKS_LEN)
         b[L.C_FRICTION] = robot.params.environment.friction
@@ -104,6 +105,7 @@ class ControllerBlocks:
 
 
 def limits_block(robot: Robot, saturate: bool) -> np.ndarray:
+    """The actuator-limits block of the data vector."""
     nu = robot.n - 1
     b = np.full(2 + nu, np.inf)
     b[0] = float(saturate)
@@ -155,6 +157,7 @@ class ClosedLoop:
         return L.KIND_NAMES[self.blocks.kind]
 
     def with_checks(self, **changes) -> ClosedLoop:
+        """The same closed loop with some checks changed."""
         return ClosedLoop(
             self.plant, self.blocks, checks=replace(self.checks, **changes), saturate=self.saturate
         )
@@ -206,6 +209,7 @@ class ClosedLoop:
         return d
 
     def hybrid_system(self, t0: float = 0.0, q0=None, state=None) -> HybridSystem:
+        """The generic :class:`~discwalker.sim.hybrid.HybridSystem` with fresh data."""
         m = self.loop
         nu = self.plant.n - 1
         return HybridSystem(

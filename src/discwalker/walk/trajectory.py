@@ -37,6 +37,7 @@ class WalkStatus:
         return self.message
 
     def to_dict(self) -> dict:
+        """JSON-ready dict (with ``message``)."""
         return {**asdict(self), "message": self.message}
 
 
@@ -83,6 +84,7 @@ class StepRecord:
     y_minus: np.ndarray
 
     def to_dict(self) -> dict:
+        """JSON-ready dict."""
         d = {}
         for k, v in asdict(self).items():
             d[k] = v.tolist() if isinstance(v, np.ndarray) else v
@@ -140,6 +142,7 @@ class Trajectory:
         return {k: np.array([getattr(s, k) for s in self.steps]) for k in keys}
 
     def to_dict(self, series: bool = False) -> dict:
+        """JSON-ready dict; ``series=True`` adds the dense series."""
         d = {
             "status": self.status.to_dict(),
             "controller": self.controller,
