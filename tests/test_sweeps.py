@@ -14,13 +14,27 @@ import numpy as np
 import pytest
 import xarray as xr
 
-BASIN = ["basin", "--grid", "10x8", "--steps", "12", "--ideal-ground", "--rtol", "1e-8",
-         "--workers", "1", "--chunk", "2", "--quiet"]
+BASIN = [
+    "basin",
+    "--grid",
+    "10x8",
+    "--steps",
+    "12",
+    "--ideal-ground",
+    "--rtol",
+    "1e-8",
+    "--workers",
+    "1",
+    "--chunk",
+    "2",
+    "--quiet",
+]
 
 
 def cli(*args, **kw):
-    return subprocess.run([sys.executable, "-m", "discwalker.cli", *args], capture_output=True,
-                          text=True, **kw)
+    return subprocess.run(
+        [sys.executable, "-m", "discwalker.cli", *args], capture_output=True, text=True, **kw
+    )
 
 
 def rows_in(path):
@@ -47,9 +61,12 @@ def test_basin_killed_halfway_and_resumed_equals_the_uninterrupted_sweep(tmp_pat
     assert len(reference) == total
 
     killed = tmp_path / "killed"
-    proc = subprocess.Popen([sys.executable, "-m", "discwalker.cli", *BASIN, "--out",
-                             str(killed)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            start_new_session=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "discwalker.cli", *BASIN, "--out", str(killed)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
     db = killed / "sweep.sqlite"
     deadline = time.time() + 120
     while rows_in(db) < 20 and time.time() < deadline and proc.poll() is None:
@@ -96,8 +113,24 @@ def test_basin_exports_netcdf_csv_and_map(tmp_path):
 
 def test_montecarlo_reports_success_rate_and_orbit_statistics(tmp_path):
     out = tmp_path / "mc"
-    res = cli("montecarlo", "--samples", "6", "--steps", "25", "--level", "0.1", "--seed", "7",
-              "--from-orbit", "--workers", "1", "--quiet", "--json", "--out", str(out))
+    res = cli(
+        "montecarlo",
+        "--samples",
+        "6",
+        "--steps",
+        "25",
+        "--level",
+        "0.1",
+        "--seed",
+        "7",
+        "--from-orbit",
+        "--workers",
+        "1",
+        "--quiet",
+        "--json",
+        "--out",
+        str(out),
+    )
     assert res.returncode == 0, res.stderr
     s = json.loads(res.stdout)
     assert s["runs"] == 6 and s["success_rate"] == 1.0
@@ -107,9 +140,14 @@ def test_montecarlo_reports_success_rate_and_orbit_statistics(tmp_path):
     assert np.all((0.9 <= f) & (f <= 1.1)) and np.unique(f).size == 6  # seeded, distinct
 
 
-@pytest.mark.parametrize("bad,needle", [(["--grid", "10by8"], "--grid"),
-                                        (["--workers", "0"], "--workers"),
-                                        (["--mode", "y", "--components", "h_r,zz"], "zz")])
+@pytest.mark.parametrize(
+    "bad,needle",
+    [
+        (["--grid", "10by8"], "--grid"),
+        (["--workers", "0"], "--workers"),
+        (["--mode", "y", "--components", "h_r,zz"], "zz"),
+    ],
+)
 def test_bad_sweep_options_exit_2_with_one_line(tmp_path, bad, needle):
     res = cli("basin", *bad, "--out", str(tmp_path / "x"))
     assert res.returncode == 2 and needle in res.stderr and "Traceback" not in res.stderr

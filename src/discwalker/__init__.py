@@ -5,24 +5,37 @@ trajectory controller of Novaes, Pereira da Silva and Rouchon, simulate it as
 a hybrid system and measure the stability of the result.
 
 Data flows one way: description -> dynamics -> gait -> control -> sim ->
-analysis -> viz/CLI.
+walk -> analysis -> viz/CLI.  The names below are imported lazily, so that
+``import discwalker`` (and the CLI's start) stays light.
 """
 
-from .description import RobotParams, load_params, preset_names
-from .dynamics import Robot, load_robot
+from __future__ import annotations
+
 from .errors import DesignError, DiscwalkerError, InputError, RobotFailure
 
 __version__ = "0.1.0"
 
-__all__ = [
-    "DesignError",
-    "DiscwalkerError",
-    "InputError",
-    "Robot",
-    "RobotFailure",
-    "RobotParams",
-    "__version__",
-    "load_params",
-    "load_robot",
-    "preset_names",
-]
+_LAZY = {
+    "Robot": ("dynamics.robot", "Robot"),
+    "load_robot": ("dynamics.robot", "load_robot"),
+    "RobotParams": ("description.params", "RobotParams"),
+    "load_params": ("description.loader", "load_params"),
+    "preset_names": ("description.loader", "preset_names"),
+    "design_gait": ("gait.design", "design_gait"),
+    "Gait": ("gait.gait", "Gait"),
+    "PaperController": ("control.controllers", "PaperController"),
+    "HZDController": ("control.controllers", "HZDController"),
+    "TimeController": ("control.controllers", "TimeController"),
+    "ClosedLoop": ("walk.system", "ClosedLoop"),
+}
+
+__all__ = ["DesignError", "DiscwalkerError", "InputError", "RobotFailure", "__version__", *_LAZY]
+
+
+def __getattr__(name):
+    if name in _LAZY:
+        import importlib
+
+        mod, attr = _LAZY[name]
+        return getattr(importlib.import_module(f".{mod}", __name__), attr)
+    raise AttributeError(f"module 'discwalker' has no attribute {name!r}")

@@ -417,6 +417,73 @@ def _cmd_gains(args) -> int:
     return 0
 
 
+# ------------------------------------------------------------------ run / animate
+RUNNABLE = ("simulate", "design", "poincare", "compare", "basin", "montecarlo", "gains", "passive")
+PATH_KEYS = ("robot", "gait", "out")
+
+
+def experiment_argv(path) -> list[str]:
+    """The command line equivalent to an experiment file (see docs/tutorial.md).
+
+    The file holds ``command = "simulate"`` (or another subcommand) and any of
+    that subcommand's options under their CLI names with ``_`` for ``-``;
+    relative paths (``robot``, ``gait``, ``out``) are relative to the file.
+    """
+    import tomllib
+    from pathlib import Path
+
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read the experiment file ({exc.strerror})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{path}: not valid TOML ({exc})") from None
+    command = data.pop("command", "simulate")
+    if command not in RUNNABLE:
+        raise InputError(f"{path}: command = {command!r}; allowed: {', '.join(RUNNABLE)}")
+    argv = [command]
+    for key, val in data.items():
+        if isinstance(val, dict):
+            raise InputError(
+                f"{path}: tables are not used in experiment files ([{key}]); "
+                "write every option at the top level"
+            )
+        if key in PATH_KEYS and isinstance(val, str):
+            cand = path.parent / val
+            if key != "robot" or cand.suffix == ".toml":
+                val = str(cand.resolve()) if (cand.exists() or key == "out") else val
+        flag = "--" + key.replace("_", "-")
+        if isinstance(val, bool):
+            if val:
+                argv.append(flag)
+        elif isinstance(val, list):
+            argv.append(f"{flag}={','.join(str(v) for v in val)}")
+        else:
+            argv.append(f"{flag}={val}")  # '=' keeps values like -10,-20 from parsing as flags
+    return argv
+
+
+def _cmd_run(args) -> int:
+    from .cli import main
+
+    return main(experiment_argv(args.file))
+
+
+def _cmd_animate(args) -> int:
+    from pathlib import Path
+
+    from .runs import load_result
+    from .viz.animation import animate
+
+    robot, tr = load_result(args.result_dir)
+    files = animate(
+        robot, tr, Path(args.result_dir) / "animation", fps=args.fps, max_frames=args.max_frames
+    )
+    print(f"wrote {', '.join(str(f) for f in files)}")
+    return 0
+
+
 def register(sub) -> None:
     """Add the subcommands to the ``discwalker`` parser."""
     from .experiment import add_options
@@ -495,6 +562,16 @@ def register(sub) -> None:
     gn.add_argument("--out", default="gains", help="output directory")
     gn.add_argument("--json", action="store_true", help="machine-readable output")
     gn.set_defaults(func=_cmd_gains)
+
+    rn = sub.add_parser("run", help="run an experiment file (TOML)")
+    rn.add_argument("file", help="experiment TOML file: command = ... and options")
+    rn.set_defaults(func=_cmd_run)
+
+    an = sub.add_parser("animate", help="animate a saved run (GIF, MP4, HTML player)")
+    an.add_argument("result_dir", help="directory written by 'simulate --out'")
+    an.add_argument("--fps", type=int, default=20, help="frames per second (default 20)")
+    an.add_argument("--max-frames", type=int, default=300, help="at most this many frames")
+    an.set_defaults(func=_cmd_animate)
 
     c = sub.add_parser("compare", help="the claims table: paper vs HZD vs time-indexed")
     add_options(c, ("robot", "gait", "controller", "run"))

@@ -165,3 +165,52 @@ def _default(o):
     if isinstance(o, (np.floating, np.integer, np.bool_)):
         return o.item()
     return str(o)
+
+
+def load_result(result_dir):
+    """``(plant Robot, Trajectory)`` from a result directory written by
+    :func:`write_walk` (its ``manifest.json`` names the plant's description)."""
+    from .description.loader import params_from_dict
+    from .dynamics.robot import Robot
+    from .errors import InputError
+    from .walk.trajectory import Trajectory, WalkStatus
+
+    d = Path(result_dir)
+    try:
+        manifest = json.loads((d / "manifest.json").read_text())
+        z = np.load(d / "trajectory.npz")
+    except (OSError, json.JSONDecodeError) as exc:
+        raise InputError(
+            f"{d}: not a discwalker result directory (needs manifest.json and "
+            f"trajectory.npz): {exc}"
+        ) from None
+    res = manifest.get("resolved", {})
+    desc = res.get("plant") or res.get("robot")
+    if desc is None:
+        raise InputError(f"{d}/manifest.json: no robot description under 'resolved'")
+    robot = Robot(params_from_dict(desc, f"{d}/manifest.json"))
+    status = manifest.get("status") or {}
+    tr = Trajectory(
+        coordinates=tuple(str(c) for c in z["coordinates"]),
+        t=z["t"],
+        q=z["q"],
+        dq=z["dq"],
+        u=z["u"],
+        grf=z["grf"],
+        saturated=z["saturated"],
+        y=z["y"],
+        swing_height=np.zeros(len(z["t"])),
+        swing_ahead=np.zeros(len(z["t"])),
+        step_index=z["step_index"],
+        stance_x=z["stance_x"],
+        stance_z=z["stance_z"],
+        steps=[],
+        status=WalkStatus(
+            ok=bool(status.get("ok", True)),
+            reason=status.get("reason", ""),
+            t=float(status.get("t", z["t"][-1])),
+            step=int(status.get("step", 0)),
+        ),
+        x_final=np.r_[z["q"][-1], z["dq"][-1]],
+    )
+    return robot, tr

@@ -76,6 +76,15 @@ def parse_params(text: str, origin: str = "<string>") -> RobotParams:
         raise InputError(f"{origin}: {exc}") from None
 
 
+def params_from_dict(data: dict, origin: str = "<dict>") -> RobotParams:
+    """Validate a description given as a nested dict (the TOML layout, as
+    written by :meth:`RobotParams.to_dict`)."""
+    try:
+        return _from_dict(data)
+    except InputError as exc:
+        raise InputError(f"{origin}: {exc}") from None
+
+
 def _section(data: dict, name: str) -> dict:
     sec = data[name]
     if not isinstance(sec, dict):

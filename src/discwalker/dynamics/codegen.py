@@ -280,7 +280,7 @@ def _import_file(name: str, path: Path) -> ModuleType:
     return mod
 
 
-def load_generated(name: str, make_text) -> ModuleType:
+def load_generated(name: str, make_text, what: str = "") -> ModuleType:
     """Import the generated module ``name`` from the cache, writing it first
     with ``make_text()`` if it is not there yet.
 
@@ -292,12 +292,19 @@ def load_generated(name: str, make_text) -> ModuleType:
     directory = cache_root() / name
     path = directory / f"{name}.py"
     if not path.exists():
+        from ..progress import notice
+
+        notice(f"generating {what or name} (first use; cached in {directory.parent})")
         directory.mkdir(parents=True, exist_ok=True)
         text = make_text()
         fd, tmp = tempfile.mkstemp(dir=directory, suffix=".tmp")
         with os.fdopen(fd, "w") as f:
             f.write(text)
         os.replace(tmp, path)
+    if not any(directory.glob("__pycache__/*.nbi")):
+        from ..progress import notice
+
+        notice(f"compiling {what or name} with numba (first use only; this takes a while)")
     mod = _import_file(name, path)
     _LOADED[name] = mod
     return mod
@@ -306,4 +313,6 @@ def load_generated(name: str, make_text) -> ModuleType:
 def load_kernels(structure) -> ModuleType:
     """Import (generating on first use) the kernel module of ``structure``."""
     name = f"dwgen_{structure.key}_{source_fingerprint()}"
-    return load_generated(name, lambda: generate_source(structure))
+    return load_generated(
+        name, lambda: generate_source(structure), f"the dynamics of {structure.key} (sympy)"
+    )

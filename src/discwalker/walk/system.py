@@ -44,7 +44,7 @@ def load_loop(robot: Robot):
             NPTS=kern.NPOINTS,
         )
 
-    return load_generated(name, text)
+    return load_generated(name, text, f"the closed loop of {st.key}")
 
 
 @dataclass(frozen=True)
