@@ -111,7 +111,7 @@ def test_hzd_baseline_spends_effort_on_the_disc_angle():
     x2 = x.copy()
     x2[0] += 0.5
     b = loop.simulate(x2, steps=3)
-    assert a.status.ok and np.abs(a.y).max() < 1e-8
+    assert a.status.ok and np.abs(a.y).max() < 1e-6  # on its orbit (rtol 1e-9)
     # same state but the disc angle: the HZD law pushes the disc back
     # (about Kp * 0.5 rad * the disc's inertia), the paper's law does not react
     assert abs(b.u[0, 0] - a.u[0, 0]) > 1.0
@@ -166,3 +166,13 @@ def test_plant_error_specs():
     assert a == b and all(0.9 <= v <= 1.1 for v in a.values())
     with pytest.raises(Exception, match="unknown parameter"):
         error_factors(r, "wings=+3%")
+
+
+def test_control_law_vn_makes_c_decay_at_beta0_between_impacts():
+    # eq. (ControlLaw_vn) with the c coordinate of eq. (NewCoordinates_c):
+    # dc/dt = -beta0 c exactly during a step (here the first step from rest)
+    tr = paper_loop().simulate(REST, steps=1, rtol=1e-12, atol=1e-12)
+    t1 = tr.steps[0].t_impact
+    inside = tr.t < t1 - 1e-9
+    c = tr.y[inside, 3]
+    np.testing.assert_allclose(c, c[0] * np.exp(-4.5 * tr.t[inside]), rtol=1e-6, atol=1e-12)

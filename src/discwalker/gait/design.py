@@ -435,6 +435,14 @@ def design_gait(robot: Robot, settings: DesignSettings | None = None, **kwargs) 
         options={"maxiter": st.max_iter, "ftol": 1e-10},
     )
     z = res.x
+
+    def feasible(v):
+        ok = prob.constraints(v).min() >= -1e-6
+        return ok and (st.speed is None or abs(cons[1]["fun"](v)) <= 1e-4)
+
+    if not feasible(z) and feasible(z0):
+        # SLSQP wandered off; the strictly feasible start is still a valid gait
+        z = z0
     e, o = prob.evaluate(z)
     msg = _fail_message(prob, e, st)
     if msg:
