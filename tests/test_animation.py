@@ -245,3 +245,35 @@ def test_mp4_skipped_when_ffmpeg_absent(passive, tmp_path, monkeypatch):
     out = animate(r, tr, tmp_path / "walk", fps=FPS, formats=("mp4", "html"))
     assert out == [tmp_path / "walk.html"]
     assert not (tmp_path / "walk.mp4").exists()
+
+
+def test_html_player_script_runs_in_node(tmp_path, disc_walk):
+    """The player's inline script runs (node, a stub DOM) and draws frames."""
+    import shutil
+    import subprocess
+
+    node = shutil.which("node")
+    if node is None:
+        pytest.skip("node is not installed: the HTML player's script cannot be executed")
+    robot, traj = disc_walk
+    files = animate(robot, traj, tmp_path / "p", fps=10, max_frames=20, formats=("html",))
+    text, _ = html_data(files[0])
+    data = re.search(
+        r'<script id="frames" type="application/json">(.*?)</script>', text, re.S
+    ).group(1)
+    code = re.findall(r"<script>(.*?)</script>", text, re.S)[-1]
+    stub = (
+        "var calls = 0, frames = " + json.dumps(data) + ";\n"
+        "var ctx = new Proxy({}, {get: function () { return function () { calls++; }; },"
+        " set: function () { return true; }});\n"
+        "function el(id) { return {textContent: frames, value: 0, max: 0, style: {},"
+        " width: 400, height: 400, addEventListener: function () {},"
+        " getContext: function () { return ctx; }}; }\n"
+        "var document = {getElementById: el};\n"
+        "var ticks = 0;\n"
+        "var window = {requestAnimationFrame: function (f) { if (ticks++ < 5) f(ticks * 50); }};\n"
+    )
+    script = tmp_path / "run.js"
+    script.write_text(stub + code + "\nif (calls < 10) { throw new Error('nothing drawn'); }\n")
+    res = subprocess.run([node, str(script)], capture_output=True, text=True, timeout=60)
+    assert res.returncode == 0, res.stderr

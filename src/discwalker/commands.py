@@ -99,7 +99,7 @@ def _cmd_design(args) -> int:
     out.parent.mkdir(parents=True, exist_ok=True)
     gait.save(out)
     figs = design_figure(gait, out.with_suffix(""))
-    write_manifest(
+    man = write_manifest(
         out.parent,
         inputs=exp.given(),
         resolved={
@@ -109,15 +109,21 @@ def _cmd_design(args) -> int:
         },
         started=t0,
         files=[out, *figs],
-    ) if args.manifest else None
-    summary = {**gait_summary(gait), "gait_file": str(out), "figure": [str(f) for f in figs]}
+        name=f"{out.stem}.manifest.json",
+    )
+    summary = {
+        **gait_summary(gait),
+        "gait_file": str(out),
+        "figure": [str(f) for f in figs],
+        "manifest": str(man),
+    }
     if args.json:
         _print_json(summary)
         return 0
     print(f"gait of {model.name}: q_N from {gait.q_plus:+.4f} to {gait.q_minus:+.4f} rad")
     for k in DESIGN_KEYS[2:]:
         print(f"  {k:26s} {summary[k]}")
-    print(f"wrote {out} and {', '.join(str(f) for f in figs)}")
+    print(f"wrote {out}, {', '.join(str(f) for f in figs)} and {man}")
     return 0
 
 
@@ -191,16 +197,29 @@ def _cmd_simulate(args) -> int:
 
 # ------------------------------------------------------------------ compare / reproduce
 def _cmd_compare(args) -> int:
+    import time
     from pathlib import Path
 
     from .compare import claims_table
     from .experiment import Experiment, values_from_args
 
+    t0 = time.time()
     exp = Experiment.from_values(values_from_args(args))
     table = claims_table(exp, steps=exp["steps"])
     print(table.markdown())
     if args.out:
+        from .manifest import write_manifest
+
         files = table.write(Path(args.out))
+        files.append(
+            write_manifest(
+                args.out,
+                inputs=exp.given(),
+                resolved={"options": exp.to_dict()},
+                started=t0,
+                files=files,
+            )
+        )
         print(f"wrote {', '.join(str(f) for f in files)}")
     return 0
 
@@ -356,6 +375,20 @@ def _cmd_sweep(args, kind: str) -> int:
         )
         for reason, n in sorted(summary["failure_reasons"].items(), key=lambda kv: -kv[1]):
             print(f"  {n:6d} x {reason}")
+        print(f"  success rate {summary['success_rate']:.3f}")
+        for key in (
+            "converged_at",
+            "final_period",
+            "final_mean_disc_speed",
+            "max_torque",
+            "required_friction",
+        ):
+            if key in summary:
+                st = summary[key]
+                print(
+                    f"  {key:22s} mean {st['mean']:.5g}  std {st['std']:.3g}  "
+                    f"min {st['min']:.5g}  max {st['max']:.5g}"
+                )
         print(f"wrote {', '.join(str(f) for f in files)}")
     return 0
 
@@ -495,7 +528,6 @@ def register(sub) -> None:
         default="gait.json",
         help="gait file to write (default gait.json; the figure goes next to it)",
     )
-    d.add_argument("--manifest", action="store_true", help="also write manifest.json there")
     d.add_argument("--json", action="store_true", help="machine-readable output")
     d.set_defaults(func=_cmd_design)
 

@@ -48,9 +48,17 @@ def command_line(argv=None) -> str:
 
 
 def write_manifest(
-    out_dir, *, inputs: dict, resolved: dict, started: float, seed=None, status=None, files=None
+    out_dir,
+    *,
+    inputs: dict,
+    resolved: dict,
+    started: float,
+    seed=None,
+    status=None,
+    files=None,
+    name: str = "manifest.json",
 ) -> Path:
-    """Write ``manifest.json`` into ``out_dir`` (see module docstring)."""
+    """Write ``manifest.json`` (or ``name``) into ``out_dir`` (see module docstring)."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     m = {
@@ -66,7 +74,7 @@ def write_manifest(
         "status": status,
         "files": sorted(str(f) for f in (files or [])),
     }
-    p = out_dir / "manifest.json"
+    p = out_dir / name
     p.write_text(json.dumps(m, indent=2, default=_default))
     return p
 
