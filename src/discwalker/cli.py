@@ -25,20 +25,10 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _print_json(obj) -> None:
-    json.dump(obj, sys.stdout, indent=2, sort_keys=False, default=_json_default)
+    from .manifest import json_default
+
+    json.dump(obj, sys.stdout, indent=2, sort_keys=False, default=json_default)
     sys.stdout.write("\n")
-
-
-def _json_default(o):
-    import numpy as np
-
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, (np.floating, np.integer)):
-        return o.item()
-    if isinstance(o, complex):
-        return [o.real, o.imag]
-    raise TypeError(f"not JSON serializable: {type(o).__name__}")
 
 
 # ---------------------------------------------------------------- robots

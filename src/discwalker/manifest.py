@@ -75,11 +75,12 @@ def write_manifest(
         "files": sorted(str(f) for f in (files or [])),
     }
     p = out_dir / name
-    p.write_text(json.dumps(m, indent=2, default=_default))
+    p.write_text(json.dumps(m, indent=2, default=json_default))
     return p
 
 
-def _default(o):
+def json_default(o):
+    """``json.dumps(default=...)`` for numpy arrays and scalars (else ``str``)."""
     import numpy as np
 
     if isinstance(o, np.ndarray):

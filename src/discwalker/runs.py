@@ -19,6 +19,7 @@ import numpy as np
 
 from .analysis.metrics import paper_converged_at, walk_metrics
 from .analysis.scenarios import run_with_push
+from .manifest import json_default
 
 
 @dataclass
@@ -45,6 +46,19 @@ def run_walk(exp, gait=None, model=None, record: bool = True) -> WalkRun:
     if exp["controller"] == "paper":
         m["paper_converged_at"] = paper_converged_at(tr, plant, gait.info["S_range"])
     return WalkRun(exp, model, plant, gait, ctrl, tr, m)
+
+
+CSV_KEYS = (
+    "step",
+    "t_impact",
+    "period",
+    "mean_disc_speed",
+    "required_friction",
+    "step_length",
+    "positive_work",
+    "int_u2",
+    "sigma_offset",
+)
 
 
 def step_rows(tr) -> list[dict]:
@@ -103,36 +117,8 @@ def write_walk(
     p = out / "steps.csv"
     with p.open("w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(
-            [
-                "step",
-                "t_impact",
-                "period",
-                "mean_disc_speed",
-                "required_friction",
-                "step_length",
-                "positive_work",
-                "int_u2",
-                "sigma_offset",
-            ]
-        )
-        for r in rows:
-            w.writerow(
-                [
-                    r[k]
-                    for k in (
-                        "step",
-                        "t_impact",
-                        "period",
-                        "mean_disc_speed",
-                        "required_friction",
-                        "step_length",
-                        "positive_work",
-                        "int_u2",
-                        "sigma_offset",
-                    )
-                ]
-            )
+        w.writerow(CSV_KEYS)
+        w.writerows([[r[k] for k in CSV_KEYS] for r in rows])
     files.append(p)
     p = out / "summary.json"
     p.write_text(
@@ -144,7 +130,7 @@ def write_walk(
                 "controller": run.experiment["controller"],
             },
             indent=1,
-            default=_default,
+            default=json_default,
         )
     )
     files.append(p)
@@ -157,14 +143,6 @@ def write_walk(
 
         files += animate(run.plant, tr, out / "animation", fps=20, max_frames=300)
     return files
-
-
-def _default(o):
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, (np.floating, np.integer, np.bool_)):
-        return o.item()
-    return str(o)
 
 
 def load_result(result_dir):

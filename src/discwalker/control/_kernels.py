@@ -57,12 +57,19 @@ def _finish(D, H, ddq, u, free):
         if j != free:
             s += D[n - 1, j] * ddq[j]
     ddq[free] = -s / piv
+    _inputs(D, H, ddq, u)
+    return CODE_OK
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _inputs(D, H, ddq, u):
+    """``u = (D ddq + H)[:n-1]`` (the actuated rows, ``B = [I; 0]``)."""
+    n = D.shape[0]
     for i in range(n - 1):
         acc = H[i]
         for j in range(n):
             acc += D[i, j] * ddq[j]
         u[i] = acc
-    return CODE_OK
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -163,11 +170,7 @@ def hzd_law(q, dq, D, H, GN, data, og, oc, ost, rs, ddq, u, y, hr_buf):
         ddq[rs + i] += dhref[i] * ddqN
     y[2 * nr] = ed
     y[2 * nr + 1] = ded
-    for i in range(n - 1):
-        acc = H[i]
-        for j in range(n):
-            acc += D[i, j] * ddq[j]
-        u[i] = acc
+    _inputs(D, H, ddq, u)
     return CODE_OK
 
 

@@ -50,6 +50,13 @@ def _matrix(k, nr: int, name: str) -> np.ndarray:
     return a
 
 
+def _ctrl_block(nr: int, kp, kv, extras, beta0=1.0, gamma=1.0, reg=(0.0, 0.0, 0.0)):
+    """The controller block (layout in ``control/_kernels.py``)."""
+    Kp = _matrix(kp, nr, "kp")
+    Kv = _matrix(kv, nr, "kv")
+    return np.concatenate([[nr, beta0, gamma], Kp.ravel(), Kv.ravel(), list(extras), list(reg)])
+
+
 def _check_pair(model: Robot, gait: Gait) -> None:
     if not model.has_disc:
         raise InputError(f"robot {model.name!r} has no disc: the controllers here need one")
@@ -105,12 +112,11 @@ class PaperController:
             else float(self.disc_speed_target)
         )
 
-    def gains_block(self, extras=(0.0, 0.0, 0.0, 0.0)) -> np.ndarray:
+    def gains_block(self) -> np.ndarray:
         """The controller block of the data vector (layout in ``control/_kernels.py``)."""
-        nr = self.model.n_shape
-        reg = [float(self.regulate_disc), self.regulation_gain, self.target]
-        return np.concatenate(
-            [[nr, self.beta0, self.gamma], self.Kp.ravel(), self.Kv.ravel(), list(extras), reg]
+        reg = (float(self.regulate_disc), self.regulation_gain, self.target)
+        return _ctrl_block(
+            self.model.n_shape, self.kp, self.kv, (0.0, 0.0, 0.0, 0.0), self.beta0, self.gamma, reg
         )
 
     def blocks(self) -> ControllerBlocks:
@@ -186,16 +192,8 @@ class HZDController:
 
     def blocks(self) -> ControllerBlocks:
         """Model, packed gait and gains for :class:`~discwalker.walk.system.ClosedLoop`."""
-        nr = self.model.n_shape
-        Kp = _matrix(self.kp, nr, "kp")
-        Kv = _matrix(self.kv, nr, "kv")
-        ctrl = np.concatenate(
-            [
-                [nr, 1.0, 1.0],
-                Kp.ravel(),
-                Kv.ravel(),
-                [0.0, 0.0, self.kp_disc, self.kv_disc, 0.0, 0.0, 0.0],
-            ]
+        ctrl = _ctrl_block(
+            self.model.n_shape, self.kp, self.kv, (0.0, 0.0, self.kp_disc, self.kv_disc)
         )
         return ControllerBlocks(kind=self.kind, model=self.model, gait=self.gait.pack(), ctrl=ctrl)
 
@@ -222,17 +220,7 @@ class TimeController:
 
     def blocks(self) -> ControllerBlocks:
         """Model, packed gait and gains for :class:`~discwalker.walk.system.ClosedLoop`."""
-        nr = self.model.n_shape
-        Kp = _matrix(self.kp, nr, "kp")
-        Kv = _matrix(self.kv, nr, "kv")
-        ctrl = np.concatenate(
-            [
-                [nr, 1.0, 1.0],
-                Kp.ravel(),
-                Kv.ravel(),
-                [self.kp_N, self.kv_N, 0.0, 0.0, 0.0, 0.0, 0.0],
-            ]
-        )
+        ctrl = _ctrl_block(self.model.n_shape, self.kp, self.kv, (self.kp_N, self.kv_N, 0.0, 0.0))
         return ControllerBlocks(kind=self.kind, model=self.model, gait=self.gait.pack(), ctrl=ctrl)
 
 

@@ -34,7 +34,7 @@ cone, trailing-foot lift-off and, optionally, a target walking speed.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -605,23 +605,12 @@ def _build_gait(robot: Robot, prob: _Problem, z, st: DesignSettings) -> Gait:
     disc_ref = _disc_reference(robot, g1, (qp - E, a_lo, a_hi, qm + E))
     time_ref = _time_reference(g1, E)
     info = _diagnostics(robot, g1, prob, st, kappa, delta)
-    settings = {**asdict(st), **ext}
-    return Gait(
-        robot.name,
-        robot.params.to_dict(),
-        robot.coordinates,
-        qp,
-        qm,
-        ctrl,
-        speed,
-        sigma_plus,
-        momentum,
-        disc_ref,
-        time_ref,
-        period,
-        st.mean_disc_speed,
-        info,
-        settings,
+    return replace(
+        g1,
+        disc_reference=disc_ref,
+        time_reference=time_ref,
+        info=info,
+        settings={**asdict(st), **ext},
     )
 
 
@@ -678,8 +667,6 @@ def _continuation_margin(speed, start: float = 0.25) -> float:
 
 
 def _without_disc_ref(gait: Gait) -> Gait:
-    from dataclasses import replace
-
     return replace(gait, disc_reference=None)
 
 
