@@ -151,3 +151,28 @@ def test_montecarlo_reports_success_rate_and_orbit_statistics(tmp_path):
 def test_bad_sweep_options_exit_2_with_one_line(tmp_path, bad, needle):
     res = cli("basin", *bad, "--out", str(tmp_path / "x"))
     assert res.returncode == 2 and needle in res.stderr and "Traceback" not in res.stderr
+
+
+def test_sweep_runs_on_an_existing_dask_cluster(tmp_path):
+    from dask.distributed import LocalCluster
+
+    with LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
+        res = cli(
+            "basin",
+            "--grid",
+            "4x3",
+            "--steps",
+            "6",
+            "--ideal-ground",
+            "--quiet",
+            "--json",
+            "--scheduler",
+            cluster.scheduler_address,
+            "--out",
+            str(tmp_path / "s"),
+        )
+    assert res.returncode == 0, res.stderr
+    s = json.loads(res.stdout)
+    assert s["runs"] == 12 and s["computed_now"] == 12

@@ -77,6 +77,18 @@ DESIGN_KEYS = (
 )
 
 
+def gait_summary_from_dict(d: dict) -> dict:
+    """Headline numbers of a gait stored as a dict (its robot and references)."""
+    return {
+        "robot": d["robot"],
+        "robot_params": d["robot_params"],
+        "q_plus": d["q_plus"],
+        "q_minus": d["q_minus"],
+        "period": d["period"],
+        "sigma_plus": d["sigma_plus"],
+    }
+
+
 def gait_summary(gait) -> dict:
     """The headline numbers of a gait (keys of ``design --json``)."""
     return {k: gait.info[k] for k in DESIGN_KEYS}
@@ -358,7 +370,11 @@ def _cmd_sweep(args, kind: str) -> int:
         write_manifest(
             out,
             inputs={k: v for k, v in vars(args).items() if k != "func"},
-            resolved={"spec": {k: v for k, v in spec.items() if k != "gait"}},
+            resolved={
+                "spec": {k: v for k, v in spec.items() if k != "gait"},
+                "gait": gait_summary_from_dict(spec["gait"]),
+            },
+            seed=spec.get("seed"),
             started=t0,
             status=summary,
             files=files,
@@ -426,6 +442,13 @@ def _cmd_gains(args) -> int:
         files += robustness_figure(study["robustness"], out / "robustness")
     p = out / "gains.json"
     p.write_text(json.dumps(study, indent=1))
+    files.append(p)
+    p = out / "gains.csv"
+    with p.open("w") as f:
+        f.write("gain,value,spectral_radius\n")
+        for name, d in study["studies"].items():
+            for v, rho in zip(d["values"], d["spectral_radius"], strict=True):
+                f.write(f"{name},{v:.6g},{rho:.6g}\n")
     files.append(p)
     files.append(
         write_manifest(
