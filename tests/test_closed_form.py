@@ -127,3 +127,15 @@ def test_passive_eigenvalues_agree_on_both_sections():
     a = np.array(rep["eigenvalues_numeric"])
     b = np.array(rep["eigenvalues_full_state"])
     assert np.abs(a - b).max() < 1e-6 and rep["spectral_radius"] < 1
+
+
+def test_vector_shape_torso_robot_closed_form_matches_numeric():
+    # q_r = (q_r, q_t): Kp, Kv matrices, the shape block of Phi by expm
+    r = robot("torso_disc")
+    c = PaperController(r, design_gait(r, step_angle=np.radians(10)), gamma=0.01)
+    cyc = controlled_cycle(r, c)
+    cf = CF.closed_form_jacobian(r, c)
+    J = cyc.y.jacobian.J
+    assert J.shape == (6, 6)
+    assert np.abs(J - cf.corrected).max() <= 1e-4 * np.abs(J).max()
+    assert cyc.spectral_radius < 1

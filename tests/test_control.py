@@ -176,3 +176,15 @@ def test_control_law_vn_makes_c_decay_at_beta0_between_impacts():
     inside = tr.t < t1 - 1e-9
     c = tr.y[inside, 3]
     np.testing.assert_allclose(c, c[0] * np.exp(-4.5 * tr.t[inside]), rtol=1e-6, atol=1e-12)
+
+
+def test_torso_robot_recovers_with_gains_scaled_to_its_momentum():
+    # the 35 kg torso walker needs a smaller gamma than the paper's (docs/gains.md)
+    r = robot("torso_disc")
+    g = design_gait(r, step_angle=np.radians(10))
+    ctrl = PaperController(r, g, gamma=0.01, kp=np.diag([300.0, 200.0]), kv=40.0)
+    Q, DQ = nominal_velocity(r, g, [g.q_plus])
+    x = np.r_[Q[0], DQ[0]]
+    x[r.n + 1] += 0.3  # a swing-leg velocity kick
+    tr = ClosedLoop(r, ctrl.blocks()).simulate(x, steps=30)
+    assert tr.status.ok and np.abs(tr.steps[-1].y_minus).max() < 1e-6
