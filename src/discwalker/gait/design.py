@@ -586,21 +586,12 @@ def _build_gait(robot: Robot, prob: _Problem, z, st: DesignSettings) -> Gait:
             for p in momentum0.pieces
         )
     )
-    g1 = Gait(
-        robot.name,
-        robot.params.to_dict(),
-        robot.coordinates,
-        qp,
-        qm,
-        ctrl,
-        speed,
-        sigma_plus,
-        momentum,
-        None,
-        None,
-        period,
-        st.mean_disc_speed,
-        settings=ext,
+    g1 = replace(
+        g0,
+        sigma_plus=sigma_plus,
+        momentum=momentum,
+        period=period,
+        mean_disc_speed=st.mean_disc_speed,
     )
     disc_ref = _disc_reference(robot, g1, (qp - E, a_lo, a_hi, qm + E))
     time_ref = _time_reference(g1, E)
