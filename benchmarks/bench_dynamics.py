@@ -62,10 +62,11 @@ def main() -> dict:
     ok = results["compass_gait"][0] <= 100e-9
     rows.append(("target compass_gait <= 100 ns", "MET" if ok else "NOT MET"))
     # warm-cache CLI start
-    cmd = [sys.executable, "-m", "discwalker.cli", "robots", "show", "compass_disc"]
-    subprocess.run(cmd, check=True, capture_output=True)
+    cmds = [[sys.executable, "-m", "discwalker.cli", "robots", "show", "compass_disc"],
+            [sys.executable, "-m", "discwalker.cli", "passive", "--robot", "compass_gait"]]
     times = []
-    for c in (cmd, [sys.executable, "-m", "discwalker.cli", "passive", "--robot", "compass_gait"]):
+    for c in cmds:
+        subprocess.run(c, check=True, capture_output=True)  # warm the caches
         t0 = time.perf_counter()
         subprocess.run(c, check=True, capture_output=True)
         times.append(time.perf_counter() - t0)
