@@ -141,7 +141,7 @@ def test_experiment_file_runs_with_the_same_option_names(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text('command = "simulate"\nbeta_zero = 3\n')
     res = cli("run", bad)
-    assert one_line_error(res) and "beta-zero" in res.stderr
+    assert one_line_error(res) and "unknown key 'beta_zero'" in res.stderr
 
 
 def test_animate_a_saved_run(tmp_path):

@@ -122,6 +122,13 @@ def main(argv=None) -> int:
         msg = " ".join(str(exc).split("\n"))
         print(f"discwalker: error: {msg}", file=sys.stderr)
         return exc.exit_code
+    except OSError as exc:  # an output or input path that cannot be used
+        where = f" {exc.filename!r}" if getattr(exc, "filename", None) else ""
+        print(
+            f"discwalker: error: cannot use{where}: {exc.strerror or exc}; choose another path",
+            file=sys.stderr,
+        )
+        return 2
     except KeyboardInterrupt:
         print("discwalker: interrupted; results computed so far are kept", file=sys.stderr)
         return 130

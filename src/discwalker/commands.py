@@ -104,6 +104,11 @@ def _cmd_design(args) -> int:
     from .viz.figures import design_figure
 
     t0 = time.time()
+    if not args.out.endswith(".json"):
+        raise InputError(
+            f"--out {args.out!r}: the gait file must end in .json (its figure "
+            "and manifest go next to it)"
+        )
     exp = Experiment.from_values(values_from_args(args))
     model = exp.model()
     gait = exp.gait(model)
@@ -255,6 +260,11 @@ def _cmd_poincare(args) -> int:
     plant = exp.plant(model)
     ctrl = None
     if model.has_disc:
+        if exp["controller"] != "paper":
+            raise InputError(
+                "poincare analyses the paper's controller (--controller paper) or passive "
+                "robots; the baselines' return maps are not in the paper's coordinates"
+            )
         ctrl = exp.controller(model, exp.gait(model))
     rep = poincare_report(plant, ctrl)
     if args.json:
@@ -287,7 +297,14 @@ def _cmd_poincare(args) -> int:
 
 # ------------------------------------------------------------------ sweeps
 def _range(text, what):
+    import math
+
     v = _floats(text, what, 2)
+    if not (all(math.isfinite(x) and abs(x) < 1e6 for x in v) and v[0] < v[1]):
+        raise InputError(
+            f"{what} {text!r}: give two finite numbers A,B with A < B "
+            f"(write {what}=A,B when A is negative)"
+        )
     return [v[0], v[1]]
 
 
@@ -305,23 +322,29 @@ def _sweep_spec(args, kind: str) -> dict:
         "gait": gait.to_dict(),
         "steps": int(exp["steps"]),
     }
-    spec["gait"]["info"] = {k: gait.info[k] for k in ("S_range", "period")}
+    spec["gait"]["info"] = {"S_range": gait.s_range, "period": gait.period}
+    if args.chunk is not None and args.chunk < 1:
+        raise InputError(f"--chunk {args.chunk}: must be >= 1")
     if kind == "basin":
         try:
             nx, ny = (int(v) for v in args.grid.lower().split("x"))
         except ValueError:
             raise InputError(f"--grid {args.grid!r}: expected NxM, e.g. 21x21") from None
-        if nx < 1 or ny < 1 or nx * ny > 10_000_000:
+        if nx < 1 or ny < 1:
             raise InputError(f"--grid {args.grid!r}: N and M must be >= 1")
+        if nx * ny > 10_000_000:
+            raise InputError(f"--grid {args.grid!r}: at most 10,000,000 runs per sweep")
         if args.mode == "rest":
             x = _range(args.x_range, "--x-range") if args.x_range else [-20.0, 0.0]
             y = _range(args.y_range, "--y-range") if args.y_range else [-45.0, -5.0]
             spec["grid"] = {"mode": "rest", "nx": nx, "ny": ny, "x": x, "y": y}
         else:
             comps = [c.strip() for c in args.components.split(",")]
-            if len(comps) != 2:
-                raise InputError(f"--components {args.components!r}: give two of h_r, dh_r, b, c")
-            sr = gait.info["S_range"]
+            if len(comps) != 2 or comps[0] == comps[1]:
+                raise InputError(
+                    f"--components {args.components!r}: give two different ones of h_r, dh_r, b, c"
+                )
+            sr = gait.s_range
             default = {"h_r": [-0.2, 0.2], "dh_r": [-2.0, 2.0], "b": [-sr, sr], "c": [-1.0, 1.0]}
             for c in comps:
                 if c not in default:
@@ -330,10 +353,13 @@ def _sweep_spec(args, kind: str) -> dict:
             y = _range(args.y_range, "--y-range") if args.y_range else default[comps[1]]
             spec["grid"] = {"mode": "y", "components": comps, "nx": nx, "ny": ny, "x": x, "y": y}
     else:
-        if args.samples < 1:
-            raise InputError(f"--samples {args.samples}: must be >= 1")
+        if not 1 <= args.samples <= 10_000_000:
+            raise InputError(f"--samples {args.samples}: must be between 1 and 10,000,000")
+        if args.seed < 0:
+            raise InputError(f"--seed {args.seed}: must be >= 0")
         if not 0 < args.level < 1:
             raise InputError(f"--level {args.level}: must be in (0, 1) (0.1 = +-10 %)")
+        exp.initial_state(model, gait)  # a bad start fails here, not in the workers
         spec.update(samples=int(args.samples), level=float(args.level), seed=int(args.seed))
     return spec
 
@@ -427,6 +453,10 @@ def _cmd_gains(args) -> int:
     exp = Experiment.from_values(values_from_args(args))
     if exp["controller"] != "paper":
         raise InputError("gain studies are for the paper's controller (--controller paper)")
+    if args.points < 2:
+        raise InputError(f"--points {args.points}: must be >= 2")
+    if args.draws < 1:
+        raise InputError(f"--draws {args.draws}: must be >= 1")
     model = exp.model()
     gait = exp.gait(model)
     ctrl = exp.controller(model, gait)
@@ -490,21 +520,33 @@ def experiment_argv(path) -> list[str]:
 
     path = Path(path)
     try:
-        data = tomllib.loads(path.read_text())
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
     except OSError as exc:
         raise InputError(f"{path}: cannot read the experiment file ({exc.strerror})") from None
+    except UnicodeDecodeError:
+        raise InputError(f"{path}: not a text (TOML) experiment file") from None
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{path}: not valid TOML ({exc})") from None
     command = data.pop("command", "simulate")
     if command not in RUNNABLE:
         raise InputError(f"{path}: command = {command!r}; allowed: {', '.join(RUNNABLE)}")
     argv = [command]
+    actions = _subcommand_actions(command)
     for key, val in data.items():
         if isinstance(val, dict):
             raise InputError(
                 f"{path}: tables are not used in experiment files ([{key}]); "
                 "write every option at the top level"
             )
+        act = actions.get(key)
+        if act is None:
+            raise InputError(
+                f"{path}: unknown key {key!r} for command {command!r}; allowed: "
+                f"{', '.join(sorted(actions))}"
+            )
+        if (act.nargs == 0) != isinstance(val, bool):
+            want = "true or false" if act.nargs == 0 else "a value, not true/false"
+            raise InputError(f"{path}: key {key!r} = {val!r}: expected {want}")
         if key in PATH_KEYS and isinstance(val, str):
             cand = path.parent / val
             if key != "robot" or cand.suffix == ".toml":
@@ -518,6 +560,20 @@ def experiment_argv(path) -> list[str]:
         else:
             argv.append(f"{flag}={val}")  # '=' keeps values like -10,-20 from parsing as flags
     return argv
+
+
+def _subcommand_actions(command: str) -> dict:
+    """``{option name with _: argparse action}`` of a subcommand's flags."""
+    import argparse
+
+    from .cli import build_parser
+
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    return {
+        a.option_strings[0][2:].replace("-", "_"): a
+        for a in sub.choices[command]._actions
+        if a.option_strings and a.option_strings[0].startswith("--") and a.dest != "help"
+    }
 
 
 def _cmd_run(args) -> int:

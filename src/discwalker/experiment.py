@@ -82,9 +82,16 @@ OPTIONS: tuple[Option, ...] = (
         "plant",
     ),
     # initial state and run
-    Option("from_rest", str, None, "start at rest at 'QN_DEG,QR_DEG' (paper: -10,-20)", "run"),
+    Option(
+        "from_rest",
+        str,
+        None,
+        "start at rest at QN_DEG,QR_DEG; write --from-rest=-10,-20 (the paper's start; "
+        "the default is that stance about the slope normal)",
+        "run",
+    ),
     Option("from_orbit", bool, False, "start on the nominal orbit just after impact", "run"),
-    Option("push", float, None, "impulsive change of dq_N at mid-step of step 2 [rad/s]", "run"),
+    Option("push", float, None, "horizontal impulse on the hip at mid-step 2 [N s]", "run"),
     Option("steps", int, 50, "number of steps", "run"),
     Option("rtol", float, 1e-9, "integrator relative (and absolute) tolerance", "run"),
 )
@@ -98,7 +105,13 @@ def add_options(parser, groups) -> None:
         if o.group not in groups:
             continue
         if o.type is bool:
-            parser.add_argument(o.flag, dest=o.name, action="store_true", default=None, help=o.help)
+            parser.add_argument(
+                o.flag,
+                dest=o.name,
+                action="store_true",
+                default=None,
+                help=o.help.replace("%", "%%"),
+            )
         else:
             parser.add_argument(
                 o.flag,
@@ -106,7 +119,7 @@ def add_options(parser, groups) -> None:
                 type=o.type,
                 default=None,
                 choices=o.choices,
-                help=f"{o.help} (default {o.default})",
+                help=f"{o.help} (default {o.default})".replace("%", "%%"),
             )
 
 
@@ -136,8 +149,26 @@ def check_values(values: dict, origin: str) -> dict:
             raise InputError(f"{origin}: option {k!r} = {v!r}: expected {o.type.__name__}")
         if o.choices and v not in o.choices:
             raise InputError(f"{origin}: option {k!r} = {v!r}: allowed {', '.join(o.choices)}")
+        if o.type is float and not np.isfinite(v):
+            raise InputError(f"{origin}: option {k!r} = {v!r}: must be a finite number")
         out[k] = v
+    for k, (lo, hi) in _RANGES.items():
+        if k in out and not lo <= out[k] <= hi:
+            raise InputError(
+                f"{origin}: option {k!r} = {out[k]!r}: must be between {lo:g} and {hi:g}"
+            )
     return out
+
+
+#: plausibility ranges of option values (others are checked where they are used)
+_RANGES = {
+    "rtol": (1e-14, 1e-3),
+    "steps": (1, 1_000_000),
+    "torso_angle": (-90.0, 90.0),
+    "push": (-1e4, 1e4),
+    "deg_h": (3, 12),
+    "deg_v": (1, 10),
+}
 
 
 @dataclass(frozen=True)
@@ -248,13 +279,19 @@ class Experiment:
         if self["from_orbit"]:
             Q, DQ = nominal_velocity(model, gait, [gait.q_plus])
             return np.r_[Q[0], DQ[0]]
-        text = self["from_rest"] or "-10,-20"
+        s_deg = np.degrees(model.slope)
+        text = self["from_rest"] or f"{s_deg - 10:g},-20"
         try:
             qN, qr = (float(x) for x in text.replace(" ", "").split(","))
         except ValueError:
             raise InputError(
                 f"from_rest = {text!r}: expected 'QN_DEG,QR_DEG', e.g. '-10,-20'"
             ) from None
+        if not (np.isfinite(qN) and np.isfinite(qr) and abs(qN - s_deg) < 60 and abs(qr) < 120):
+            raise InputError(
+                f"from_rest = {text!r}: q_N must be within 60 deg of the slope normal and "
+                "|q_r| < 120 deg (hip above the ground, legs less than 120 deg apart)"
+            )
         q = np.zeros(model.n)
         q[model.index("q_N")] = np.radians(qN)
         q[model.index("q_r")] = np.radians(qr)

@@ -195,5 +195,5 @@ def print_summary(summary: dict, out) -> None:
         f"({'stable' if p['spectral_radius'] < 1 else 'unstable'})"
     )
     print(f"\nclaims table: {Path(out) / 'claims.md'}")
-    print(f"figures, animation and data: {Path(out).resolve()}")
+    print(f"figures, data (and the animation unless --no-animation): {Path(out).resolve()}")
     print(f"summary: {Path(out) / 'summary.json'};  manifest: {Path(out) / 'manifest.json'}")

@@ -44,7 +44,7 @@ def run_walk(exp, gait=None, model=None, record: bool = True) -> WalkRun:
     tr = run_with_push(loop, x0, exp["steps"], exp["push"], rtol=exp["rtol"], record=record)
     m = walk_metrics(tr, plant, gait.period)
     if exp["controller"] == "paper":
-        m["paper_converged_at"] = paper_converged_at(tr, plant, gait.info["S_range"])
+        m["paper_converged_at"] = paper_converged_at(tr, plant, gait.s_range)
     return WalkRun(exp, model, plant, gait, ctrl, tr, m)
 
 
@@ -156,18 +156,33 @@ def load_result(result_dir):
     d = Path(result_dir)
     try:
         manifest = json.loads((d / "manifest.json").read_text())
-        z = np.load(d / "trajectory.npz")
-    except (OSError, json.JSONDecodeError) as exc:
+        z = dict(np.load(d / "trajectory.npz", allow_pickle=False))
+        missing = {
+            "t",
+            "q",
+            "dq",
+            "u",
+            "grf",
+            "saturated",
+            "y",
+            "step_index",
+            "stance_x",
+            "stance_z",
+            "coordinates",
+        } - set(z)
+        if missing or not isinstance(manifest, dict):
+            raise ValueError(f"missing {sorted(missing)}" if missing else "bad manifest")
+    except (OSError, ValueError, UnicodeDecodeError) as exc:
         raise InputError(
             f"{d}: not a discwalker result directory (needs manifest.json and "
-            f"trajectory.npz): {exc}"
+            f"trajectory.npz from 'simulate --out'): {exc}"
         ) from None
-    res = manifest.get("resolved", {})
+    res = manifest.get("resolved") if isinstance(manifest.get("resolved"), dict) else {}
     desc = res.get("plant") or res.get("robot")
-    if desc is None:
+    if not isinstance(desc, dict):
         raise InputError(f"{d}/manifest.json: no robot description under 'resolved'")
     robot = Robot(params_from_dict(desc, f"{d}/manifest.json"))
-    status = manifest.get("status") or {}
+    status = manifest.get("status") if isinstance(manifest.get("status"), dict) else {}
     tr = Trajectory(
         coordinates=tuple(str(c) for c in z["coordinates"]),
         t=z["t"],

@@ -148,7 +148,8 @@ def _search_guess(loop: ClosedLoop, robot: Robot, steps: int = 60) -> np.ndarray
                     return tr.steps[-1].x_plus
     raise ReturnMapError(
         f"found no passive gait of {robot.name!r} on slope {s:g} rad from the built-in "
-        "guesses; give an initial post-impact state (--guess) or try another slope"
+        "guesses; give an initial post-impact state (discwalker passive --guess) or try "
+        "another slope"
     )
 
 

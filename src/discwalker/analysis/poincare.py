@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from ..walk.system import ClosedLoop
+from ..walk.system import Checks, ClosedLoop
 from .fixed_points import FixedPoint, ReturnMapError, newton
 
 
@@ -66,9 +66,24 @@ class ControlledSection(PreImpactSection):
         def f(qN):
             return 2 * (qN - s) - (hr_leg + g.shape_ref(qN)[0][0, 0])
 
-        # the root nearest the nominal q_N^- where the foot comes down (f' > 0)
+        def fp(qN):
+            return 2.0 - g.shape_ref(qN)[1][0, 0]
+
+        # Newton from the nominal landing (f' = 2 - h_r_ref' > 0 there by design)
+        q = g.q_minus
+        for _ in range(50):
+            fq, d = f(q), fp(q)
+            if d <= 0:
+                break
+            step = fq / d
+            q -= step
+            if abs(step) < 1e-15 * (1 + abs(q)):
+                if abs(q - g.q_minus) < 0.25 * (g.q_minus - g.q_plus):
+                    return q
+                break
+        # else: the root nearest the nominal one where the foot comes down
         w = g.q_minus - g.q_plus
-        grid = np.linspace(g.q_minus - 0.35 * w, g.q_minus + (0.35 + g.margin) * w, 141)
+        grid = np.linspace(g.q_minus - 0.35 * w, g.q_minus + (0.35 + g.margin) * w, 1401)
         fv = np.array([f(x) for x in grid])
         ups = np.nonzero((fv[:-1] < 0) & (fv[1:] >= 0))[0]
         if ups.size == 0:
@@ -135,7 +150,9 @@ def controlled_cycle(
 ) -> ControlledCycle:
     """Newton on the return map (paper chart, then full-state chart) from
     ``y = 0`` (the designed orbit: the fixed point when plant = model)."""
-    loop = ClosedLoop(plant, controller.blocks())
+    # the linearization is a property of the control law: the ground is ideal here
+    # (a nominal gait near the friction limit would slip under the tiny perturbations)
+    loop = ClosedLoop(plant, controller.blocks(), checks=Checks(friction=False, normal=False))
     sec = ControlledSection(plant, controller)
     ny = 2 * plant.n_shape + 2
     fy = newton(return_map(loop, sec, "y", rtol), np.zeros(ny), tol=tol, h=h)

@@ -151,7 +151,7 @@ def run_one(spec: dict, idx: int) -> dict:
     )
     model = ctx["model"]
     if exp["controller"] == "paper" and spec["kind"] == "basin":
-        conv = paper_converged_at(tr, model, ctx["gait"].info["S_range"])
+        conv = paper_converged_at(tr, model, ctx["gait"].s_range)
     else:
         conv = steps_to_converge(tr, loop.plant)
     if not tr.status.ok:
@@ -199,7 +199,13 @@ def _client(workers: int | None, scheduler: str | None):
     from dask.distributed import Client, LocalCluster
 
     if scheduler:
-        return Client(scheduler), None
+        try:
+            return Client(scheduler, timeout=15), None
+        except (OSError, ValueError, TimeoutError) as exc:
+            raise InputError(
+                f"--scheduler {scheduler!r}: cannot connect to a Dask scheduler "
+                f"there ({exc}); give an address like tcp://host:8786"
+            ) from None
     n = workers or max(os.cpu_count() or 1, 1)
     cluster = LocalCluster(
         n_workers=n,
@@ -237,7 +243,7 @@ def run_sweep(
         client, cluster = _client(workers, scheduler)
         bar = None
         try:
-            if progress:
+            if progress and not os.environ.get("DISCWALKER_QUIET"):
                 from tqdm import tqdm
 
                 bar = tqdm(

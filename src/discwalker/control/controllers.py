@@ -92,7 +92,9 @@ class PaperController:
         for k in ("beta0", "gamma"):
             v = getattr(self, k)
             if not (np.isfinite(v) and v > 0):
-                raise InputError(f"{k} = {v}: must be > 0")
+                raise InputError(f"{k} = {v}: must be a finite number > 0")
+        if self.disc_speed_target is not None and not np.isfinite(self.disc_speed_target):
+            raise InputError(f"disc speed target = {self.disc_speed_target}: must be finite")
         if not 0 < self.regulation_gain < 2:
             raise InputError(f"regulation gain = {self.regulation_gain}: must be in (0, 2)")
 

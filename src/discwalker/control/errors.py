@@ -27,9 +27,15 @@ def _percent(text: str, item: str) -> float:
     if not t.endswith("%"):
         raise InputError(f"plant error {item!r}: give a percentage like +10%")
     try:
-        return float(t[:-1]) / 100.0
+        v = float(t[:-1]) / 100.0
     except ValueError:
         raise InputError(f"plant error {item!r}: {t!r} is not a percentage") from None
+    if not -1.0 < v < 1.0:
+        raise InputError(
+            f"plant error {item!r}: give a finite percentage between -100% and "
+            "+100% (a factor 1 + p must stay positive)"
+        )
+    return v
 
 
 def error_factors(robot, spec: str | None) -> dict[str, float]:
@@ -47,6 +53,8 @@ def error_factors(robot, spec: str | None) -> dict[str, float]:
                 seed = int(it.split("=", 1)[1])
             except ValueError:
                 raise InputError(f"plant error {it!r}: seed must be an integer") from None
+            if seed < 0:
+                raise InputError(f"plant error {it!r}: seed must be >= 0")
     factors: dict[str, float] = {}
     for it in items:
         if "=" not in it:

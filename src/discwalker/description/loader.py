@@ -61,6 +61,8 @@ def load_params(name_or_path: str | Path) -> RobotParams:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise InputError(f"{path}: cannot read the robot file ({exc.strerror})") from None
+    except UnicodeDecodeError:
+        raise InputError(f"{path}: not a text (TOML) robot file") from None
     return parse_params(text, str(path))
 
 

@@ -90,6 +90,8 @@ def check_number(
     v = float(value)
     if not math.isfinite(v):
         raise InputError(f"field '{path}' = {value!r}: expected a finite number{u}")
+    if abs(v) > 1e9:
+        raise InputError(f"field '{path}' = {v:g}{u}: implausibly large (|value| <= 1e9)")
     bounds = []
     ok = True
     if gt is not None:

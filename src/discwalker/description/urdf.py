@@ -19,6 +19,8 @@ the sagittal plane; equal values keep the 3-D tensor physically valid).
 
 from __future__ import annotations
 
+from xml.sax.saxutils import quoteattr
+
 from .params import RobotParams
 
 
@@ -53,7 +55,7 @@ def to_urdf(params: RobotParams) -> str:
     L, c = leg.length, leg.com
     lim = params.limits.torque if params.limits else {}
     eff = {k: float(lim.get(k, 1000.0)) for k in params.coordinates}
-    s = f'<?xml version="1.0"?>\n<robot name="{params.name}">\n'
+    s = f'<?xml version="1.0"?>\n<robot name={quoteattr(params.name)}>\n'
     s += '  <link name="base"/>\n'
     s += _link("stance_leg", leg.mass, c, leg.inertia)
     s += _joint("q_N", "base", "stance_leg", 0.0, 1, effort=1e-9)

@@ -46,6 +46,10 @@ from .functions import PiecewiseCheb, bezier_eval, cheb_antiderivative, cheb_fit
 from .gait import Gait
 
 OBJECTIVES = ("effort", "peak")
+#: the leg slope at landing stays this far below 2 (the slope at which the swing
+#: foot would graze the ground tangentially): a clear downward approach, so that
+#: small shape errors still end the step
+LANDING_MARGIN = 0.5
 
 
 @dataclass(frozen=True)
@@ -147,7 +151,8 @@ class _Problem:
             ci = np.polynomial.legendre.legint(c, lbnd=-1)
             integ[:, k] = np.polynomial.legendre.legval(x, ci)
         self.cum = integ @ Vi * self.w / 2
-        self.s_uniform = np.linspace(0.0, 1.0, 161)
+        # interior points: at the ends the foot is on the ground by construction
+        self.s_uniform = np.linspace(0.0, 1.0, 163)[1:-1]
         M, K = st.deg_h, st.deg_v
         self.nz_h = self.nr * (M - 2)
         self.nz_v = K - 1
@@ -175,7 +180,7 @@ class _Problem:
         vshape = np.r_[delta, vin, 1.0]
         return ctrl, vshape, delta, kappa
 
-    def initial(self):
+    def initial(self, landing: float = 1.0, v_hi: float = 1.6, v_lo: float = 0.8):
         """Start: the leg angle follows a smooth S-curve through midstance
         (steeper than the straight line there, so the swing foot clears the
         ground), landing slope 1 per rad (< 2: the foot comes down onto the
@@ -183,7 +188,7 @@ class _Problem:
         is fast early and slow late (weights the forward-leaning part of the
         step, where gravity gives momentum back)."""
         M, K, nr = self.st.deg_h, self.st.deg_v, self.nr
-        z = [1.0] + [0.0] * (nr - 1)
+        z = [landing] + [0.0] * (nr - 1)
         k = np.arange(2, M - 1) / M
         for j in range(nr):
             a, b = self.h_plus[j], self.h_minus[j]
@@ -191,7 +196,7 @@ class _Problem:
                 z += list(a + (b - a) * k**2 * (3 - 2 * k))
             else:
                 z += list(a + (b - a) * k)
-        z += list(np.linspace(1.6, 0.8, K - 1)) if K > 1 else []
+        z += list(np.linspace(v_hi, v_lo, K - 1)) if K > 1 else []
         return np.array(z, dtype=float)
 
     # ---- the nominal orbit on the grid -----------------------------------------
@@ -329,12 +334,20 @@ class _Problem:
         """Vector of inequality constraints (>= 0) for SLSQP."""
         e, _ = self.evaluate(z)
         c = [e["lam2"] - 1e-4, e["delta"] - 0.05]
+        # a walking gait, not a creep: dq_N >= 0.08 sqrt(g / l) all along the step
+        w0 = np.sqrt(self.r.params.environment.gravity / self.r.params.leg.length)
+        c.append(float(e["V"].min()) / w0 - 0.08)
+        # the swing foot comes down onto the ground at the end (the guard is a
+        # downward crossing) and leaves it at the start: leg slopes < 2
+        dh_plus, _, _ = self.impact_slopes(z[: self.nr])
+        c += [(2.0 - z[0]) - LANDING_MARGIN, (2.0 - dh_plus[0]) - 0.05]
         height, ahead = self.swing_foot(z)
         c += list((height - self.clear * self.clearance_profile(ahead)) / self.r.params.leg.length)
         fn = e["grf"][:, 1]
         g_mtot = self.r.total_mass * self.r.params.environment.gravity
         c += list(fn / g_mtot - 0.05)
-        mu = self.r.params.environment.friction
+        # a 5 % margin: a nominal gait on the edge of the cone slips when perturbed
+        mu = 0.95 * self.r.params.environment.friction
         c.append(mu - np.max(np.abs(e["grf"][:, 0]) / np.maximum(fn, 1e-9)))
         imp = self._impact_check(e, z)
         c += [imp["vtrail"], mu - imp["mu"]]
@@ -410,11 +423,29 @@ def design_gait(robot: Robot, settings: DesignSettings | None = None, **kwargs) 
             return (ell / e["period"] - st.speed) / st.speed
 
         cons.append({"type": "eq", "fun": speed_gap})
-    # phase 1: a strictly feasible start, by maximizing the smallest constraint
-    # margin t (epigraph form: c(z) >= t), stopping once t > 0
-    if prob.constraints(z0).min() < 0:
-        zt = np.r_[z0, prob.constraints(z0).min()]
-        res = minimize(
+
+    def feasible(v):
+        ok = prob.constraints(v).min() >= -1e-6
+        return ok and (st.speed is None or abs(cons[1]["fun"](v)) <= 1e-4)
+
+    def phase1(guess):
+        """A feasible point near ``guess``: its projection onto the constraints
+        (minimize |z - guess|^2 subject to c(z) >= 0); failing that, maximize
+        the smallest constraint margin t (epigraph form: c(z) >= t)."""
+        if prob.constraints(guess).min() >= -1e-12:
+            return guess, None
+        rp = minimize(
+            lambda v: float(np.sum((v - guess) ** 2)),
+            guess,
+            method="SLSQP",
+            bounds=bounds,
+            constraints=[{"type": "ineq", "fun": prob.constraints}],
+            options={"maxiter": 200, "ftol": 1e-12},
+        )
+        if prob.constraints(rp.x).min() >= -1e-12:
+            return rp.x, rp
+        zt = np.r_[guess, prob.constraints(guess).min()]
+        r1 = minimize(
             lambda v: -v[-1],
             zt,
             method="SLSQP",
@@ -422,27 +453,41 @@ def design_gait(robot: Robot, settings: DesignSettings | None = None, **kwargs) 
             constraints=[{"type": "ineq", "fun": lambda v: prob.constraints(v[:-1]) - v[-1]}],
             options={"maxiter": 200, "ftol": 1e-12},
         )
-        z0 = res.x[:-1]
-        if prob.constraints(z0).min() < 0:
-            e0, _ = prob.evaluate(z0)
-            raise DesignError(_fail_message(prob, e0, st) or _constraint_message(prob, z0, st, res))
-    res = minimize(
-        prob.objective,
+        return r1.x[:-1], r1
+
+    def phase2(start):
+        return minimize(
+            prob.objective,
+            start,
+            method="SLSQP",
+            bounds=bounds,
+            constraints=cons,
+            options={"maxiter": st.max_iter, "ftol": 1e-10},
+        )
+
+    # a few starting guesses; from each: phase 1 then phase 2, or phase 2 directly
+    starts = [
+        prob.initial(0.9, 0.8, 0.3),
         z0,
-        method="SLSQP",
-        bounds=bounds,
-        constraints=cons,
-        options={"maxiter": st.max_iter, "ftol": 1e-10},
-    )
-    z = res.x
-
-    def feasible(v):
-        ok = prob.constraints(v).min() >= -1e-6
-        return ok and (st.speed is None or abs(cons[1]["fun"](v)) <= 1e-4)
-
-    if not feasible(z) and feasible(z0):
-        # SLSQP wandered off; the strictly feasible start is still a valid gait
-        z = z0
+        prob.initial(0.5),
+        prob.initial(1.5),
+        prob.initial(1.0, 2.5, 0.5),
+        prob.initial(0.5, 1.2, 1.0),
+        prob.initial(1.0, 1.0, 0.3),
+    ]
+    z = res = None
+    for guess in starts:
+        zf, res = phase1(guess)
+        if prob.constraints(zf).min() >= -1e-12:
+            res = phase2(zf)
+            z = res.x if feasible(res.x) else zf  # SLSQP may wander off: zf still walks
+            break
+        res = phase2(guess)
+        if feasible(res.x):
+            z = res.x
+            break
+    if z is None:
+        z = res.x
     e, o = prob.evaluate(z)
     msg = _fail_message(prob, e, st)
     if msg:
@@ -455,7 +500,13 @@ def design_gait(robot: Robot, settings: DesignSettings | None = None, **kwargs) 
             f"no gait walks at {st.speed:g} m/s with step angle "
             f"{np.degrees(st.step_angle):g} deg within the constraints (SLSQP: {res.message})"
         )
-    return _build_gait(robot, prob, z, st)
+    try:
+        return _build_gait(robot, prob, z, st)
+    except ArithmeticError as exc:
+        raise DesignError(
+            f"the designed references cannot be represented accurately ({exc}); try another "
+            "step angle or lower Bezier degrees"
+        ) from None
 
 
 def _constraint_message(prob, z, st, res) -> str:
@@ -499,7 +550,7 @@ def _build_gait(robot: Robot, prob: _Problem, z, st: DesignSettings) -> Gait:
     w = qm - qp
     margin = _continuation_margin(speed)
     ext = {"margin": margin}
-    E = max(st.extension, 1.5 * margin * w)
+    E = max(1.5 * margin * w, min(st.extension, 1.5 * w))  # extension width, scaled to the step
     a_lo, a_hi = qp - margin * w, qm + margin * w  # references analytic on [a_lo, a_hi]
     stub = PiecewiseCheb((cheb_fit(lambda x: 0 * x, qp, qm),))
 
@@ -663,15 +714,24 @@ def _without_disc_ref(gait: Gait) -> Gait:
 
 def _time_reference(gait: Gait, E: float):
     """Nominal ``q_N(tau)``, ``tau`` = time since the step began, by
-    integrating ``dq_N/dt = V(q_N)`` from ``q_plus`` (rtol 1e-13)."""
+    integrating ``dq_N/dt = V(q_N)`` from ``q_plus`` (rtol 1e-13).
+
+    Pieces break where ``V`` changes its formula (the end of the step, the
+    end of the continuation margin), so each is smooth; a piece that still
+    cannot be fitted ends the reference there (beyond, C2 Taylor).
+    """
     T = gait.period
     qp, qm = gait.q_plus, gait.q_minus
+    q_margin = qm + gait.margin * gait.width
 
     def f(t, y):
         return [float(gait.V(y[0])[0][0])]
 
     def beyond(t, y):
         return y[0] - (qm + E)
+
+    def past_margin(t, y):
+        return y[0] - q_margin
 
     beyond.terminal = True
     sol = solve_ivp(
@@ -682,14 +742,22 @@ def _time_reference(gait: Gait, E: float):
         rtol=1e-13,
         atol=1e-14,
         dense_output=True,
-        events=beyond,
+        events=[beyond, past_margin],
     )
     t_end = float(sol.t[-1])
-    g = sol.sol
-    mid = cheb_fit(lambda t: g(t)[0], 0.0, T, tol=1e-13)
-    pieces = [mid]
-    if t_end > T * 1.0001:
-        pieces.append(cheb_fit(lambda t: g(t)[0], T, t_end, tol=1e-13))
+    t_m = float(sol.t_events[1][0]) if len(sol.t_events[1]) else t_end
+    breaks = [0.0, T] + [t for t in (t_m, t_end) if t > T * 1.0001]
+    breaks = sorted(set(breaks))
+    pieces = []
+    for a, b in zip(breaks[:-1], breaks[1:], strict=True):
+        if b - a < 1e-9:
+            continue
+        try:
+            pieces.append(cheb_fit(lambda t: sol.sol(t)[0], a, b, tol=1e-13))
+        except ArithmeticError:
+            if not pieces:
+                raise
+            break
     return PiecewiseCheb(tuple(pieces))
 
 

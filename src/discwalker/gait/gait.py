@@ -35,7 +35,7 @@ GAIT_FORMAT = "discwalker-gait-1"
 
 def params_digest(params_dict: dict) -> str:
     """Short hash of a robot description (detects a gait used on another robot)."""
-    d = {k: v for k, v in params_dict.items() if k != "robot"}
+    d = {k: v for k, v in params_dict.items() if k not in ("robot", "limits")}  # physics only
     return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:12]
 
 
@@ -185,13 +185,13 @@ class Gait:
 
     @classmethod
     def from_dict(cls, d: dict, origin: str = "<dict>") -> Gait:
-        if d.get("format") != GAIT_FORMAT:
+        if not isinstance(d, dict) or d.get("format") != GAIT_FORMAT:
+            fmt = d.get("format") if isinstance(d, dict) else type(d).__name__
             raise InputError(
-                f"{origin}: not a discwalker gait file (format "
-                f"{d.get('format')!r}, expected {GAIT_FORMAT!r})"
+                f"{origin}: not a discwalker gait file (format {fmt!r}, expected {GAIT_FORMAT!r})"
             )
         try:
-            return cls(
+            g = cls(
                 robot_name=d["robot"],
                 robot_params=d["robot_params"],
                 coordinates=tuple(d["coordinates"]),
@@ -213,27 +213,75 @@ class Gait:
                 ),
                 period=float(d["period"]),
                 mean_disc_speed=float(d["mean_disc_speed"]),
-                info=d.get("info", {}),
-                settings=d.get("settings", {}),
+                info=dict(d.get("info") or {}),
+                settings=dict(d.get("settings") or {}),
             )
-        except (KeyError, TypeError, ValueError) as exc:
-            raise InputError(f"{origin}: malformed gait file ({exc!r})") from None
+            g.validate()
+        except (KeyError, TypeError, ValueError, AttributeError, IndexError) as exc:
+            raise InputError(f"{origin}: malformed gait file ({exc})") from None
+        return g
+
+    def validate(self) -> None:
+        """Raise ``ValueError`` unless the gait is well formed (shapes, finite
+        values, ``q_plus < q_minus``, ``V > 0``)."""
+        if self.shape.ndim != 2 or self.shape.shape[1] < 4:
+            raise ValueError(f"shape must be a table of Bezier rows, got {self.shape.shape}")
+        if self.speed.ndim != 1 or self.speed.size < 2:
+            raise ValueError(f"speed must be a list of Bezier control points, got {self.speed}")
+        nums = [
+            self.q_plus,
+            self.q_minus,
+            self.sigma_plus,
+            self.period,
+            self.mean_disc_speed,
+            self.margin,
+        ]
+        arrays = [self.shape, self.speed] + [p.coef for p in self.momentum.pieces]
+        if not (all(np.isfinite(nums)) and all(np.all(np.isfinite(a)) for a in arrays)):
+            raise ValueError("non-finite values")
+        if not (self.q_plus < self.q_minus and self.period > 0 and self.speed.min() > 0):
+            raise ValueError("need q_plus < q_minus, period > 0 and positive speed points")
+        if not self.momentum.pieces:
+            raise ValueError("the momentum reference has no pieces")
+
+    @property
+    def s_range(self) -> float:
+        """Range of ``S`` over the step [kg m^2/s] (the scale of ``b``)."""
+        if "S_range" in self.info:
+            return float(self.info["S_range"])
+        S = self.momentum(np.linspace(self.q_plus, self.q_minus, 201))
+        return float(S.max() - S.min())
 
     @classmethod
     def load(cls, path) -> Gait:
         path = Path(path)
         try:
-            d = json.loads(path.read_text())
+            d = json.loads(path.read_text(encoding="utf-8"))
         except OSError as exc:
             raise InputError(f"{path}: cannot read the gait file ({exc.strerror})") from None
+        except UnicodeDecodeError:
+            raise InputError(f"{path}: not a text (JSON) gait file") from None
         except json.JSONDecodeError as exc:
             raise InputError(f"{path}: not a JSON gait file ({exc})") from None
         return cls.from_dict(d, str(path))
 
     def check_robot(self, robot) -> None:
-        """Refuse to use this gait on a robot with another structure."""
+        """Refuse to use this gait on a robot other than the one it was designed
+        for (another structure, or other parameters: the references would not be
+        impact invariant there)."""
         if tuple(robot.coordinates) != self.coordinates:
             raise InputError(
                 f"gait designed for {self.robot_name!r} with coordinates {self.coordinates}; "
                 f"robot {robot.name!r} has {robot.coordinates}"
+            )
+        if params_digest(robot.params.to_dict()) != params_digest(self.robot_params):
+            from ..description.loader import params_from_dict
+
+            mine = params_from_dict(self.robot_params, "gait file").flat()
+            other = robot.params.flat()
+            diff = [f"{k} {mine[k]:g} vs {other[k]:g}" for k in mine if mine[k] != other[k]]
+            raise InputError(
+                f"gait designed for {self.robot_name!r} with other parameters "
+                f"({', '.join(diff)}); design a gait for this robot (the controller's "
+                "model; plant errors go in --plant-error)"
             )
