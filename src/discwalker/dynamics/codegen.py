@@ -134,6 +134,8 @@ def generate_source(structure) -> str:
         f"# parameter vector p = {PARAM_NAMES}.",
         "import math  # noqa: F401",
         "",
+        "import numpy as np",
+        "",
         "from numba import njit",
         "",
         f"NQ = {n}",
@@ -261,11 +263,75 @@ def generate_source(structure) -> str:
             "out = (kinetic, potential) energy; potential zero at stance-foot height.",
         )
     )
+    out.append(BATCH_KERNELS)
     angle_map = [[float(model.angle_map[i, j]) for j in range(n)] for i in range(n)]
     out.append(f"BODIES = {structure.bodies!r}")
     out.append(f"ANGLE_MAP = {angle_map!r}")
     out.append("")
     return "\n".join(out)
+
+
+#: Hand-written batch kernels appended to every generated module (they call the
+#: generated ones); used by the gait design to evaluate whole candidate orbits.
+BATCH_KERNELS = '''
+@njit(cache=True, nogil=True, error_model="numpy")
+def swing_foot_batch(Q, p, out):
+    """out[i] = (height above the ground line, distance ahead) of the swing foot."""
+    P = np.empty((NPOINTS, 2))
+    cs = math.cos(p[1])
+    sn = math.sin(p[1])
+    for i in range(Q.shape[0]):
+        points(Q[i], p, P)
+        out[i, 0] = P[1, 0] * sn + P[1, 1] * cs
+        out[i, 1] = P[1, 0] * cs - P[1, 1] * sn
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def orbit_inverse_dynamics(Q, DQ, DDQ, SIGMA, p, U, GRF):
+    """Along a path with prescribed q, the velocities and accelerations of all
+    coordinates but the first (q_d), and the momentum sigma_N = SIGMA: fill
+    DQ[:, 0] from sigma_N = D_N dq, DDQ[:, 0] from the unactuated last row
+    D_N ddq + H_N = 0, the inputs U = (D ddq + H)[:-1] and the stance ground
+    reaction GRF = (tangential, normal) in the slope frame."""
+    n = Q.shape[1]
+    D = np.empty((n, n))
+    H = np.empty(n)
+    J = np.empty((NPOINTS, 2, n))
+    JD = np.empty((NPOINTS, 2))
+    mtot = 2.0 * p[3] + p[6] + p[7] + p[10]
+    cs = math.cos(p[1])
+    sn = math.sin(p[1])
+    for i in range(Q.shape[0]):
+        q = Q[i]
+        dq = DQ[i]
+        ddq = DDQ[i]
+        mass_matrix(q, p, D)
+        s = SIGMA[i]
+        for j in range(1, n):
+            s -= D[n - 1, j] * dq[j]
+        dq[0] = s / D[n - 1, 0]
+        bias(q, dq, p, H)
+        a = H[n - 1]
+        for j in range(1, n):
+            a += D[n - 1, j] * ddq[j]
+        ddq[0] = -a / D[n - 1, 0]
+        for k in range(n - 1):
+            acc = H[k]
+            for j in range(n):
+                acc += D[k, j] * ddq[j]
+            U[i, k] = acc
+        point_jacobians(q, p, J)
+        point_jdot_dq(q, dq, p, JD)
+        ax = JD[7, 0]
+        az = JD[7, 1]
+        for j in range(n):
+            ax += J[7, 0, j] * ddq[j]
+            az += J[7, 1, j] * ddq[j]
+        fx = mtot * ax
+        fz = mtot * (az + p[0])
+        GRF[i, 0] = fx * cs - fz * sn
+        GRF[i, 1] = fx * sn + fz * cs
+'''
 
 
 def _import_file(name: str, path: Path) -> ModuleType:

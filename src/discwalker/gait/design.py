@@ -237,6 +237,20 @@ class _Problem:
         )
 
     def evaluate(self, z):
+        """Memoized :meth:`_evaluate` (SLSQP asks for objective and constraints
+        at the same points)."""
+        return self._memo("evaluate", z, self._evaluate)
+
+    def _memo(self, kind, z, fn):
+        key = (kind, np.asarray(z, dtype=float).tobytes())
+        cache = self.__dict__.setdefault("_cache", {})
+        if key not in cache:
+            if len(cache) > 64:
+                cache.clear()
+            cache[key] = fn(z)
+        return cache[key]
+
+    def _evaluate(self, z):
         """Constraint values (>= 0 feasible) and the objective for ``z``."""
         o = self.orbit(z)
         r, n = self.r, self.n
@@ -258,35 +272,14 @@ class _Problem:
         Sdot = o["k2"] / V  # dS/dq_N
         S0 = self.cum @ Sdot  # S - sigma_plus
         K = r.kernels
-        D = np.empty((n, n))
-        H = np.empty(n)
-        P = np.empty((8, 2))
-        J = np.empty((8, 2, n))
-        JD = np.empty((8, 2))
+        Q = np.ascontiguousarray(o["q"])
         u = np.empty((N, n - 1))
-        height = np.empty(N)
-        ahead = np.empty(N)
         grf = np.empty((N, 2))
-        dqd = np.empty(N)
-        tan, nrm = r.ground_frame()
-        M = r.total_mass
-        g = r.params.environment.gravity
-        for i in range(N):
-            q = o["q"][i]
-            K.mass_matrix(q, r.p, D)
-            # disc speed from the momentum: sigma = D_N dq
-            dqd[i] = (S0[i] - D[-1, 1:] @ dq[i, 1:]) / D[-1, 0]
-            dq[i, 0] = dqd[i]
-            K.bias(q, dq[i], r.p, H)
-            ddq[i, 0] = -(H[-1] + D[-1, 1:] @ ddq[i, 1:]) / D[-1, 0]
-            u[i] = (D @ ddq[i] + H)[:-1]
-            K.points(q, r.p, P)
-            height[i] = P[1] @ nrm
-            ahead[i] = P[1] @ tan
-            K.point_jacobians(q, r.p, J)
-            K.point_jdot_dq(q, dq[i], r.p, JD)
-            F = M * (J[7] @ ddq[i] + JD[7] + np.array([0.0, g]))
-            grf[i] = [F @ tan, F @ nrm]
+        K.orbit_inverse_dynamics(Q, dq, ddq, np.ascontiguousarray(S0), r.p, u, grf)
+        foot = np.empty((N, 2))
+        K.swing_foot_batch(Q, r.p, foot)
+        height, ahead = foot[:, 0], foot[:, 1]
+        dqd = dq[:, 0]
         out.update(
             lam=lam,
             V=V,
@@ -322,15 +315,15 @@ class _Problem:
         Q = np.zeros((ss.size, self.n))
         Q[:, self.rs] = np.array([bezier_eval(c, ss) for c in ctrl]).T
         Q[:, -1] = self.q_plus + ss * self.w
-        P = np.empty((8, 2))
-        tan, nrm = self.r.ground_frame()
         out = np.empty((ss.size, 2))
-        for i in range(ss.size):
-            self.r.kernels.points(Q[i], self.r.p, P)
-            out[i] = P[1] @ nrm, P[1] @ tan
+        self.r.kernels.swing_foot_batch(Q, self.r.p, out)
         return out[:, 0], out[:, 1]
 
     def constraints(self, z):
+        """Memoized constraint vector (>= 0 feasible) for SLSQP."""
+        return self._memo("constraints", z, self._constraints)
+
+    def _constraints(self, z):
         """Vector of inequality constraints (>= 0) for SLSQP."""
         e, _ = self.evaluate(z)
         c = [e["lam2"] - 1e-4, e["delta"] - 0.05]
@@ -467,27 +460,30 @@ def design_gait(robot: Robot, settings: DesignSettings | None = None, **kwargs) 
 
     # a few starting guesses; from each: phase 1 then phase 2, or phase 2 directly
     starts = [
-        prob.initial(0.9, 0.8, 0.3),
         z0,
+        prob.initial(0.9, 0.8, 0.3),
         prob.initial(0.5),
         prob.initial(1.5),
         prob.initial(1.0, 2.5, 0.5),
         prob.initial(0.5, 1.2, 1.0),
         prob.initial(1.0, 1.0, 0.3),
     ]
-    z = res = None
+    # multi-start: keep the better of the first two feasible designs (SLSQP finds
+    # local optima; the first feasible one alone depends on the order of the guesses)
+    found = []
+    res = None
     for guess in starts:
         zf, res = phase1(guess)
         if prob.constraints(zf).min() >= -1e-12:
             res = phase2(zf)
-            z = res.x if feasible(res.x) else zf  # SLSQP may wander off: zf still walks
+            found.append(res.x if feasible(res.x) else zf)  # SLSQP may wander: zf walks
+        else:
+            res = phase2(guess)
+            if feasible(res.x):
+                found.append(res.x)
+        if len(found) == 2:
             break
-        res = phase2(guess)
-        if feasible(res.x):
-            z = res.x
-            break
-    if z is None:
-        z = res.x
+    z = min(found, key=prob.objective) if found else res.x
     e, o = prob.evaluate(z)
     msg = _fail_message(prob, e, st)
     if msg:
