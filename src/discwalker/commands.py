@@ -619,7 +619,11 @@ def register(sub) -> None:
     s.set_defaults(func=_cmd_simulate)
 
     pc = sub.add_parser("poincare", help="fixed point and eigenvalues of the return map")
-    add_options(pc, ("robot", "gait", "controller", "plant"))
+    add_options(
+        pc,
+        ("robot", "gait", "controller", "plant"),
+        exclude=("regulate_disc", "regulation_gain", "disc_target", "saturate"),
+    )
     pc.add_argument("--json", action="store_true", help="machine-readable output")
     pc.set_defaults(func=_cmd_poincare)
 
@@ -630,7 +634,11 @@ def register(sub) -> None:
             else "Monte Carlo robustness to parametric errors"
         )
         b = sub.add_parser(kind, help=h)
-        add_options(b, ("robot", "gait", "controller", "run"))
+        add_options(
+            b,
+            ("robot", "gait", "controller", "run"),
+            exclude=("push",) if kind == "montecarlo" else ("push", "from_rest", "from_orbit"),
+        )
         if kind == "basin":
             b.add_argument("--grid", default="21x21", help="NxM grid (default 21x21)")
             b.add_argument(
@@ -662,7 +670,9 @@ def register(sub) -> None:
         b.set_defaults(func=lambda a, k=kind: _cmd_sweep(a, k))
 
     gn = sub.add_parser("gains", help="gain studies: spectral radius vs gains; robustness map")
-    add_options(gn, ("robot", "gait", "controller", "run"))
+    add_options(
+        gn, ("robot", "gait", "controller", "run"), exclude=("controller", "from_orbit", "push")
+    )
     gn.add_argument("--points", type=int, default=25, help="values per gain (default 25)")
     gn.add_argument(
         "--robustness",
@@ -685,7 +695,11 @@ def register(sub) -> None:
     an.set_defaults(func=_cmd_animate)
 
     c = sub.add_parser("compare", help="the claims table: paper vs HZD vs time-indexed")
-    add_options(c, ("robot", "gait", "controller", "run"))
+    add_options(
+        c,
+        ("robot", "gait", "controller", "run"),
+        exclude=("controller", "from_rest", "from_orbit", "push", "regulate_disc"),
+    )
     c.add_argument("--out", help="directory for claims.md/.csv/.json")
     c.set_defaults(func=_cmd_compare)
 

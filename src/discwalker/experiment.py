@@ -99,10 +99,11 @@ OPTIONS: tuple[Option, ...] = (
 OPTION_BY_NAME = {o.name: o for o in OPTIONS}
 
 
-def add_options(parser, groups) -> None:
-    """Add the options of ``groups`` to an argparse parser."""
+def add_options(parser, groups, exclude=()) -> None:
+    """Add the options of ``groups`` (but not those named in ``exclude``) to an
+    argparse parser."""
     for o in OPTIONS:
-        if o.group not in groups:
+        if o.group not in groups or o.name in exclude:
             continue
         if o.type is bool:
             parser.add_argument(
