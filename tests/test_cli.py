@@ -8,11 +8,8 @@ import json
 import os
 import re
 import shlex
-import signal
-import sqlite3
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -214,55 +211,6 @@ def test_bad_input_exits_2_with_one_line(args, needle):
     res = cli(*args)
     assert one_line_error(res), (res.returncode, res.stderr)
     assert needle in res.stderr
-
-
-def test_interrupted_sweep_exits_130_and_keeps_its_results(tmp_path):
-    out = tmp_path / "b"
-    args = [
-        "basin",
-        "--grid",
-        "10x8",
-        "--steps",
-        "12",
-        "--ideal-ground",
-        "--rtol",
-        "1e-8",
-        "--workers",
-        "1",
-        "--chunk",
-        "2",
-        "--quiet",
-        "--out",
-        str(out),
-    ]
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "discwalker.cli", *args],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    db = out / "sweep.sqlite"
-    t0 = time.time()
-    n = 0
-    while time.time() - t0 < 120 and proc.poll() is None:
-        if db.exists():
-            try:
-                with sqlite3.connect(db, timeout=1) as c:
-                    n = c.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
-            except sqlite3.OperationalError:
-                n = 0
-            if n >= 10:
-                break
-        time.sleep(0.02)
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=120)
-    assert proc.returncode == 130, err
-    assert "interrupted" in err and "Traceback" not in err
-    with sqlite3.connect(db) as c:
-        kept = c.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
-    assert 10 <= kept < 80
-    res = cli(*args, "--resume")
-    assert res.returncode == 0, res.stderr
 
 
 def test_readme_starts_with_the_two_commands_and_ci_runs_the_second():

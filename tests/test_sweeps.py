@@ -82,6 +82,28 @@ def test_basin_killed_halfway_and_resumed_equals_the_uninterrupted_sweep(tmp_pat
     assert store_rows(db) == reference  # row for row
 
 
+def test_interrupted_sweep_exits_130_and_keeps_its_results(tmp_path):
+    out = tmp_path / "b"
+    args = [*BASIN, "--out", str(out)]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "discwalker.cli", *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    db = out / "sweep.sqlite"
+    deadline = time.time() + 120
+    while rows_in(db) < 10 and time.time() < deadline and proc.poll() is None:
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert "interrupted" in err and "Traceback" not in err
+    assert 10 <= rows_in(db) < 80
+    res = cli(*args, "--resume")
+    assert res.returncode == 0, res.stderr
+
+
 def test_resume_refuses_another_sweep_and_existing_results(tmp_path):
     out = tmp_path / "b"
     assert cli(*BASIN, "--out", str(out)).returncode == 0
