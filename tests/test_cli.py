@@ -202,6 +202,7 @@ def test_reproduce_runs_and_reports(tmp_path):
         (["simulate", "--plant-error", "wings=+3%"], "wings"),
         (["design", "--step-angle", "80"], "step angle"),
         (["simulate", "--gait", "/nonexistent.json"], "nonexistent"),
+        (["simulate", "--gait", "g.json", "--step-angle", "10"], "step_angle is a design setting"),
         (["passive", "--robot", "compass_gait", "--slope", "0"], "slope"),
         (["animate", "/nonexistent"], "nonexistent"),
         (["frobnicate"], "frobnicate"),

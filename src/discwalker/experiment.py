@@ -184,6 +184,18 @@ class Experiment:
         v.update(check_values(values, origin))
         if v["from_rest"] is not None and v["from_orbit"]:
             raise InputError(f"{origin}: give either from_rest or from_orbit, not both")
+        if v["gait"] is not None:
+            design = [
+                o.name
+                for o in OPTIONS
+                if o.group == "gait" and o.name != "gait" and values.get(o.name) is not None
+            ]
+            if design:
+                what = "is a design setting" if len(design) == 1 else "are design settings"
+                raise InputError(
+                    f"{origin}: {', '.join(design)} {what} but gait = {v['gait']!r} loads a "
+                    "designed gait; drop one or the other"
+                )
         return cls(v)
 
     def __getitem__(self, k):
