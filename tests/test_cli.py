@@ -235,3 +235,20 @@ def test_cli_startup_does_not_import_the_heavy_stack():
         [sys.executable, "-c", code], capture_output=True, text=True, env={**os.environ}
     ).stdout.strip()
     assert out == "[]", out
+
+
+@pytest.mark.parametrize(
+    "args,what",
+    [
+        (["robots", "show"], "not a text (TOML) robot file"),
+        (["simulate", "--gait"], "not a text (JSON) gait file"),
+        (["run"], "not a text (TOML) experiment file"),
+    ],
+)
+def test_binary_or_unreadable_input_files_are_named(tmp_path, args, what):
+    binary = tmp_path / "x.bin"
+    binary.write_bytes(b"\xff\xfe\x00\x81")
+    res = cli(*args, binary)
+    assert one_line_error(res) and f"{binary}: {what}" in res.stderr
+    res = cli(*args, tmp_path)  # a directory cannot be read as a file
+    assert one_line_error(res) and ("cannot read" in res.stderr or "no such file" in res.stderr)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .errors import InputError
+from .errors import InputError, read_input_file
 
 
 def _floats(text: str, what: str, count: int | None = None) -> list[float]:
@@ -520,11 +520,7 @@ def experiment_argv(path) -> list[str]:
 
     path = Path(path)
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read the experiment file ({exc.strerror})") from None
-    except UnicodeDecodeError:
-        raise InputError(f"{path}: not a text (TOML) experiment file") from None
+        data = tomllib.loads(read_input_file(path, "experiment", "TOML"))
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{path}: not valid TOML ({exc})") from None
     command = data.pop("command", "simulate")

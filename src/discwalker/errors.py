@@ -37,3 +37,14 @@ class RobotFailure(DiscwalkerError):
     """The robot failed (fell, slipped, limits); results were still written."""
 
     exit_code = 1
+
+
+def read_input_file(path, what: str, fmt: str) -> str:
+    """The text of a user's ``what`` file (robot, gait, experiment) in format
+    ``fmt`` (TOML, JSON); an unreadable or binary file is an :class:`InputError`."""
+    try:
+        return path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read the {what} file ({exc.strerror})") from None
+    except UnicodeDecodeError:
+        raise InputError(f"{path}: not a text ({fmt}) {what} file") from None

@@ -14,7 +14,7 @@ import tomllib
 from importlib import resources
 from pathlib import Path
 
-from ..errors import InputError
+from ..errors import InputError, read_input_file
 from .params import Disc, Environment, Leg, Limits, RobotParams, Torso
 
 # section -> {field: required?}
@@ -57,13 +57,7 @@ def resolve(name_or_path: str | Path) -> Path:
 def load_params(name_or_path: str | Path) -> RobotParams:
     """Parse and validate a preset name or a TOML file into :class:`RobotParams`."""
     path = resolve(name_or_path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read the robot file ({exc.strerror})") from None
-    except UnicodeDecodeError:
-        raise InputError(f"{path}: not a text (TOML) robot file") from None
-    return parse_params(text, str(path))
+    return parse_params(read_input_file(path, "robot", "TOML"), str(path))
 
 
 def parse_params(text: str, origin: str = "<string>") -> RobotParams:

@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import InputError, read_input_file
 from .functions import PiecewiseCheb, bezier_eval
 
 GAIT_FORMAT = "discwalker-gait-1"
@@ -256,11 +256,7 @@ class Gait:
     def load(cls, path) -> Gait:
         path = Path(path)
         try:
-            d = json.loads(path.read_text(encoding="utf-8"))
-        except OSError as exc:
-            raise InputError(f"{path}: cannot read the gait file ({exc.strerror})") from None
-        except UnicodeDecodeError:
-            raise InputError(f"{path}: not a text (JSON) gait file") from None
+            d = json.loads(read_input_file(path, "gait", "JSON"))
         except json.JSONDecodeError as exc:
             raise InputError(f"{path}: not a JSON gait file ({exc})") from None
         return cls.from_dict(d, str(path))
