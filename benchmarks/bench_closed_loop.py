@@ -14,9 +14,10 @@ from scipy.integrate import solve_ivp
 
 import discwalker as dw
 from _common import report
+from discwalker.closedloop.loop import ClosedLoop
 from discwalker.control.controllers import PaperController
 from discwalker.gait.design import design_gait
-from discwalker.walk.system import ClosedLoop
+from discwalker.impact import impact_map
 
 RTOL = 1e-9
 STEPS = 30
@@ -88,7 +89,7 @@ def scipy_walker(r, g, ctrl):
             if not b.t_events[0].size:
                 raise RuntimeError("scipy baseline: no heel strike")
             t, xm = b.t_events[0][0], b.y_events[0][0]
-            imp = r.impact(xm[:n], xm[n:])
+            imp = impact_map(r, xm[:n], xm[n:])
             x = np.concatenate([imp.q, imp.dq])
             out.append((t, xm))
         return out

@@ -62,8 +62,10 @@ def main() -> dict:
     ok = results["compass_gait"][0] <= 100e-9
     rows.append(("target compass_gait <= 100 ns", "MET" if ok else "NOT MET"))
     # warm-cache CLI start
-    cmds = [[sys.executable, "-m", "discwalker.cli", "robots", "show", "compass_disc"],
-            [sys.executable, "-m", "discwalker.cli", "passive", "--robot", "compass_gait"]]
+    cmds = [
+        [sys.executable, "-m", "discwalker.cli", "robots", "show", "compass_disc"],
+        [sys.executable, "-m", "discwalker.cli", "passive", "--robot", "compass_gait"],
+    ]
     times = []
     for c in cmds:
         subprocess.run(c, check=True, capture_output=True)  # warm the caches

@@ -13,7 +13,8 @@ from scipy.integrate import solve_ivp
 import discwalker as dw
 from _common import lambdified_model, report
 from discwalker.analysis.passive import find_passive_cycle
-from discwalker.walk.system import Checks, ClosedLoop
+from discwalker.closedloop.loop import Checks, ClosedLoop
+from discwalker.impact import relabel_matrix
 
 RTOL = 1e-10
 STEPS = 100
@@ -29,7 +30,7 @@ def scipy_walker(r):
     n = r.n
     M = r.total_mass
     nrm = np.array([np.sin(s), np.cos(s)])
-    R = r.relabel
+    R = relabel_matrix(r)
 
     def rhs(t, x):
         q, dq = x[:n], x[n:]

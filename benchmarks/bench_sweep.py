@@ -11,8 +11,8 @@ import time
 from pathlib import Path
 
 from _common import report
-from discwalker.analysis.sweeps import run_sweep
-from discwalker.experiment import Experiment
+from discwalker.app.experiment import Experiment
+from discwalker.app.sweeps import run_sweep
 
 
 def spec_for(n: int, ideal: bool) -> dict:

@@ -31,7 +31,8 @@ def main() -> None:
     tmp = Path(tempfile.mkdtemp(prefix="dwtutorial"))
     shutil.copy(ROOT / "examples" / "my_walker.toml", tmp)
     (tmp / "bad.toml").write_text(
-        (ROOT / "examples" / "my_walker.toml").read_text().replace("com = 0.3", "com = 0.9"))
+        (ROOT / "examples" / "my_walker.toml").read_text().replace("com = 0.3", "com = 0.9")
+    )
     exp = (ROOT / "examples" / "paper_from_rest.toml").read_text()
     exp = exp.replace('out = "../results/paper_from_rest"', 'out = "paper_from_rest"')
     exp = exp.replace("animate = true", "animate = false")
@@ -46,10 +47,12 @@ def main() -> None:
         "walk": run(f"{R} simulate {g} --from-rest=-10,-20 --steps 30 --out walk --animate", tmp),
         "poincare": run(f"{R} poincare {g}", tmp),
         "basin": run(f"{R} basin {g} --grid 25x25 --steps 15 --out basin --quiet", tmp),
-        "mc": run(f"{R} montecarlo {g} --samples 16 --level 0.1 --steps 30 --out mc --quiet",
-                  tmp),
-        "errors": run(f"{R} simulate {g} --from-rest=-10,-20 --steps 30 "
-                      "--plant-error masses=+10%,inertias=-10% --regulate-disc", tmp),
+        "mc": run(f"{R} montecarlo {g} --samples 16 --level 0.1 --steps 30 --out mc --quiet", tmp),
+        "errors": run(
+            f"{R} simulate {g} --from-rest=-10,-20 --steps 30 "
+            "--plant-error masses=+10%,inertias=-10% --regulate-disc",
+            tmp,
+        ),
         "hzd": run(f"{R} simulate {g} --controller hzd --from-rest=-10,-20", tmp),
         "badarg": run(f"{R} simulate {g} --beta0 -1", tmp),
         "run": run(f"{R} run exp.toml", tmp),
@@ -58,14 +61,16 @@ def main() -> None:
     import json
 
     o["manifest_cmd"] = json.loads((tmp / "paper_from_rest" / "manifest.json").read_text())[
-        "command"].replace(str(tmp), "/tmp/tutorial")
+        "command"
+    ].replace(str(tmp), "/tmp/tutorial")
     (DOCS / "images").mkdir(exist_ok=True)
     shutil.copy(tmp / "basin" / "basin.png", DOCS / "images" / "basin_my_walker.png")
     text = (DOCS / "tutorial.md.in").read_text()
     for k, v in o.items():
         text = text.replace("{{" + k + "}}", v.replace(str(tmp), "/tmp/tutorial"))
-    text = text.replace("{{robot_toml}}", (ROOT / "examples" / "my_walker.toml").read_text()
-                        .strip())
+    text = text.replace(
+        "{{robot_toml}}", (ROOT / "examples" / "my_walker.toml").read_text().strip()
+    )
     text = text.replace("{{exp_toml}}", exp.strip())
     (DOCS / "tutorial.md").write_text(text)
     shutil.rmtree(tmp, ignore_errors=True)

@@ -14,10 +14,10 @@ from PIL import Image
 
 import discwalker as dw
 from discwalker.analysis.passive import find_passive_cycle
+from discwalker.closedloop.loop import Checks, ClosedLoop
 from discwalker.errors import InputError
 from discwalker.viz import animation
 from discwalker.viz.animation import animate, frames
-from discwalker.walk.system import Checks, ClosedLoop
 
 FPS = 20
 

@@ -17,6 +17,7 @@ from discwalker.analysis import closed_form as CF
 from discwalker.analysis.poincare import ControlledSection, controlled_cycle, poincare_report
 from discwalker.control.controllers import PaperController
 from discwalker.gait.design import design_gait
+from discwalker.impact import delta_omega, delta_omega_derivative
 
 
 @functools.cache
@@ -111,11 +112,11 @@ def test_derivative_of_delta_omega_matches_finite_differences():
     for _ in range(5):
         q = np.array([g.uniform(-1, 1), 2 * 0.2, 0.2]) + np.r_[0, g.normal(0, 0.05, 2)]
         om = g.normal(0, 1, 3)
-        A = CF.impact_velocity_derivative(r, q, om)
+        A = delta_omega_derivative(r, q, om)
         h = 1e-6
         FD = np.column_stack(
             [
-                (r.delta_omega(q + h * e) @ om - r.delta_omega(q - h * e) @ om) / (2 * h)
+                (delta_omega(r, q + h * e) @ om - delta_omega(r, q - h * e) @ om) / (2 * h)
                 for e in np.eye(3)
             ]
         )

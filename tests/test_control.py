@@ -13,12 +13,12 @@ import pytest
 
 from conftest import robot
 from discwalker.analysis.metrics import paper_converged_at, walk_metrics
+from discwalker.closedloop import layout as L
+from discwalker.closedloop.loop import ClosedLoop
 from discwalker.control import _kernels as CK
 from discwalker.control.controllers import HZDController, PaperController, TimeController
-from discwalker.control.errors import apply_plant_error, error_factors, sign_combinations
+from discwalker.control.plant_errors import apply_plant_error, error_factors, sign_combinations
 from discwalker.gait.design import design_gait, nominal_velocity
-from discwalker.walk import layout as L
-from discwalker.walk.system import ClosedLoop
 
 REST = np.r_[0.0, np.radians(-20), np.radians(-10), 0.0, 0.0, 0.0]  # paper, sec. 5
 

@@ -10,11 +10,12 @@ from scipy.integrate import quad
 
 import discwalker as dw
 from conftest import robot
+from discwalker.closedloop.loop import ClosedLoop
 from discwalker.control.controllers import PaperController
 from discwalker.gait import _kernels as K
 from discwalker.gait.design import design_gait, nominal_velocity
 from discwalker.gait.gait import Gait
-from discwalker.walk.system import ClosedLoop
+from discwalker.impact import delta_omega, impact_map
 
 CASES = [
     ("compass_disc", 10),
@@ -35,7 +36,7 @@ def test_gait_is_impact_invariant(name, deg):
     r, g = robot(name), gait(name, deg)
     Qm, DQm = nominal_velocity(r, g, [g.q_minus])
     Qp, DQp = nominal_velocity(r, g, [g.q_plus])
-    imp = r.impact(Qm[0], DQm[0])
+    imp = impact_map(r, Qm[0], DQm[0])
     # all but the cyclic disc angle: configuration, speeds and the momentum
     np.testing.assert_allclose(imp.q[1:], Qp[0, 1:], atol=1e-12)
     np.testing.assert_allclose(imp.dq, DQp[0], atol=1e-10)
@@ -65,7 +66,7 @@ def test_momentum_reference_integrates_k2_over_V(name, deg):
 def test_momentum_periodicity_matches_the_impact():
     r, g = robot("compass_disc"), gait("compass_disc", 12)
     Qm, DQm = nominal_velocity(r, g, [g.q_minus])
-    W = r.delta_omega(Qm[0])
+    W = delta_omega(r, Qm[0])
     om = r.omega(Qm[0], DQm[0])
     # S(q-) - S(q+) = sigma- - sigma+ = -(Delta_omega omega-)_0 + sigma-
     assert abs((g.S(g.q_minus)[0][0] - g.S(g.q_plus)[0][0]) - (om[0] - (W @ om)[0])) < 1e-10

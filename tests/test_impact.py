@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from conftest import PRESETS, robot
+from discwalker.impact import delta_omega, impact_map, relabel_matrix
 
 
 def pre_impact_states(r, count, seed=0):
@@ -61,7 +62,7 @@ def test_impact_conserves_what_physics_says_it_must(name):
     r = robot(name)
     for q, dq in pre_impact_states(r, 50, seed=1):
         assert abs(r.swing_foot_height(q)) < 1e-12
-        imp = r.impact(q, dq)
+        imp = impact_map(r, q, dq)
         foot = r.point("swing_foot", q)
         zero = np.zeros(2)
         L0 = angular_momentum_about(r, q, dq, zero, foot)
@@ -93,7 +94,7 @@ def test_impact_conserves_what_physics_says_it_must(name):
 
 @pytest.mark.parametrize("name", PRESETS)
 def test_relabeling_is_constant_and_involutive(name):
-    R = robot(name).relabel
+    R = relabel_matrix(robot(name))
     np.testing.assert_array_equal(R @ R, np.eye(len(R)))
     assert set(np.unique(R)) <= {-1.0, 0.0, 1.0}
 
@@ -103,12 +104,12 @@ def test_delta_omega_first_column_is_e1(name):
     # q_d is cyclic (paper, end of section 2)
     r = robot(name)
     for q, dq in pre_impact_states(r, 20, seed=2):
-        W = r.delta_omega(q)
+        W = delta_omega(r, q)
         e1 = np.zeros(r.n)
         e1[0] = 1
         np.testing.assert_allclose(W[:, 0], e1, atol=1e-12)
         # and it maps omega^- to omega^+ of the impact map
-        imp = r.impact(q, dq)
+        imp = impact_map(r, q, dq)
         np.testing.assert_allclose(W @ r.omega(q, dq), r.omega(imp.q, imp.dq), atol=1e-10)
 
 
@@ -139,7 +140,7 @@ def test_post_impact_velocity_matches_pinocchio_impulse_dynamics(name):
         pin.framesForwardKinematics(model, data, qp)
         J = pin.getFrameJacobian(model, data, foot, pin.LOCAL_WORLD_ALIGNED)[:3]
         vplus = pin.impulseDynamics(model, data, qp, v, J, 0.0, 0.0)
-        imp = r.impact(q, dq)
+        imp = impact_map(r, q, dq)
         ours = imp.dq_old_labels
         R = data.oMi[1].rotation
         base = R @ vplus[:3]  # velocity of the stance-leg frame origin = old stance foot

@@ -11,7 +11,7 @@ import pytest
 import discwalker as dw
 from conftest import robot
 from discwalker.analysis.passive import find_passive_cycle
-from discwalker.walk.system import Checks, ClosedLoop
+from discwalker.closedloop.loop import Checks, ClosedLoop
 
 # Garcia, Chatterjee, Ruina, Coleman (1998), J. Biomech. Eng. 120(2): slope 0.009
 GARCIA_SLOPE = 0.009

@@ -4,9 +4,10 @@ Describe a robot, design a periodic gait, control it with the two-level
 trajectory controller of Novaes, Pereira da Silva and Rouchon, simulate it as
 a hybrid system and measure the stability of the result.
 
-Data flows one way: description -> dynamics -> gait -> control -> sim ->
-walk -> analysis -> viz/CLI.  The names below are imported lazily, so that
-``import discwalker`` (and the CLI's start) stays light.
+Data flows one way: description -> dynamics -> impact -> gait -> control ->
+sim -> closedloop -> analysis -> viz -> app -> cli (``docs/architecture.md``).
+The names below are imported lazily, so that ``import discwalker`` (and the
+CLI's start) stays light.
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ _LAZY = {
     "PaperController": ("control.controllers", "PaperController"),
     "HZDController": ("control.controllers", "HZDController"),
     "TimeController": ("control.controllers", "TimeController"),
-    "ClosedLoop": ("walk.system", "ClosedLoop"),
+    "ClosedLoop": ("closedloop.loop", "ClosedLoop"),
 }
 
 __all__ = ["DesignError", "DiscwalkerError", "InputError", "RobotFailure", "__version__", *_LAZY]

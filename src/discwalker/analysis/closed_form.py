@@ -30,7 +30,7 @@ configuration moves with ``h_r^-`` (the guard ``2 (q_N - slope) = q_r`` gives
 ``dq_N^- = dh_r,leg / (2 - h_r_ref')``), so ``Delta_omega(q^-)`` and every
 reference are evaluated at shifted arguments; the derivative of
 ``Delta_omega`` comes from differentiating the impact's linear system
-(implicit differentiation with the generated derivative kernels).  The
+(:func:`discwalker.impact.delta_omega_derivative`).  The
 paper's printed version keeps only the velocity part
 ``Delta_p = Delta_1 Delta_omega Delta_2`` at the nominal configuration.
 The Poincare map linearizes to ``P = Phi_y(q_N^-, q_N^+) Delta_y``.
@@ -44,6 +44,8 @@ import numpy as np
 from scipy.linalg import expm
 
 from ..gait.functions import cheb_antiderivative, cheb_fit
+from ..impact.guard import leg_index
+from ..impact.plastic import delta_omega, delta_omega_derivative, impact_map, relabel_matrix
 from .fixed_points import eig_sorted
 
 
@@ -204,76 +206,20 @@ def scalar_entries(ctrl) -> dict:
 
 
 # ---------------------------------------------------------------------------- impact
-def impact_velocity_derivative(robot, q, omega) -> np.ndarray:
-    """``d/dq [Delta_omega(q) omega]`` at fixed ``omega`` (n x n), by implicit
-    differentiation of the impact's linear system (module docstring)."""
-    n = robot.n
-    K = robot.kernels
-    p = robot.p
-    M = robot.total_mass
-    R = robot.relabel
-
-    def T_of(qq):
-        T = np.eye(n)
-        T[0] = robot.mass_matrix(qq)[-1]
-        return T
-
-    def dT_of(qq):
-        dD = np.empty((n, n, n))
-        K.mass_matrix_dq(qq, p, dD)
-        out = np.zeros((n, n, n))  # out[k] = dT/dq_k
-        out[:, 0, :] = dD[:, -1, :]
-        return out
-
-    D = robot.mass_matrix(q)
-    J = np.empty((8, 2, n))
-    K.point_jacobians(q, p, J)
-    Hs = np.empty((8, 2, n, n))
-    K.point_hessians(q, p, Hs)
-    dD = np.empty((n, n, n))
-    K.mass_matrix_dq(q, p, dD)
-    Jc, Js = J[7], J[1]
-    De = np.block([[D, M * Jc.T], [M * Jc, M * np.eye(2)]])
-    E = np.hstack([Js, np.eye(2)])
-    Kmat = np.block([[De, -E.T], [E, np.zeros((2, 2))]])
-    Tm = T_of(q)
-    v = np.linalg.solve(Tm, omega)
-    rhs = np.r_[De @ np.r_[v, 0, 0], 0, 0]
-    z = np.linalg.solve(Kmat, rhs)
-    dqp = z[:n]
-    qp = R @ q
-    Tp = T_of(qp)
-    dTp = dT_of(qp)
-    dTm = dT_of(q)
-    out = np.zeros((n, n))
-    for k in range(n):
-        dJc = Hs[7][:, :, k]
-        dJs = Hs[1][:, :, k]
-        dDe = np.block([[dD[k], M * dJc.T], [M * dJc, np.zeros((2, 2))]])
-        dE = np.hstack([dJs, np.zeros((2, 2))])
-        dK = np.block([[dDe, -dE.T], [dE, np.zeros((2, 2))]])
-        dv = -np.linalg.solve(Tm, dTm[k] @ v)
-        drhs = np.r_[dDe @ np.r_[v, 0, 0] + De @ np.r_[dv, 0, 0], 0, 0]
-        dz = np.linalg.solve(Kmat, drhs - dK @ z)
-        dTp_k = np.tensordot(R[:, k], dTp, axes=(0, 0))  # sum_j R_jk dT/dq_j (q+)
-        out[:, k] = dTp_k @ (R @ dqp) + Tp @ (R @ dz[:n])
-    return out
-
-
 def impact_linearization(ctrl, printed: bool = False) -> np.ndarray:
     """``Delta_y = d y^+ / d y^-`` at the designed orbit (see module doc)."""
     model, gait = ctrl.model, ctrl.gait
     n, nr = model.n, model.n_shape
     rs = model.shape_slice
     r = ctrl.gamma / ctrl.beta0
-    R = model.relabel
+    R = relabel_matrix(model)
     qm, qp = gait.q_minus, gait.q_plus
     hm, dhm, ddhm, Vm, dVm, Sm, dSm, _ = _ref_at(gait, qm)
     hp, dhp, ddhp, Vp, dVp, Sp, dSp, _ = _ref_at(gait, qp)
     qbar = np.zeros(n)
     qbar[rs] = hm
     qbar[-1] = qm
-    W = model.delta_omega(qbar)
+    W = delta_omega(model, qbar)
     m = 2 * nr + 2
     ib, ic = 2 * nr, 2 * nr + 1
     if printed:
@@ -301,14 +247,14 @@ def impact_linearization(ctrl, printed: bool = False) -> np.ndarray:
         return Dy
     # nominal pre-impact omega
     om = np.r_[Sm, dhm * Vm, Vm]
-    dWom = impact_velocity_derivative(model, qbar, om)
-    leg = model.index("q_r") - rs.start
+    dWom = delta_omega_derivative(model, qbar, om)
+    leg = leg_index(model) - rs.start
     Dy = np.zeros((m, m))
     for j in range(m):
         e = np.zeros(m)
         e[j] = 1.0
         dh_r, ddh_r, db, dc = e[:nr], e[nr : 2 * nr], e[ib], e[ic]
-        dqN = dh_r[leg] / (2.0 - dhm[leg])  # guard: 2 (q_N - slope) = h_r + h_ref(q_N)
+        dqN = dh_r[leg] / (2.0 - dhm[leg])  # impact.guard: 2 (q_N - slope) = h_r + h_ref(q_N)
         dq = np.zeros(n)
         dq[rs] = dh_r + dhm * dqN
         dq[-1] = dqN
@@ -384,7 +330,7 @@ def numeric_impact_linearization(section, h: float = 1e-6) -> np.ndarray:
 
     def f(y):
         x = section.x_from_y(y)
-        imp = plant.impact(x[:n], x[n:])
+        imp = impact_map(plant, x[:n], x[n:])
         return ctrl.y(imp.q, imp.dq)
 
     cols = []

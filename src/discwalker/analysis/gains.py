@@ -91,26 +91,29 @@ def suggested_gamma(ctrl, contraction: float = 0.05) -> float:
     return ctrl.beta0 * np.log(1.0 / contraction) / psi_T(ctrl)
 
 
-def robustness_map(exp, gait, gammas, levels, draws: int = 8, steps: int = 30) -> dict:
+def robustness_map(
+    ctrl, x0, gammas, levels, *, draws: int = 8, steps: int = 30, checks=None, saturate=False
+) -> dict:
     """Fraction of seeded random plant-error draws (each mass and inertia
-    scaled by ``U(1 - level, 1 + level)``) that walk ``steps`` steps from the
-    paper's start, for each ``gamma`` (``beta0`` fixed) and error level."""
-    from ..control.errors import apply_plant_error
+    scaled by ``U(1 - level, 1 + level)``, seeds ``0 .. draws-1``) that walk
+    ``steps`` steps from ``x0 = (q, dq)``, for each ``gamma`` (``ctrl``'s
+    ``beta0`` fixed) and error level.  ``checks`` and ``saturate`` as in
+    :class:`~discwalker.closedloop.ClosedLoop`."""
+    from ..closedloop.loop import ClosedLoop
+    from ..control.plant_errors import apply_plant_error
 
-    model = exp.model()
-    x0 = exp.initial_state(model, gait)
+    model = ctrl.model
     ok = np.zeros((len(levels), len(gammas)))
     for j, gam in enumerate(gammas):
-        ctrl = exp.replace(gamma=float(gam)).controller(model, gait)
+        c = replace(ctrl, gamma=float(gam))
         for i, lev in enumerate(levels):
             n_ok = 0
             for k in range(draws):
                 plant = (
                     apply_plant_error(model, f"random={lev * 100:g}%,seed={k}") if lev else model
                 )
-                tr = exp.closed_loop(plant, ctrl).simulate(
-                    x0, steps=steps, rtol=1e-8, atol=1e-8, record=False
-                )
+                loop = ClosedLoop(plant, c.blocks(), saturate=saturate, checks=checks)
+                tr = loop.simulate(x0, steps=steps, rtol=1e-8, atol=1e-8, record=False)
                 n_ok += bool(tr.status.ok)
                 if not lev:
                     n_ok = draws * n_ok

@@ -1,13 +1,9 @@
 """Passive walking: the limit cycle of an unactuated walker down a slope.
 
-Poincare section: just after impact.  There the trailing foot is on the
-ground behind the stance foot, which for identical straight legs means
-``q_r = 2 (q_N - slope)``; the section is parametrized by the rest of the
-state, ``z = (q without q_r and q_d, dq without dq_d)``.  ``q_d`` is cyclic
-and drops out; a free balanced disc keeps its absolute angular velocity
-forever (no torque acts on it, and it does not affect the other bodies), so
-that speed is a constant of the motion (``disc_speed``, default 0), not a
-section coordinate: it would only add the neutral eigenvalue 1.  The return
+Poincare section: just after impact, in the chart
+:class:`discwalker.impact.sections.PassiveSection` (the trailing foot on the
+ground behind, ``z = (q without q_r and q_d, dq without dq_d)``; a free
+disc's absolute speed is a constant of the motion, not a coordinate).  The return
 map walks one step (compiled simulation) and reads ``z`` after the next
 impact.  The fixed point is found by Newton
 (:func:`discwalker.analysis.fixed_points.newton`).
@@ -19,47 +15,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..closedloop.loop import Checks, ClosedLoop
 from ..dynamics.robot import Robot
 from ..errors import InputError
-from ..walk.system import Checks, ClosedLoop
+from ..impact.guard import leg_index
+from ..impact.plastic import impact_map
+from ..impact.sections import PassiveSection
 from .fixed_points import FixedPoint, ReturnMapError, newton
-
-
-class PassiveSection:
-    """Coordinates ``z`` on the post-impact section of a passive walker."""
-
-    def __init__(self, robot: Robot, disc_speed: float = 0.0):
-        self.robot = robot
-        self.keep = [i for i, c in enumerate(robot.coordinates) if c not in ("q_r", "q_d")]
-        self.keep_v = [i for i, c in enumerate(robot.coordinates) if c != "q_d"]
-        self.ir = robot.index("q_r")
-        self.iN = robot.index("q_N")
-        self.disc_speed = disc_speed
-
-    def z_from_x(self, x) -> np.ndarray:
-        """Section coordinates ``z`` of a post-impact state ``x = (q, dq)``."""
-        n = self.robot.n
-        x = np.asarray(x)
-        return np.concatenate([x[:n][self.keep], x[n:][self.keep_v]])
-
-    def x_from_z(self, z) -> np.ndarray:
-        """The post-impact state ``x = (q, dq)`` of section coordinates ``z``."""
-        r = self.robot
-        q = np.zeros(r.n)
-        dq = np.zeros(r.n)
-        k = len(self.keep)
-        q[self.keep] = z[:k]
-        q[self.ir] = 2.0 * (q[self.iN] - r.slope)
-        dq[self.keep_v] = z[k:]
-        if r.has_disc:  # relative disc speed giving the prescribed absolute one
-            a = r.disc_row()
-            dq[0] = (self.disc_speed - a[1:] @ dq[1:]) / a[0]
-        return np.concatenate([q, dq])
-
-    def names(self) -> list[str]:
-        """Names of the components of ``z``."""
-        c = self.robot.coordinates
-        return [c[i] for i in self.keep] + ["d" + c[i] for i in self.keep_v]
 
 
 @dataclass(frozen=True)
@@ -136,11 +98,11 @@ def _search_guess(loop: ClosedLoop, robot: Robot, steps: int = 60) -> np.ndarray
             for dsw in (0.0, -0.3, 0.3):
                 q = np.zeros(n)
                 dq = np.zeros(n)
-                q[robot.index("q_r")] = 2 * a
+                q[leg_index(robot)] = 2 * a  # on the guard: q_N = slope + q_r / 2
                 q[robot.index("q_N")] = s + a
                 dq[robot.index("q_N")] = dqN * w
                 dq[robot.index("q_r")] = (dqN - dsw) * w
-                imp = robot.impact(q, dq)
+                imp = impact_map(robot, q, dq)
                 tr = loop.simulate(
                     np.r_[imp.q, imp.dq], steps=steps, rtol=1e-9, atol=1e-9, record=False
                 )

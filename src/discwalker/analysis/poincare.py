@@ -4,11 +4,9 @@ Section (paper sec. 4): just *before* impact, ``S = {swing foot on the
 ground ahead}``.  Two coordinate charts on it:
 
 * the paper's ``y = (h_r, dh_r, b, c)`` (eq. (NewVectorState)), with ``q_N^-``
-  fixed by the guard: for identical straight legs the swing foot touches the
-  ground ahead exactly when ``q_r = 2 (q_N - slope)``, so ``q_N^-`` solves
-  ``2 (q_N - slope) = h_r + h_r_ref(q_N)``;
-* full state ``z = (q_r..., dq)`` (``q_d`` is cyclic and drops out;
-  ``q_N = slope + q_r / 2``).
+  fixed by the guard (:func:`discwalker.impact.guard.landing_angle`);
+* full state ``z = (q_r..., dq)``
+  (:class:`discwalker.impact.sections.PreImpactSection`).
 
 ``P(y)`` applies the impact map of the *plant*, walks one step under the
 controller and reads the chart at the next impact.  The two charts give
@@ -20,33 +18,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
 
-from ..walk.system import Checks, ClosedLoop
+from ..closedloop.loop import Checks, ClosedLoop
+from ..impact.guard import landing_angle
+from ..impact.plastic import impact_map
+from ..impact.sections import PreImpactSection
 from .fixed_points import FixedPoint, ReturnMapError, newton
-
-
-class PreImpactSection:
-    """Full-state chart ``z = (q_r..., dq)`` on the pre-impact section, for any
-    walker (``q_d`` cyclic, ``q_N = slope + q_r / 2`` from the guard)."""
-
-    def __init__(self, plant):
-        self.plant = plant
-        self.nr = plant.n_shape
-        self.ir = plant.index("q_r")
-
-    def x_from_z(self, z) -> np.ndarray:
-        """Pre-impact state ``x`` of the full-state chart point ``z``."""
-        r = self.plant
-        q = np.zeros(r.n)
-        q[r.shape_slice] = z[: self.nr]
-        q[-1] = r.slope + q[self.ir] / 2
-        return np.r_[q, z[self.nr :]]
-
-    def z_from_x(self, x) -> np.ndarray:
-        """Full-state chart point ``z`` of a pre-impact state ``x``."""
-        n = self.plant.n
-        return np.r_[x[:n][self.plant.shape_slice], x[n:]]
 
 
 class ControlledSection(PreImpactSection):
@@ -60,36 +37,20 @@ class ControlledSection(PreImpactSection):
 
     # ---- paper chart -----------------------------------------------------
     def q_minus(self, hr_leg: float) -> float:
-        """``q_N`` where the swing foot lands for a leg shape error ``hr_leg``."""
-        g, s = self.gait, self.plant.slope
+        """``q_N`` where the swing foot lands for a leg shape error ``hr_leg``
+        (:func:`discwalker.impact.guard.landing_angle` on the gait's leg reference)."""
+        g = self.gait
 
-        def f(qN):
-            return 2 * (qN - s) - (hr_leg + g.shape_ref(qN)[0][0, 0])
+        def leg_reference(qN):
+            h, dh, _ = g.shape_ref(qN)
+            return h[0, 0], dh[0, 0]
 
-        def fp(qN):
-            return 2.0 - g.shape_ref(qN)[1][0, 0]
-
-        # Newton from the nominal landing (f' = 2 - h_r_ref' > 0 there by design)
-        q = g.q_minus
-        for _ in range(50):
-            fq, d = f(q), fp(q)
-            if d <= 0:
-                break
-            step = fq / d
-            q -= step
-            if abs(step) < 1e-15 * (1 + abs(q)):
-                if abs(q - g.q_minus) < 0.25 * (g.q_minus - g.q_plus):
-                    return q
-                break
-        # else: the root nearest the nominal one where the foot comes down
-        w = g.q_minus - g.q_plus
-        grid = np.linspace(g.q_minus - 0.35 * w, g.q_minus + (0.35 + g.margin) * w, 1401)
-        fv = np.array([f(x) for x in grid])
-        ups = np.nonzero((fv[:-1] < 0) & (fv[1:] >= 0))[0]
-        if ups.size == 0:
-            raise ReturnMapError(f"no landing configuration near q_N^- for h_r = {hr_leg:g}")
-        k = ups[np.argmin(np.abs(grid[ups] - g.q_minus))]
-        return brentq(f, grid[k], grid[k + 1], xtol=1e-15, rtol=1e-15)
+        try:
+            return landing_angle(
+                self.plant, leg_reference, hr_leg, g.q_minus, g.q_minus - g.q_plus, g.margin
+            )
+        except ValueError as exc:
+            raise ReturnMapError(str(exc)) from None
 
     def x_from_y(self, y) -> np.ndarray:
         """Pre-impact state ``x`` (on the guard) of the paper's coordinates ``y``."""
@@ -117,7 +78,7 @@ def return_map(loop: ClosedLoop, section: ControlledSection, chart: str = "y", r
 
     def P(v):
         x = to_x(np.asarray(v, dtype=float))
-        imp = r.impact(x[: r.n], x[r.n :])
+        imp = impact_map(r, x[: r.n], x[r.n :])
         tr = loop.simulate(np.r_[imp.q, imp.dq], steps=1, rtol=rtol, atol=rtol, record=False)
         if not tr.status.ok:
             raise ReturnMapError(
@@ -176,7 +137,7 @@ def poincare_report(plant, controller=None) -> dict:
     from .closed_form import closed_form_jacobian
 
     if controller is None:
-        from ..walk.system import Checks
+        from ..closedloop.loop import Checks
         from .passive import find_passive_cycle
 
         cyc = find_passive_cycle(plant)

@@ -10,9 +10,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..walk.simulate import concatenate
-from ..walk.system import ClosedLoop
-from ..walk.trajectory import Trajectory
+from ..closedloop.loop import ClosedLoop
+from ..closedloop.simulate import concatenate
+from ..closedloop.trajectory import Trajectory
 
 
 def push_velocity(robot, q, dq, impulse: float) -> np.ndarray:
@@ -24,7 +24,7 @@ def push_velocity(robot, q, dq, impulse: float) -> np.ndarray:
 @dataclass(frozen=True)
 class Scenario:
     """``start``: ``"rest"`` or ``"orbit"``; ``push`` [N s] at mid-step of
-    step ``push_step``; ``plant_error``: spec (see :mod:`discwalker.control.errors`)."""
+    step ``push_step``; ``plant_error``: spec (see :mod:`discwalker.control.plant_errors`)."""
 
     name: str
     start: str = "orbit"

@@ -3,7 +3,7 @@
 Each controller holds its *model* (a :class:`~discwalker.dynamics.Robot`,
 possibly different from the plant), a :class:`~discwalker.gait.Gait`
 designed on that model, and its gains.  ``blocks()`` packs them for the
-compiled closed loop (:class:`discwalker.walk.system.ClosedLoop`); the laws
+compiled closed loop (:class:`discwalker.closedloop.loop.ClosedLoop`); the laws
 themselves are in :mod:`discwalker.control._kernels`.
 
 * :class:`PaperController` -- Novaes, Pereira da Silva, Rouchon: output
@@ -28,8 +28,7 @@ import numpy as np
 from ..dynamics.robot import Robot
 from ..errors import InputError
 from ..gait.gait import Gait
-from ..walk import layout as L
-from ..walk.system import ControllerBlocks
+from .blocks import KIND_HZD, KIND_PAPER, KIND_TIME, ControllerBlocks
 
 DEFAULT_KP = 300.0  # 1/s^2: shape error poles at -10 and -30 1/s with KV
 DEFAULT_KV = 40.0  # 1/s
@@ -84,7 +83,7 @@ class PaperController:
     regulation_gain: float = 0.5
     disc_speed_target: float | None = None
 
-    kind = L.KIND_PAPER
+    kind = KIND_PAPER
     name = "paper"
 
     def __post_init__(self):
@@ -122,7 +121,7 @@ class PaperController:
         )
 
     def blocks(self) -> ControllerBlocks:
-        """Model, packed gait and gains for :class:`~discwalker.walk.system.ClosedLoop`."""
+        """Model, packed gait and gains for :class:`~discwalker.closedloop.ClosedLoop`."""
         return ControllerBlocks(
             kind=self.kind, model=self.model, gait=self.gait.pack(), ctrl=self.gains_block()
         )
@@ -179,7 +178,7 @@ class HZDController:
     kp_disc: float = DEFAULT_KP
     kv_disc: float = DEFAULT_KV
 
-    kind = L.KIND_HZD
+    kind = KIND_HZD
     name = "hzd"
 
     def __post_init__(self):
@@ -193,7 +192,7 @@ class HZDController:
             )
 
     def blocks(self) -> ControllerBlocks:
-        """Model, packed gait and gains for :class:`~discwalker.walk.system.ClosedLoop`."""
+        """Model, packed gait and gains for :class:`~discwalker.closedloop.ClosedLoop`."""
         ctrl = _ctrl_block(
             self.model.n_shape, self.kp, self.kv, (0.0, 0.0, self.kp_disc, self.kv_disc)
         )
@@ -212,7 +211,7 @@ class TimeController:
     kp_N: float = DEFAULT_KP
     kv_N: float = DEFAULT_KV
 
-    kind = L.KIND_TIME
+    kind = KIND_TIME
     name = "time"
 
     def __post_init__(self):
@@ -221,9 +220,10 @@ class TimeController:
             raise InputError("this gait has no time reference q_N(t) (redesign it)")
 
     def blocks(self) -> ControllerBlocks:
-        """Model, packed gait and gains for :class:`~discwalker.walk.system.ClosedLoop`."""
+        """Model, packed gait and gains for :class:`~discwalker.closedloop.ClosedLoop`."""
         ctrl = _ctrl_block(self.model.n_shape, self.kp, self.kv, (self.kp_N, self.kv_N, 0.0, 0.0))
         return ControllerBlocks(kind=self.kind, model=self.model, gait=self.gait.pack(), ctrl=ctrl)
 
 
-CONTROLLERS = {"paper": PaperController, "hzd": HZDController, "time": TimeController}
+#: controller classes by their CLI name
+CONTROLLER_CLASSES = {"paper": PaperController, "hzd": HZDController, "time": TimeController}

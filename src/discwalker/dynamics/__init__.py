@@ -2,5 +2,5 @@
 
 :class:`~discwalker.dynamics.robot.Robot` is the entry point;
 :mod:`.symbolic` derives, :mod:`.codegen` generates and caches,
-:mod:`._impact` holds the plastic impact.
+the impact lives one layer up, in :mod:`discwalker.impact`.
 """

@@ -8,8 +8,8 @@ finds its compiled machine code (no recompilation).
 
 Cache directory: ``$DISCWALKER_CACHE_DIR`` if set, else
 ``$XDG_CACHE_HOME/discwalker`` or ``~/.cache/discwalker``.  The file name
-carries a fingerprint of discwalker's own numeric sources, so editing the
-package never reuses stale generated code.
+carries a fingerprint of the discwalker sources the generated code depends
+on (:func:`source_fingerprint`), so an edit never reuses stale code.
 
 Every kernel writes into a caller-provided output array (no allocation in
 the hot path).  Argument layout, for ``n`` coordinates in the paper's order
@@ -45,7 +45,10 @@ from ..description.params import PARAM_NAMES
 CODEGEN_VERSION = "1"
 
 _LOADED: dict[str, ModuleType] = {}
-_FINGERPRINT: list[str] = []
+_FINGERPRINTS: dict[tuple[str, ...], str] = {}
+
+#: the subpackages whose sources the generated dynamics kernels depend on
+KERNEL_SOURCES = ("description", "dynamics")
 
 
 def cache_root() -> Path:
@@ -57,21 +60,25 @@ def cache_root() -> Path:
     return Path(base) / "discwalker"
 
 
-def source_fingerprint() -> str:
-    """Hash of discwalker's numeric sources (any edit -> new generated modules)."""
-    if _FINGERPRINT:
-        return _FINGERPRINT[0]
+def source_fingerprint(subpackages: tuple[str, ...] = KERNEL_SOURCES) -> str:
+    """Hash of the sources (``*.py``, ``*.tmpl``) of the named discwalker
+    subpackages and of numba's version: a generated module named with it is
+    never reused after an edit of the code it was generated from or calls.
+    The caller names what its generated code depends on."""
+    key = tuple(subpackages)
+    if key in _FINGERPRINTS:
+        return _FINGERPRINTS[key]
     root = Path(__file__).resolve().parent.parent
     h = hashlib.sha256(CODEGEN_VERSION.encode())
-    for sub in ("dynamics", "sim", "control", "gait", "walk"):
+    for sub in key:
         for f in sorted((root / sub).glob("*.py")) + sorted((root / sub).glob("*.tmpl")):
-            h.update(f.name.encode())
+            h.update(f"{sub}/{f.name}".encode())
             h.update(f.read_bytes())
     import numba
 
     h.update(numba.__version__.encode())
-    _FINGERPRINT.append(h.hexdigest()[:16])
-    return _FINGERPRINT[0]
+    _FINGERPRINTS[key] = h.hexdigest()[:16]
+    return _FINGERPRINTS[key]
 
 
 def _printer():

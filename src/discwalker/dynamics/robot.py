@@ -15,7 +15,6 @@ and the angular momentum about the stance foot (eq. (Chap2_Momentum))
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
@@ -23,30 +22,8 @@ import numpy as np
 from ..description.loader import load_params
 from ..description.params import RobotParams
 from ..errors import InputError
-from . import _impact
 from .codegen import load_kernels
 from .structure import POINT_NAMES, Structure
-
-
-@dataclass(frozen=True)
-class Impact:
-    """Result of :meth:`Robot.impact`.
-
-    ``q``, ``dq``: post-impact state in the *new* labels (legs swapped);
-    ``impulse``: ground impulse on the striking foot, world ``(x, z)`` [N s];
-    ``impulse_tn``: the same in the slope frame ``(tangential, normal)``;
-    ``trailing_velocity``: world velocity of the former stance foot just after
-    impact [m/s]; ``trailing_normal_velocity`` > 0 means it lifts off;
-    ``dq_old_labels``: post-impact velocity before relabeling.
-    """
-
-    q: np.ndarray
-    dq: np.ndarray
-    impulse: np.ndarray
-    impulse_tn: np.ndarray
-    trailing_velocity: np.ndarray
-    trailing_normal_velocity: float
-    dq_old_labels: np.ndarray
 
 
 class Robot:
@@ -112,7 +89,9 @@ class Robot:
         return f"Robot({self.name!r}, coordinates={self.coordinates})"
 
     # ---- argument checks ---------------------------------------------------
-    def _vec(self, v, what: str) -> np.ndarray:
+    def as_vector(self, v, what: str) -> np.ndarray:
+        """``v`` as a contiguous float vector of length n; an :class:`InputError`
+        naming ``what`` for a wrong shape or a non-finite entry."""
         a = np.asarray(v, dtype=np.float64)
         if a.shape != (self.n,):
             raise InputError(
@@ -127,25 +106,25 @@ class Robot:
     def mass_matrix(self, q) -> np.ndarray:
         """``D(q)`` (n, n), symmetric positive definite, independent of q_d, q_N."""
         out = np.empty((self.n, self.n))
-        self.kernels.mass_matrix(self._vec(q, "q"), self.p, out)
+        self.kernels.mass_matrix(self.as_vector(q, "q"), self.p, out)
         return out
 
     def coriolis_matrix(self, q, dq) -> np.ndarray:
         """``C(q, dq)`` (n, n) from the Christoffel symbols of ``D``."""
         out = np.empty((self.n, self.n))
-        self.kernels.coriolis_matrix(self._vec(q, "q"), self._vec(dq, "dq"), self.p, out)
+        self.kernels.coriolis_matrix(self.as_vector(q, "q"), self.as_vector(dq, "dq"), self.p, out)
         return out
 
     def gravity_vector(self, q) -> np.ndarray:
         """``G(q) = dV/dq`` (n,)."""
         out = np.empty(self.n)
-        self.kernels.gravity_vector(self._vec(q, "q"), self.p, out)
+        self.kernels.gravity_vector(self.as_vector(q, "q"), self.p, out)
         return out
 
     def gravity_jacobian(self, q) -> np.ndarray:
         """``dG/dq`` (n, n)."""
         out = np.empty((self.n, self.n))
-        self.kernels.gravity_jacobian(self._vec(q, "q"), self.p, out)
+        self.kernels.gravity_jacobian(self.as_vector(q, "q"), self.p, out)
         return out
 
     def G_N(self, q) -> float:
@@ -155,7 +134,7 @@ class Robot:
     def bias(self, q, dq) -> np.ndarray:
         """``C(q, dq) dq + G(q)`` (n,)."""
         out = np.empty(self.n)
-        self.kernels.bias(self._vec(q, "q"), self._vec(dq, "dq"), self.p, out)
+        self.kernels.bias(self.as_vector(q, "q"), self.as_vector(dq, "dq"), self.p, out)
         return out
 
     def input_matrix(self, q=None) -> np.ndarray:
@@ -172,12 +151,12 @@ class Robot:
     def momentum(self, q, dq) -> float:
         """``sigma_N = D_N(q) dq``: angular momentum about the stance foot
         (about +y, positive when rotating forward) [kg m^2/s]."""
-        return float(self.mass_matrix(q)[-1] @ self._vec(dq, "dq"))
+        return float(self.mass_matrix(q)[-1] @ self.as_vector(dq, "dq"))
 
     def energy(self, q, dq) -> tuple[float, float]:
         """``(kinetic, potential)`` [J]; potential is zero at stance-foot height."""
         out = np.empty(2)
-        self.kernels.energy(self._vec(q, "q"), self._vec(dq, "dq"), self.p, out)
+        self.kernels.energy(self.as_vector(q, "q"), self.as_vector(dq, "dq"), self.p, out)
         return float(out[0]), float(out[1])
 
     # ---- kinematics ------------------------------------------------------------
@@ -185,7 +164,8 @@ class Robot:
     def point_names() -> tuple[str, ...]:
         return POINT_NAMES
 
-    def _point_index(self, name: str) -> int:
+    def point_index(self, name: str) -> int:
+        """Row of the named point in :meth:`points` and :meth:`all_point_jacobians`."""
         try:
             return POINT_NAMES.index(name)
         except ValueError:
@@ -194,28 +174,44 @@ class Robot:
     def points(self, q) -> np.ndarray:
         """All named points ``(npoints, 2)`` in :data:`POINT_NAMES` order."""
         out = np.empty((len(POINT_NAMES), 2))
-        self.kernels.points(self._vec(q, "q"), self.p, out)
+        self.kernels.points(self.as_vector(q, "q"), self.p, out)
         return out
 
     def point(self, name: str, q) -> np.ndarray:
         """World ``(x, z)`` of a named point with the stance foot at the origin."""
-        return self.points(q)[self._point_index(name)]
+        return self.points(q)[self.point_index(name)]
 
     def point_jacobian(self, name: str, q) -> np.ndarray:
         """``d r / dq`` (2, n) of a named point."""
+        return self.all_point_jacobians(q)[self.point_index(name)]
+
+    def all_point_jacobians(self, q) -> np.ndarray:
+        """``d r_k / dq`` of every named point, ``(npoints, 2, n)``."""
         out = np.empty((len(POINT_NAMES), 2, self.n))
-        self.kernels.point_jacobians(self._vec(q, "q"), self.p, out)
-        return out[self._point_index(name)]
+        self.kernels.point_jacobians(self.as_vector(q, "q"), self.p, out)
+        return out
+
+    def all_point_hessians(self, q) -> np.ndarray:
+        """``d2 r_ka / dq_i dq_j`` of every named point, ``(npoints, 2, n, n)``."""
+        out = np.empty((len(POINT_NAMES), 2, self.n, self.n))
+        self.kernels.point_hessians(self.as_vector(q, "q"), self.p, out)
+        return out
+
+    def mass_matrix_derivative(self, q) -> np.ndarray:
+        """``dD_ij / dq_k`` as ``out[k, i, j]`` (n, n, n)."""
+        out = np.empty((self.n, self.n, self.n))
+        self.kernels.mass_matrix_dq(self.as_vector(q, "q"), self.p, out)
+        return out
 
     def point_jdot_dq(self, name: str, q, dq) -> np.ndarray:
         """``dJ/dt dq`` (2,) of a named point (its acceleration at ``ddq = 0``)."""
         out = np.empty((len(POINT_NAMES), 2))
-        self.kernels.point_jdot_dq(self._vec(q, "q"), self._vec(dq, "dq"), self.p, out)
-        return out[self._point_index(name)]
+        self.kernels.point_jdot_dq(self.as_vector(q, "q"), self.as_vector(dq, "dq"), self.p, out)
+        return out[self.point_index(name)]
 
     def point_velocity(self, name: str, q, dq) -> np.ndarray:
         """World velocity ``J(q) dq`` of a named point."""
-        return self.point_jacobian(name, q) @ self._vec(dq, "dq")
+        return self.point_jacobian(name, q) @ self.as_vector(dq, "dq")
 
     @cached_property
     def angle_map(self) -> np.ndarray:
@@ -228,7 +224,7 @@ class Robot:
 
     def absolute_angles(self, q) -> dict[str, float]:
         """Absolute angle [rad] of each body from the world vertical."""
-        th = self.angle_map @ self._vec(q, "q")
+        th = self.angle_map @ self.as_vector(q, "q")
         return dict(zip(self.bodies, th.tolist(), strict=True))
 
     def disc_row(self) -> np.ndarray:
@@ -239,7 +235,7 @@ class Robot:
 
     def disc_speed(self, q, dq) -> float:
         """Absolute angular velocity of the disc [rad/s] (world frame)."""
-        return float(self.disc_row() @ self._vec(dq, "dq"))
+        return float(self.disc_row() @ self.as_vector(dq, "dq"))
 
     # ---- ground geometry ---------------------------------------------------------
     @property
@@ -266,70 +262,12 @@ class Robot:
 
         ``F = m_tot (a_com - g_vec)`` with ``a_com = J_com ddq + dJ_com/dt dq``.
         """
-        q = self._vec(q, "q")
-        dq = self._vec(dq, "dq")
+        q = self.as_vector(q, "q")
+        dq = self.as_vector(dq, "dq")
         a = self.point_jacobian("com", q) @ np.asarray(ddq) + self.point_jdot_dq("com", q, dq)
         F = self.total_mass * (a + np.array([0.0, self.params.environment.gravity]))
         tan, nrm = self.ground_frame()
         return np.array([F @ tan, F @ nrm])
-
-    # ---- impact -------------------------------------------------------------------
-    @cached_property
-    def relabel(self) -> np.ndarray:
-        """``Delta_q``: constant, involutive, ``q^+ = Delta_q q^-``.
-
-        Derived from the body angles: after impact the legs swap roles and the
-        torso and the disc keep their absolute angles, so with ``theta = A q``,
-        ``A q^+ = P A q^-`` and ``Delta_q = A^-1 P A`` (``P`` swaps the legs).
-        """
-        A = self.angle_map
-        b = list(self.bodies)
-        P = np.eye(len(b))
-        i, j = b.index("stance_leg"), b.index("swing_leg")
-        P[[i, j]] = P[[j, i]]
-        R = np.linalg.solve(A, P @ A)
-        return np.round(R, 12) + 0.0
-
-    def impact(self, q, dq) -> Impact:
-        """Rigid plastic impact of the swing foot at configuration ``q``.
-
-        See :mod:`discwalker.dynamics._impact` for the extended-coordinates
-        model.  Returns the relabeled post-impact state and the impulse.
-        """
-        q = self._vec(q, "q")
-        dq = self._vec(dq, "dq")
-        n = self.n
-        D = self.mass_matrix(q)
-        J = np.empty((len(POINT_NAMES), 2, n))
-        self.kernels.point_jacobians(q, self.p, J)
-        dq_post = np.empty(n)
-        base = np.empty(2)
-        F = np.empty(2)
-        piv = _impact.plastic_impact(
-            D,
-            self.total_mass,
-            np.ascontiguousarray(J[POINT_NAMES.index("com")]),
-            np.ascontiguousarray(J[POINT_NAMES.index("swing_foot")]),
-            dq,
-            dq_post,
-            base,
-            F,
-            np.empty((n + 4, n + 4)),
-            np.empty(n + 4),
-        )
-        if piv < 1e-14:
-            raise InputError("impact map is singular at this configuration")
-        R = self.relabel
-        tan, nrm = self.ground_frame()
-        return Impact(
-            q=R @ q,
-            dq=R @ dq_post,
-            impulse=F,
-            impulse_tn=np.array([F @ tan, F @ nrm]),
-            trailing_velocity=base,
-            trailing_normal_velocity=float(base @ nrm),
-            dq_old_labels=dq_post,
-        )
 
     # ---- the paper's coordinates omega = (sigma_N, dq_r, dq_N) --------------------
     def _require_disc(self, what: str) -> None:
@@ -348,28 +286,11 @@ class Robot:
 
     def omega(self, q, dq) -> np.ndarray:
         """``omega = (sigma_N, dq_r..., dq_N)`` (paper eq. (coordinate_omega))."""
-        return self.omega_matrix(q) @ self._vec(dq, "dq")
+        return self.omega_matrix(q) @ self.as_vector(dq, "dq")
 
     def dq_from_omega(self, q, omega) -> np.ndarray:
         """``dq`` from ``omega = (sigma_N, dq_r, dq_N)`` at ``q``."""
         return np.linalg.solve(self.omega_matrix(q), np.asarray(omega, dtype=float))
-
-    def delta_omega(self, q) -> np.ndarray:
-        """``Delta_omega(q^-)``: ``omega^+ = Delta_omega omega^-`` at an impact at ``q``.
-
-        ``Delta_omega = T(q^+) Delta_q Pi(q^-) T(q^-)^-1`` with ``Pi`` the
-        (linear) impact velocity map.  Its first column is ``(1, 0, ..., 0)``
-        because ``q_d`` is cyclic (paper, end of sec. 2).
-        """
-        q = self._vec(q, "q")
-        n = self.n
-        Pi = np.empty((n, n))
-        for j in range(n):
-            e = np.zeros(n)
-            e[j] = 1.0
-            Pi[:, j] = self.impact(q, e).dq_old_labels
-        qp = self.relabel @ q
-        return self.omega_matrix(qp) @ self.relabel @ Pi @ np.linalg.inv(self.omega_matrix(q))
 
     # ---- export ------------------------------------------------------------------
     def to_urdf(self) -> str:

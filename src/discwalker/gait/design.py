@@ -42,6 +42,7 @@ from scipy.optimize import minimize
 
 from ..dynamics.robot import Robot
 from ..errors import DesignError, InputError
+from ..impact.plastic import delta_omega, impact_map, relabel_matrix
 from .functions import PiecewiseCheb, bezier_eval, cheb_antiderivative, cheb_fit
 from .gait import Gait
 
@@ -127,12 +128,12 @@ class _Problem:
         qm[self.rs] = self.h_minus
         qm[-1] = self.q_minus
         self.qm_full = qm
-        qp = robot.relabel @ qm
+        qp = relabel_matrix(robot) @ qm
         self.q_plus = float(qp[-1])
         self.h_plus = qp[self.rs]
         if not abs(robot.swing_foot_height(qm)) < 1e-12:
             raise DesignError("internal: end configuration is not on the ground")
-        W = robot.delta_omega(qm)
+        W = delta_omega(robot, qm)
         self.W_a = W[0, 1:]
         self.W_M = W[1:, 1:]
         self.w = self.q_minus - self.q_plus
@@ -355,7 +356,7 @@ class _Problem:
         Vm = e["lam"] * vshape[-1]
         dqm[self.rs] = dh_minus * Vm
         dqm[-1] = Vm
-        imp = self.r.impact(qm, dqm)
+        imp = impact_map(self.r, qm, dqm)
         mu_imp = abs(imp.impulse_tn[0]) / max(imp.impulse_tn[1], 1e-12)
         return {"vtrail": imp.trailing_normal_velocity, "mu": mu_imp, "impact": imp}
 
@@ -786,7 +787,7 @@ def _diagnostics(robot: Robot, gait: Gait, prob: _Problem, st: DesignSettings, k
     clear_mid = prob.clearance_profile(ahead) >= 1.0
     qm = prob.qm_full.copy()
     dqm = nominal_velocity(robot, gait, [gait.q_minus])[1][0]
-    imp = robot.impact(qm, dqm)
+    imp = impact_map(robot, qm, dqm)
     req_mu = float(
         max(np.max(np.abs(grf[:, 0]) / grf[:, 1]), abs(imp.impulse_tn[0]) / imp.impulse_tn[1])
     )

@@ -1,0 +1,2 @@
+"""Generic compiled hybrid simulation (flow, guard, reset, monitor):
+knows nothing of walkers."""

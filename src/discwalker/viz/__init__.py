@@ -1,0 +1,1 @@
+"""Figures and animations of gaits, walks and studies (matplotlib)."""

@@ -1,6 +1,6 @@
 """Animations of a simulated walk: GIF, MP4 (when ffmpeg exists) and an HTML player.
 
-:func:`frames` resamples a :class:`~discwalker.walk.trajectory.Trajectory` at
+:func:`frames` resamples a :class:`~discwalker.closedloop.trajectory.Trajectory` at
 uniform times and returns the world ``(x, z)`` [m] of the drawn points per
 frame; :func:`animate` draws them with matplotlib (GIF through Pillow, MP4
 through ffmpeg) and writes a self-contained HTML file (inline JavaScript on a

@@ -162,18 +162,19 @@ def walk_figures(run, out, title=None):
     return files
 
 
-def basin_figure(result, stem):
+def basin_figure(rows, axes, axis_names, stem, *, mode: str, steps: int):
     """Map of a basin sweep: steps to converge (colour), failures and invalid
-    starts (grey shades), the paper's start marked when it lies on the map."""
+    starts (grey shades), the paper's start marked when it lies on the map.
+
+    ``rows``: one dict per run with ``ix``, ``iy``, ``status`` and
+    ``converged_at``; ``axes = (xs, ys)`` the grid values, ``axis_names`` their
+    names; ``mode`` ``"rest"`` or ``"y"``; ``steps`` the steps per run."""
     from matplotlib.colors import ListedColormap
 
-    from ..analysis.sweeps import _axis_names, grid_axes
-
-    spec = result.spec
-    xs, ys = grid_axes(spec)
+    xs, ys = axes
     conv = np.full((len(ys), len(xs)), np.nan)
     cat = np.full((len(ys), len(xs)), np.nan)
-    for r in result.rows:
+    for r in rows:
         if r["status"] == "converged":
             conv[r["iy"], r["ix"]] = r["converged_at"] + 1
         elif r["status"] == "walking":
@@ -182,7 +183,7 @@ def basin_figure(result, stem):
             cat[r["iy"], r["ix"]] = 1
         else:
             cat[r["iy"], r["ix"]] = 0
-    xname, yname = _axis_names(spec)
+    xname, yname = axis_names
     units = {
         "q_N_deg": "q_N [deg]",
         "q_r_deg": "q_r [deg]",
@@ -194,7 +195,7 @@ def basin_figure(result, stem):
     fig, ax = figure(
         1,
         1,
-        f"basin of attraction ({spec['grid']['mode']} starts, {spec['steps']} steps)",
+        f"basin of attraction ({mode} starts, {steps} steps)",
         size=(6.4, 4.8),
     )
     a = ax[0, 0]
@@ -213,7 +214,7 @@ def basin_figure(result, stem):
         conv, origin="lower", extent=ext, aspect="auto", interpolation="nearest", cmap="viridis_r"
     )
     fig.colorbar(im, ax=a, label="steps to converge")
-    if spec["grid"]["mode"] == "rest":
+    if mode == "rest":
         a.plot([-10], [-20], "r*", ms=12, label="paper's start")
         a.legend(loc="upper left")
     a.set(xlabel=units.get(xname, xname), ylabel=units.get(yname, yname))

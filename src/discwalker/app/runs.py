@@ -1,4 +1,4 @@
-"""Running an :class:`~discwalker.experiment.Experiment` and writing its results.
+"""Running an :class:`~discwalker.app.experiment.Experiment` and writing its results.
 
 ``run_walk`` resolves the experiment (model, plant, gait, controller, initial
 state), simulates, and returns a :class:`WalkRun` holding everything needed
@@ -17,8 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .analysis.metrics import paper_converged_at, walk_metrics
-from .analysis.scenarios import run_with_push
+from ..analysis.metrics import paper_converged_at, walk_metrics
+from ..analysis.scenarios import run_with_push
 from .manifest import json_default
 
 
@@ -135,11 +135,11 @@ def write_walk(
     )
     files.append(p)
     if figures and len(tr.t):
-        from .viz.figures import walk_figures
+        from ..viz.figures import walk_figures
 
         files += walk_figures(run, out, title=title)
     if animation and len(tr.t):
-        from .viz.animation import animate
+        from ..viz.animation import animate
 
         files += animate(run.plant, tr, out / "animation", fps=20, max_frames=300)
     return files
@@ -148,10 +148,10 @@ def write_walk(
 def load_result(result_dir):
     """``(plant Robot, Trajectory)`` from a result directory written by
     :func:`write_walk` (its ``manifest.json`` names the plant's description)."""
-    from .description.loader import params_from_dict
-    from .dynamics.robot import Robot
-    from .errors import InputError
-    from .walk.trajectory import Trajectory, WalkStatus
+    from ..closedloop.trajectory import Trajectory, WalkStatus
+    from ..description.loader import params_from_dict
+    from ..dynamics.robot import Robot
+    from ..errors import InputError
 
     d = Path(result_dir)
     try:

@@ -1,4 +1,4 @@
-"""Simulate a :class:`~discwalker.walk.system.ClosedLoop` into a :class:`Trajectory`."""
+"""Simulate a :class:`~discwalker.closedloop.loop.ClosedLoop` into a :class:`Trajectory`."""
 
 from __future__ import annotations
 

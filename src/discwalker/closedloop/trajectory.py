@@ -20,7 +20,7 @@ class WalkStatus:
     """Why the run ended.  ``ok``: the requested steps/time were done;
     ``reason`` in plain English; ``t`` [s] and ``step`` (0-based index of the
     step in progress) where it ended; ``code`` (0, or the failure code of
-    :data:`discwalker.walk.layout.CODES`)."""
+    :data:`discwalker.closedloop.layout.CODES`)."""
 
     ok: bool
     reason: str

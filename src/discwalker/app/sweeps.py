@@ -6,7 +6,7 @@ deterministic list of runs, numbered ``0 .. N-1``.  Runs are grouped in
 chunks and submitted to a Dask cluster: by default a local one on this
 machine (``workers`` processes, one thread each), or an existing one
 (``scheduler`` address).  Each finished chunk goes straight into the SQLite
-store (:mod:`discwalker.analysis.store`), so an interrupted sweep resumes
+store (:mod:`discwalker.app.store`), so an interrupted sweep resumes
 where it stopped and gives the same rows as an uninterrupted one.
 
 **Basin** (``kind = "basin"``), each run classified as ``converged`` (with
@@ -67,8 +67,8 @@ def _context(spec: dict):
     key = json.dumps(spec, sort_keys=True)
     if key in _CACHE:
         return _CACHE[key]
-    from ..experiment import Experiment
     from ..gait.gait import Gait
+    from .experiment import Experiment
 
     exp = Experiment.from_values(spec["experiment"], "sweep")
     model = exp.model()
@@ -88,9 +88,11 @@ def _context(spec: dict):
 
 def _initial_state(ctx, spec, idx):
     """(loop, x0, extra row fields) for run ``idx``."""
+    from ..impact.plastic import impact_map
+
     model, gait, ctrl = ctx["model"], ctx["gait"], ctx["ctrl"]
     if spec["kind"] == "montecarlo":
-        from ..control.errors import apply_plant_error, error_factors
+        from ..control.plant_errors import apply_plant_error, error_factors
 
         level = float(spec["level"])
         err = f"random={level * 100:g}%,seed={int(spec['seed']) + idx}"
@@ -113,7 +115,7 @@ def _initial_state(ctx, spec, idx):
         if model.swing_foot_height(q) < -1e-9:
             return loop, None, {**extra, "reason": "the swing foot starts under the ground"}
         return loop, np.r_[q, np.zeros(model.n)], extra
-    from .poincare import ControlledSection
+    from ..analysis.poincare import ControlledSection
 
     comps = spec["grid"]["components"]
     y = np.zeros(2 * model.n_shape + 2)
@@ -124,7 +126,7 @@ def _initial_state(ctx, spec, idx):
         xm = sec.x_from_y(y)
     except Exception as exc:  # noqa: BLE001 - classified below
         return loop, None, {**extra, "reason": str(exc)}
-    imp = model.impact(xm[: model.n], xm[model.n :])
+    imp = impact_map(model, xm[: model.n], xm[model.n :])
     return loop, np.r_[imp.q, imp.dq], extra
 
 
@@ -137,7 +139,7 @@ def _y_index(name: str, nr: int) -> int:
 
 def run_one(spec: dict, idx: int) -> dict:
     """Simulate run ``idx`` of the sweep and classify it (a JSON-able row)."""
-    from .metrics import paper_converged_at, steps_to_converge
+    from ..analysis.metrics import paper_converged_at, steps_to_converge
 
     ctx = _context(spec)
     loop, x0, extra = _initial_state(ctx, spec, idx)
@@ -333,7 +335,7 @@ def to_dataset(result: SweepResult):
         def idx_of(r):
             return (r["iy"], r["ix"])
 
-        xname, yname = _axis_names(spec)
+        xname, yname = axis_names(spec)
         st = np.full(shape, -1, dtype=np.int32)
         for r in rows:
             st[idx_of(r)] = code[r["status"]]
@@ -378,7 +380,8 @@ def to_dataset(result: SweepResult):
     return xr.Dataset(data, coords={"sample": np.arange(n)}, attrs=attrs)
 
 
-def _axis_names(spec):
+def axis_names(spec):
+    """Names of the two axes of a basin grid."""
     g = spec["grid"]
     if g["mode"] == "rest":
         return "q_N_deg", "q_r_deg"
@@ -426,3 +429,86 @@ def export(result: SweepResult) -> list[Path]:
     p.write_text(json.dumps(summarize(result), indent=1))
     files.append(p)
     return files
+
+
+def basin_map(result: SweepResult, stem) -> list[Path]:
+    """The basin figure of a finished basin sweep
+    (:func:`discwalker.viz.figures.basin_figure`)."""
+    from ..viz.figures import basin_figure
+
+    spec = result.spec
+    return basin_figure(
+        result.rows,
+        grid_axes(spec),
+        axis_names(spec),
+        stem,
+        mode=spec["grid"]["mode"],
+        steps=spec["steps"],
+    )
+
+
+def basin_spec(exp, grid: dict) -> dict:
+    """The specification of a basin sweep of experiment ``exp``.
+
+    ``grid``: ``{"nx", "ny"}`` and either ``mode = "rest"`` with optional
+    ``x``/``y`` ranges [deg] (defaults ``[-20, 0]``, ``[-45, -5]``), or
+    ``mode = "y"`` with ``components`` (two of ``h_r, dh_r, b, c``) and
+    optional ranges (defaults scaled to the gait)."""
+    if exp["controller"] != "paper" and grid["mode"] == "y":
+        raise InputError("--mode y perturbs the paper's coordinates: use --controller paper")
+    model = exp.model()
+    gait = exp.gait(model)
+    nx, ny = int(grid["nx"]), int(grid["ny"])
+    if nx < 1 or ny < 1:
+        raise InputError(f"--grid {nx}x{ny}: N and M must be >= 1")
+    if nx * ny > 10_000_000:
+        raise InputError(f"--grid {nx}x{ny}: at most 10,000,000 runs per sweep")
+    spec = _base_spec(exp, gait, "basin")
+    if grid["mode"] == "rest":
+        x = grid.get("x") or [-20.0, 0.0]
+        y = grid.get("y") or [-45.0, -5.0]
+        spec["grid"] = {"mode": "rest", "nx": nx, "ny": ny, "x": x, "y": y}
+        return spec
+    comps = list(grid["components"])
+    if len(comps) != 2 or comps[0] == comps[1]:
+        raise InputError(
+            f"--components {','.join(comps)!r}: give two different ones of h_r, dh_r, b, c"
+        )
+    sr = gait.s_range
+    default = {"h_r": [-0.2, 0.2], "dh_r": [-2.0, 2.0], "b": [-sr, sr], "c": [-1.0, 1.0]}
+    for c in comps:
+        if c not in default:
+            raise InputError(f"--components: {c!r} is not one of h_r, dh_r, b, c")
+    x = grid.get("x") or default[comps[0]]
+    y = grid.get("y") or default[comps[1]]
+    spec["grid"] = {"mode": "y", "components": comps, "nx": nx, "ny": ny, "x": x, "y": y}
+    return spec
+
+
+def montecarlo_spec(exp, samples: int, level: float, seed: int) -> dict:
+    """The specification of a Monte Carlo sweep of experiment ``exp``: ``samples``
+    plants, each mass and inertia scaled by ``U(1 - level, 1 + level)``, the
+    draws seeded from ``seed``."""
+    if not 1 <= samples <= 10_000_000:
+        raise InputError(f"--samples {samples}: must be between 1 and 10,000,000")
+    if seed < 0:
+        raise InputError(f"--seed {seed}: must be >= 0")
+    if not 0 < level < 1:
+        raise InputError(f"--level {level}: must be in (0, 1) (0.1 = +-10 %)")
+    model = exp.model()
+    gait = exp.gait(model)
+    exp.initial_state(model, gait)  # a bad start fails here, not in the workers
+    spec = _base_spec(exp, gait, "montecarlo")
+    spec.update(samples=int(samples), level=float(level), seed=int(seed))
+    return spec
+
+
+def _base_spec(exp, gait, kind: str) -> dict:
+    spec = {
+        "kind": kind,
+        "experiment": {k: v for k, v in exp.to_dict().items() if k != "gait"},
+        "gait": gait.to_dict(),
+        "steps": int(exp["steps"]),
+    }
+    spec["gait"]["info"] = {"S_range": gait.s_range, "period": gait.period}
+    return spec

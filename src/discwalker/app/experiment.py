@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError
+from ..errors import InputError
 
 
 @dataclass(frozen=True)
@@ -99,38 +99,6 @@ OPTIONS: tuple[Option, ...] = (
 OPTION_BY_NAME = {o.name: o for o in OPTIONS}
 
 
-def add_options(parser, groups, exclude=()) -> None:
-    """Add the options of ``groups`` (but not those named in ``exclude``) to an
-    argparse parser."""
-    for o in OPTIONS:
-        if o.group not in groups or o.name in exclude:
-            continue
-        if o.type is bool:
-            parser.add_argument(
-                o.flag,
-                dest=o.name,
-                action="store_true",
-                default=None,
-                help=o.help.replace("%", "%%"),
-            )
-        else:
-            parser.add_argument(
-                o.flag,
-                dest=o.name,
-                type=o.type,
-                default=None,
-                choices=o.choices,
-                help=f"{o.help} (default {o.default})".replace("%", "%%"),
-            )
-
-
-def values_from_args(args) -> dict:
-    """The options given on the command line (``None`` = not given)."""
-    return {
-        o.name: getattr(args, o.name) for o in OPTIONS if getattr(args, o.name, None) is not None
-    }
-
-
 def check_values(values: dict, origin: str) -> dict:
     """Validate names and types of option values (from a file or the CLI)."""
     out = {}
@@ -209,7 +177,7 @@ class Experiment:
     # ---- objects ----------------------------------------------------------------
     def model(self):
         """The controller's model robot (the nominal description)."""
-        from .dynamics.robot import load_robot
+        from ..dynamics.robot import load_robot
 
         r = load_robot(self["robot"])
         if self["slope"] is not None:
@@ -218,14 +186,14 @@ class Experiment:
 
     def plant(self, model=None):
         """The simulated robot: the model, perturbed by ``plant_error``."""
-        from .control.errors import apply_plant_error
+        from ..control.plant_errors import apply_plant_error
 
         model = model or self.model()
         return apply_plant_error(model, self["plant_error"])
 
     def design_settings(self):
         """Gait design settings from the options (angles in degrees)."""
-        from .gait.design import DesignSettings
+        from ..gait.design import DesignSettings
 
         return DesignSettings(
             step_angle=np.radians(self["step_angle"]),
@@ -240,8 +208,8 @@ class Experiment:
 
     def gait(self, model=None):
         """Load the ``gait`` file, or design a gait on ``model``."""
-        from .gait.design import design_gait
-        from .gait.gait import Gait
+        from ..gait.design import design_gait
+        from ..gait.gait import Gait
 
         model = model or self.model()
         if self["gait"] is not None:
@@ -252,7 +220,7 @@ class Experiment:
 
     def controller(self, model, gait):
         """The controller named by ``controller`` with the given gains."""
-        from .control.controllers import HZDController, PaperController, TimeController
+        from ..control.controllers import HZDController, PaperController, TimeController
 
         kind = self["controller"]
         if kind == "paper":
@@ -273,21 +241,21 @@ class Experiment:
 
     def checks(self):
         """Validity checks (relaxed with ``ideal_ground``)."""
-        from .walk.system import Checks
+        from ..closedloop.loop import Checks
 
         ideal = bool(self["ideal_ground"])
         return Checks(friction=not ideal, normal=not ideal)
 
     def closed_loop(self, plant, ctrl):
         """The compiled closed loop of ``ctrl`` on ``plant`` with this run's checks."""
-        from .walk.system import ClosedLoop
+        from ..closedloop.loop import ClosedLoop
 
         return ClosedLoop(plant, ctrl.blocks(), saturate=self["saturate"], checks=self.checks())
 
     def initial_state(self, model, gait) -> np.ndarray:
         """``x0 = (q, dq)``: at rest at ``from_rest`` (default: the paper's
         -10, -20 deg) or on the nominal orbit just after impact."""
-        from .gait.design import nominal_velocity
+        from ..gait.design import nominal_velocity
 
         if self["from_orbit"]:
             Q, DQ = nominal_velocity(model, gait, [gait.q_plus])

@@ -29,7 +29,7 @@ SCENARIOS = {
     "model error": {"from_orbit": True, "plant_error": "masses=+10%,inertias=-10%"},
     "model error + rest": {"from_rest": "-10,-20", "plant_error": "masses=+10%,inertias=-10%"},
 }
-CONTROLLERS = {
+CLAIM_CONTROLLERS = {
     "paper": {"controller": "paper"},
     "paper + disc regulation": {"controller": "paper", "regulate_disc": True},
     "hzd": {"controller": "hzd"},
@@ -95,7 +95,7 @@ def claims_table(base_experiment, gait=None, steps: int = 50, progress=None) -> 
     gait = gait or base_experiment.gait(model)
     rows = []
     for sname, sopts in SCENARIOS.items():
-        for cname, copts in CONTROLLERS.items():
+        for cname, copts in CLAIM_CONTROLLERS.items():
             exp = base_experiment.replace(
                 **{
                     "from_rest": None,

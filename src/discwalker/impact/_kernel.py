@@ -23,7 +23,7 @@ from __future__ import annotations
 
 from numba import njit
 
-from ._linalg import solve_inplace
+from ..dynamics._linalg import solve_inplace
 
 
 @njit(cache=True, nogil=True, error_model="numpy")

@@ -2,34 +2,38 @@
 
 :class:`ClosedLoop` packs the plant's parameters, the controller (its model,
 gait and gains) and the validity thresholds into the flat data vector of
-:mod:`discwalker.walk.layout`, loads the generated closed-loop functions of
+:mod:`discwalker.closedloop.layout`, loads the generated closed-loop functions of
 the robot's structure (``_glue.tmpl``, compiled once per structure and cached
 on disk) and hands both to the generic core :func:`discwalker.sim.hybrid.simulate`.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from string import Template
 
 import numpy as np
 
+from ..control.blocks import ControllerBlocks
 from ..description.params import PARAM_NAMES
 from ..dynamics.codegen import load_generated, load_kernels, source_fingerprint
 from ..dynamics.robot import Robot
 from ..errors import InputError
+from ..impact.plastic import relabel_matrix
 from ..sim.hybrid import HybridSystem
 from . import layout as L
 
 _TEMPLATE = Path(__file__).with_name("_glue.tmpl")
+#: what the generated closed loop is made of (its fingerprint hashes these)
+LOOP_SOURCES = ("description", "dynamics", "impact", "gait", "control", "sim", "closedloop")
 
 
 def load_loop(robot: Robot):
     """The generated closed-loop module (flow, guard, armed, reset, monitor)."""
     st = robot.structure
     kern = load_kernels(st)
-    name = f"dwloop_{st.key}_{source_fingerprint()}"
+    name = f"dwloop_{st.key}_{source_fingerprint(LOOP_SOURCES)}"
 
     def text():
         return Template(_TEMPLATE.read_text()).substitute(
@@ -91,17 +95,6 @@ class Checks:
         b[L.C_CHECK_NORMAL] = float(self.normal)
         b[L.C_LIFTOFF_TOL] = self.liftoff_tol
         return b
-
-
-@dataclass(frozen=True)
-class ControllerBlocks:
-    """What a controller contributes to the data vector (see control/)."""
-
-    kind: int
-    model: Robot
-    gait: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    ctrl: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    sigma_offset: float = 0.0
 
 
 def limits_block(robot: Robot, saturate: bool) -> np.ndarray:
@@ -169,7 +162,7 @@ class ClosedLoop:
         parts: list[tuple[int, np.ndarray]] = [
             (L.H_PLANT, r.p),
             (L.H_MODEL, model.p),
-            (L.H_RELABEL, r.relabel.ravel()),
+            (L.H_RELABEL, relabel_matrix(r).ravel()),
             (L.H_DISCROW, r.disc_row() if r.has_disc else np.zeros(n)),
             (L.H_GAIT, self.blocks.gait),
             (L.H_CTRL, self.blocks.ctrl),
@@ -227,7 +220,7 @@ class ClosedLoop:
         )
 
     def simulate(self, x0, **kwargs):
-        """Simulate from ``x0 = (q, dq)``; see :func:`discwalker.walk.simulate.simulate`."""
+        """Simulate from ``x0 = (q, dq)``; see :func:`discwalker.closedloop.simulate.simulate`."""
         from .simulate import simulate
 
         return simulate(self, x0, **kwargs)

@@ -1,11 +1,13 @@
 """Layout of the flat ``data`` vector shared by a walker's compiled functions.
 
 The generated closed-loop module (``_glue.tmpl``) and the Python packer
-(:func:`discwalker.walk.system.pack`) both read these constants, so the
+(:func:`discwalker.closedloop.loop.pack`) both read these constants, so the
 layout is written down once.  ``data[:HEADER]`` holds offsets of the blocks.
 """
 
 from __future__ import annotations
+
+from ..control.blocks import KIND_HZD, KIND_NAMES, KIND_PAPER, KIND_PASSIVE, KIND_TIME  # noqa: F401
 
 # ---- header slots -------------------------------------------------------
 H_LEN = 0  # total length (the cfuncs read it to build array views)
@@ -22,12 +24,6 @@ H_CHECKS = 10  # validity thresholds, see C_*
 H_SCRATCH = 11  # workspace for the compiled functions
 H_DISCROW = 12  # absolute disc angle = row . q (zeros without a disc)
 HEADER = 16
-
-KIND_PASSIVE = 0
-KIND_PAPER = 1
-KIND_HZD = 2
-KIND_TIME = 3
-KIND_NAMES = {KIND_PASSIVE: "passive", KIND_PAPER: "paper", KIND_HZD: "hzd", KIND_TIME: "time"}
 
 # ---- controller / step state block (offset data[H_STATE]) --------------------
 ST_SIGMA_OFFSET = 0

@@ -27,9 +27,6 @@ PACKAGES = (
     "xarray",
 )
 
-# set by the CLI entry point: the argv of the current command
-CURRENT_ARGV: list[str] = []
-
 
 def versions() -> dict:
     """Versions of Python and of the packages that matter."""
@@ -42,14 +39,16 @@ def versions() -> dict:
     return out
 
 
-def command_line(argv=None) -> str:
-    """The shell command that reproduces the current run."""
-    return shlex.join(["discwalker", *(CURRENT_ARGV if argv is None else argv)])
+def command_line(argv) -> str | None:
+    """The shell command that reproduces a run started with ``discwalker
+    ARGV...`` (``None`` for a run started from Python)."""
+    return None if argv is None else shlex.join(["discwalker", *argv])
 
 
 def write_manifest(
     out_dir,
     *,
+    argv: list[str] | None,
     inputs: dict,
     resolved: dict,
     started: float,
@@ -58,11 +57,13 @@ def write_manifest(
     files=None,
     name: str = "manifest.json",
 ) -> Path:
-    """Write ``manifest.json`` (or ``name``) into ``out_dir`` (see module docstring)."""
+    """Write ``manifest.json`` (or ``name``) into ``out_dir`` (see module
+    docstring); ``argv``: the ``discwalker`` arguments of the run, or ``None``
+    when it was started from Python."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     m = {
-        "command": command_line(),
+        "command": command_line(argv),
         "cwd": str(Path.cwd()),
         "inputs": inputs,
         "resolved": resolved,

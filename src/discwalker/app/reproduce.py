@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .compare import claims_table
+from .claims import claims_table
 from .experiment import Experiment
 from .manifest import write_manifest
 from .runs import run_walk, write_walk
@@ -48,10 +48,12 @@ def _eig(ev) -> list:
     return [[float(e.real), float(e.imag)] for e in ev]
 
 
-def reproduce(out, animate: bool = True, log=print) -> dict:
-    """Run the reproduction into ``out``; returns the summary dict."""
-    from .analysis.poincare import controlled_cycle
-    from .viz.figures import design_figure
+def reproduce(out, animate: bool = True, log=print, argv=None) -> dict:
+    """Run the reproduction into ``out``; returns the summary dict.  ``argv``:
+    the ``discwalker`` arguments that started it, for the manifest."""
+    from ..analysis.closed_form import closed_form_jacobian
+    from ..analysis.poincare import controlled_cycle
+    from ..viz.figures import design_figure
 
     t0 = time.time()
     out = Path(out)
@@ -126,14 +128,9 @@ def reproduce(out, animate: bool = True, log=print) -> dict:
         "spectral_radius": cyc.spectral_radius,
         "jacobian_step_change": cyc.y.jacobian.rel_change,
     }
-    try:
-        from .analysis.closed_form import closed_form_jacobian
-
-        cf = closed_form_jacobian(model, ctrl)
-        poinc["eigenvalues_closed_form"] = _eig(np.linalg.eigvals(cf.corrected))
-        poinc["eigenvalues_as_printed"] = _eig(np.linalg.eigvals(cf.as_printed))
-    except ImportError:  # pragma: no cover - closed form not built yet
-        pass
+    cf = closed_form_jacobian(model, ctrl)
+    poinc["eigenvalues_closed_form"] = _eig(np.linalg.eigvals(cf.corrected))
+    poinc["eigenvalues_as_printed"] = _eig(np.linalg.eigvals(cf.as_printed))
     summary["poincare"] = poinc
     log("claims table (paper vs HZD vs time-indexed baselines) ...")
     table = claims_table(base, gait=gait)
@@ -145,6 +142,7 @@ def reproduce(out, animate: bool = True, log=print) -> dict:
     files.append(
         write_manifest(
             out,
+            argv=argv,
             inputs={"command": "reproduce"},
             resolved={"options": base.to_dict(), "runs": RUNS, "plant_error": PAPER_ERROR},
             started=t0,

@@ -1,0 +1,100 @@
+"""The ``discwalker`` command line: one module per subcommand (parse, call
+:mod:`discwalker.app` or the library, print).
+
+Exit codes: 0 success; 1 the run finished but the robot failed (fell,
+slipped, exceeded a limit), results still written; 2 bad input (one line on
+stderr saying what is wrong and what to do); 130 interrupted.
+
+Heavy modules (numba kernels, matplotlib, dask) are imported inside the
+subcommands so that ``discwalker robots`` starts fast.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from ..errors import DiscwalkerError
+from . import (
+    animate,
+    compare,
+    design,
+    gains,
+    passive,
+    poincare,
+    reproduce,
+    robots,
+    run,
+    simulate,
+    sweeps,
+)
+from ._common import Parser
+
+#: subcommand modules, in the order of ``discwalker --help``
+SUBCOMMANDS = (
+    robots,
+    design,
+    simulate,
+    poincare,
+    sweeps,
+    gains,
+    run,
+    animate,
+    compare,
+    reproduce,
+    passive,
+)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argparse parser of the ``discwalker`` command."""
+    p = Parser(
+        prog="discwalker",
+        description="Planar bipeds with an inertial disc: describe, design, control, "
+        "simulate, analyse.",
+    )
+    sub = p.add_subparsers(dest="command", parser_class=Parser)
+    for module in SUBCOMMANDS:
+        module.register(sub)
+    p.subparsers = sub.choices
+    return p
+
+
+def subcommand_parsers() -> dict:
+    """``{name: Parser}`` of every subcommand (each with its ``options`` table)."""
+    return build_parser().subparsers
+
+
+def main(argv=None) -> int:
+    """Entry point of the ``discwalker`` command; returns the exit code."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+        if getattr(args, "func", None) is None:
+            parser.print_help()
+            return 0
+        args.argv = argv  # for the manifests
+        args.main = main  # for ``run``, which dispatches an experiment file's command
+        args.parsers = parser.subparsers
+        return int(args.func(args) or 0)
+    except DiscwalkerError as exc:
+        msg = " ".join(str(exc).split("\n"))
+        print(f"discwalker: error: {msg}", file=sys.stderr)
+        return exc.exit_code
+    except OSError as exc:  # an output or input path that cannot be used
+        where = f" {exc.filename!r}" if getattr(exc, "filename", None) else ""
+        print(
+            f"discwalker: error: cannot use{where}: {exc.strerror or exc}; choose another path",
+            file=sys.stderr,
+        )
+        return 2
+    except KeyboardInterrupt:
+        print("discwalker: interrupted; results computed so far are kept", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

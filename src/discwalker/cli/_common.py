@@ -1,0 +1,103 @@
+"""Helpers shared by the subcommand modules: argument parsing and printing."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+
+from ..errors import InputError
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse that reports bad usage as one line (exit code 2) and keeps a
+    table of its ``--long`` options (``options``: name with ``_`` -> action),
+    so experiment files can be checked against a subcommand's options."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.options: dict[str, argparse.Action] = {}
+
+    def add_argument(self, *args, **kwargs):
+        action = super().add_argument(*args, **kwargs)
+        longs = [s for s in action.option_strings if s.startswith("--")]
+        if longs and action.dest != "help":
+            self.options[longs[0][2:].replace("-", "_")] = action
+        return action
+
+    def error(self, message: str):  # noqa: D401 - argparse API
+        raise InputError(f"{self.prog}: {message} (see '{self.prog} --help')")
+
+
+def print_json(obj) -> None:
+    """Write ``obj`` as indented JSON on stdout (numpy values converted)."""
+    from ..app.manifest import json_default
+
+    json.dump(obj, sys.stdout, indent=2, sort_keys=False, default=json_default)
+    sys.stdout.write("\n")
+
+
+def floats(text: str, what: str, count: int | None = None) -> list[float]:
+    """Numbers separated by commas or spaces in the value ``text`` of option ``what``."""
+    try:
+        vals = [float(v) for v in text.replace(",", " ").split()]
+    except ValueError:
+        raise InputError(f"{what} = {text!r}: expected numbers separated by commas") from None
+    if count is not None and len(vals) != count:
+        raise InputError(f"{what} = {text!r}: expected {count} numbers, got {len(vals)}")
+    return vals
+
+
+def value_range(text, what) -> list[float]:
+    """``A,B`` with finite ``A < B`` from the value ``text`` of option ``what``."""
+    v = floats(text, what, 2)
+    if not (all(math.isfinite(x) and abs(x) < 1e6 for x in v) and v[0] < v[1]):
+        raise InputError(
+            f"{what} {text!r}: give two finite numbers A,B with A < B "
+            f"(write {what}=A,B when A is negative)"
+        )
+    return [v[0], v[1]]
+
+
+def add_options(parser, groups, exclude=()) -> None:
+    """Add the experiment options (:data:`discwalker.app.experiment.OPTIONS`) of
+    ``groups``, but not those named in ``exclude``, to ``parser``."""
+    from ..app.experiment import OPTIONS
+
+    for o in OPTIONS:
+        if o.group not in groups or o.name in exclude:
+            continue
+        if o.type is bool:
+            parser.add_argument(
+                o.flag,
+                dest=o.name,
+                action="store_true",
+                default=None,
+                help=o.help.replace("%", "%%"),
+            )
+        else:
+            parser.add_argument(
+                o.flag,
+                dest=o.name,
+                type=o.type,
+                default=None,
+                choices=o.choices,
+                help=f"{o.help} (default {o.default})".replace("%", "%%"),
+            )
+
+
+def values_from_args(args) -> dict:
+    """The experiment options given on the command line (``None`` = not given)."""
+    from ..app.experiment import OPTIONS
+
+    return {
+        o.name: getattr(args, o.name) for o in OPTIONS if getattr(args, o.name, None) is not None
+    }
+
+
+def experiment(args):
+    """The :class:`~discwalker.app.experiment.Experiment` of the parsed ``args``."""
+    from ..app.experiment import Experiment
+
+    return Experiment.from_values(values_from_args(args))

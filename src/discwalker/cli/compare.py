@@ -1,0 +1,45 @@
+"""``discwalker compare``: the claims table (paper vs HZD vs time-indexed)."""
+
+from __future__ import annotations
+
+from ._common import add_options, experiment
+
+
+def register(sub) -> None:
+    """Add ``compare`` to the subcommand parsers ``sub``."""
+    c = sub.add_parser("compare", help="the claims table: paper vs HZD vs time-indexed")
+    add_options(
+        c,
+        ("robot", "gait", "controller", "run"),
+        exclude=("controller", "from_rest", "from_orbit", "push", "regulate_disc"),
+    )
+    c.add_argument("--out", help="directory for claims.md/.csv/.json")
+    c.set_defaults(func=run)
+
+
+def run(args) -> int:
+    """Carry out ``compare``."""
+    import time
+    from pathlib import Path
+
+    from ..app.claims import claims_table
+    from ..app.manifest import write_manifest
+
+    t0 = time.time()
+    exp = experiment(args)
+    table = claims_table(exp, steps=exp["steps"])
+    print(table.markdown())
+    if args.out:
+        files = table.write(Path(args.out))
+        files.append(
+            write_manifest(
+                args.out,
+                argv=args.argv,
+                inputs=exp.given(),
+                resolved={"options": exp.to_dict()},
+                started=t0,
+                files=files,
+            )
+        )
+        print(f"wrote {', '.join(str(f) for f in files)}")
+    return 0

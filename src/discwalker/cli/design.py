@@ -1,0 +1,70 @@
+"""``discwalker design``: design an impact-invariant gait and draw it."""
+
+from __future__ import annotations
+
+from ..errors import InputError
+from ._common import add_options, experiment, print_json
+
+
+def register(sub) -> None:
+    """Add ``design`` to the subcommand parsers ``sub``."""
+    d = sub.add_parser("design", help="design an impact-invariant gait (h_r_ref, V, S)")
+    add_options(d, ("robot", "gait"))
+    d.add_argument(
+        "--out",
+        default="gait.json",
+        help="gait file to write (default gait.json; the figure goes next to it)",
+    )
+    d.add_argument("--json", action="store_true", help="machine-readable output")
+    d.set_defaults(func=run)
+
+
+def run(args) -> int:
+    """Carry out ``design``."""
+    import time
+    from pathlib import Path
+
+    from ..app.manifest import write_manifest
+    from ..app.summary import DESIGN_KEYS, gait_summary
+    from ..viz.figures import design_figure
+
+    t0 = time.time()
+    if not args.out.endswith(".json"):
+        raise InputError(
+            f"--out {args.out!r}: the gait file must end in .json (its figure "
+            "and manifest go next to it)"
+        )
+    exp = experiment(args)
+    model = exp.model()
+    gait = exp.gait(model)
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    gait.save(out)
+    figs = design_figure(gait, out.with_suffix(""))
+    man = write_manifest(
+        out.parent,
+        argv=args.argv,
+        inputs=exp.given(),
+        resolved={
+            "options": exp.to_dict(),
+            "robot": model.params.to_dict(),
+            "gait": gait_summary(gait),
+        },
+        started=t0,
+        files=[out, *figs],
+        name=f"{out.stem}.manifest.json",
+    )
+    summary = {
+        **gait_summary(gait),
+        "gait_file": str(out),
+        "figure": [str(f) for f in figs],
+        "manifest": str(man),
+    }
+    if args.json:
+        print_json(summary)
+        return 0
+    print(f"gait of {model.name}: q_N from {gait.q_plus:+.4f} to {gait.q_minus:+.4f} rad")
+    for k in DESIGN_KEYS[2:]:
+        print(f"  {k:26s} {summary[k]}")
+    print(f"wrote {out}, {', '.join(str(f) for f in figs)} and {man}")
+    return 0

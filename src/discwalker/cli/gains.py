@@ -1,0 +1,74 @@
+"""``discwalker gains``: spectral radius against each gain; robustness map."""
+
+from __future__ import annotations
+
+from ..errors import InputError
+from ._common import add_options, experiment, print_json
+
+
+def register(sub) -> None:
+    """Add ``gains`` to the subcommand parsers ``sub``."""
+    gn = sub.add_parser("gains", help="gain studies: spectral radius vs gains; robustness map")
+    add_options(
+        gn, ("robot", "gait", "controller", "run"), exclude=("controller", "from_orbit", "push")
+    )
+    gn.add_argument("--points", type=int, default=25, help="values per gain (default 25)")
+    gn.add_argument(
+        "--robustness",
+        action="store_true",
+        help="also the map of gamma against the parametric error level",
+    )
+    gn.add_argument("--draws", type=int, default=8, help="random draws per robustness cell")
+    gn.add_argument("--out", default="gains", help="output directory")
+    gn.add_argument("--json", action="store_true", help="machine-readable output")
+    gn.set_defaults(func=run)
+
+
+def run(args) -> int:
+    """Carry out ``gains``."""
+    import time
+    from pathlib import Path
+
+    import numpy as np
+
+    from ..app.gains import write_gain_study
+    from ..app.manifest import write_manifest
+
+    t0 = time.time()
+    exp = experiment(args)
+    if exp["controller"] != "paper":
+        raise InputError("gain studies are for the paper's controller (--controller paper)")
+    if args.points < 2:
+        raise InputError(f"--points {args.points}: must be >= 2")
+    if args.draws < 1:
+        raise InputError(f"--draws {args.draws}: must be >= 1")
+    out = Path(args.out)
+    study, ctrl, files = write_gain_study(
+        exp, out, points=args.points, robustness=args.robustness, draws=args.draws
+    )
+    files.append(
+        write_manifest(
+            out,
+            argv=args.argv,
+            inputs=exp.given(),
+            resolved={"options": exp.to_dict()},
+            started=t0,
+            files=files,
+        )
+    )
+    if args.json:
+        print_json(study)
+        return 0
+    print(f"psi_T = int S'^2 dt over a step = {study['psi_T']:.4g} (kg m^2/s)^2 s")
+    print(f"spectral radius at the given gains: {study['base_spectral_radius']:.4f}")
+    print(
+        f"gamma for a 20x per-step momentum contraction at beta0 = {ctrl.beta0:g}: "
+        f"{study['suggested_gamma_5pct']:.4g}"
+    )
+    for name, d in study["studies"].items():
+        rho = np.array(d["spectral_radius"])
+        stable = np.array(d["values"])[rho < 1]
+        rng = f"{stable.min():.3g} .. {stable.max():.3g}" if stable.size else "none"
+        print(f"  {name:17s} stable for {rng} (min radius {np.nanmin(rho):.3f})")
+    print(f"wrote {', '.join(str(f) for f in files)}")
+    return 0

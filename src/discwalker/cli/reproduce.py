@@ -1,0 +1,25 @@
+"""``discwalker reproduce``: the paper's simulations (the main job)."""
+
+from __future__ import annotations
+
+
+def register(sub) -> None:
+    """Add ``reproduce`` to the subcommand parsers ``sub``."""
+    rp = sub.add_parser("reproduce", help="reproduce the paper's simulations (the main job)")
+    rp.add_argument("--out", default="results/reproduce", help="output directory")
+    rp.add_argument("--no-animation", action="store_true", help="skip the animation")
+    rp.set_defaults(func=run)
+
+
+def run(args) -> int:
+    """Carry out ``reproduce``; exit code 1 when a run failed."""
+    from ..app.reproduce import print_summary, reproduce
+
+    summary = reproduce(
+        args.out,
+        animate=not args.no_animation,
+        log=lambda m: print(m, flush=True),
+        argv=args.argv,
+    )
+    print_summary(summary, args.out)
+    return 0 if all(r["ok"] for r in summary["runs"].values()) else 1

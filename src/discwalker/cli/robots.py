@@ -1,0 +1,66 @@
+"""``discwalker robots``: list the presets, show a robot's parameters, print its URDF."""
+
+from __future__ import annotations
+
+import sys
+
+from ..errors import InputError
+from ._common import print_json
+
+
+def register(sub) -> None:
+    """Add ``robots`` to the subcommand parsers ``sub``."""
+    r = sub.add_parser("robots", help="list presets; show a robot's parameters; print its URDF")
+    r.add_argument("action", nargs="?", choices=["show", "urdf"], help="what to do")
+    r.add_argument("target", nargs="?", help="preset name or robot TOML file")
+    r.add_argument("--json", action="store_true", help="machine-readable output")
+    r.set_defaults(func=run)
+
+
+def run(args) -> int:
+    """Carry out ``robots``."""
+    from ..description import PARAM_INFO, load_params, preset_names, to_urdf
+
+    if args.action is None:
+        for name in preset_names():
+            p = load_params(name)
+            print(f"{name:18s} {p.topology:22s} {p.description}")
+        return 0
+    if args.target is None:
+        raise InputError(f"discwalker robots {args.action}: give a preset name or a robot file")
+    params = load_params(args.target)
+    if args.action == "urdf":
+        sys.stdout.write(to_urdf(params))
+        return 0
+    flat = params.flat()
+    rows = {
+        k: {"value": flat[k], "unit": PARAM_INFO[k][0], "description": PARAM_INFO[k][1]}
+        for k in params.present_params()
+    }
+    limits = params.limits.as_dict() if params.limits else None
+    if args.json:
+        print_json(
+            {
+                "name": params.name,
+                "source": params.source,
+                "structure": params.topology,
+                "coordinates": list(params.coordinates),
+                "params": rows,
+                "limits": limits,
+                "total_mass": params.total_mass,
+            }
+        )
+        return 0
+    print(f"{params.name}: {params.description}")
+    print(f"source:      {params.source}")
+    print(f"structure:   {params.topology}")
+    print(f"coordinates: q = ({', '.join(params.coordinates)})")
+    for k, r in rows.items():
+        print(f"  {k:15s} = {r['value']:<12.6g} {r['unit']:7s} {r['description']}")
+    print(f"  {'total_mass':15s} = {params.total_mass:<12.6g} {'kg':7s} sum of all masses")
+    if limits:
+        for k, v in limits["torque"].items():
+            print(f"  limit |u_{k}| <= {v:g} N m")
+        if "max_disc_speed" in limits:
+            print(f"  limit |dq_d| <= {limits['max_disc_speed']:g} rad/s")
+    return 0

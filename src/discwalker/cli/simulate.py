@@ -1,0 +1,73 @@
+"""``discwalker simulate``: simulate a controlled walk and write its results."""
+
+from __future__ import annotations
+
+from ._common import add_options, experiment, print_json
+
+
+def register(sub) -> None:
+    """Add ``simulate`` to the subcommand parsers ``sub``."""
+    s = sub.add_parser("simulate", help="simulate a controlled walk")
+    add_options(s, ("robot", "gait", "controller", "plant", "run"))
+    s.add_argument("--out", help="result directory (trajectory, steps, figures, manifest)")
+    s.add_argument("--animate", action="store_true", help="also write the animation")
+    s.add_argument("--no-figures", action="store_true", help="skip the figures")
+    s.add_argument("--json", action="store_true", help="machine-readable output")
+    s.set_defaults(func=run)
+
+
+def run(args) -> int:
+    """Carry out ``simulate``; exit code 1 when the robot failed."""
+    import time
+    from pathlib import Path
+
+    from ..app.manifest import write_manifest
+    from ..app.runs import run_walk, write_walk
+    from ..app.summary import gait_summary, walk_summary
+
+    t0 = time.time()
+    exp = experiment(args)
+    run = run_walk(exp)
+    tr = run.trajectory
+    files = []
+    if args.out:
+        out = Path(args.out)
+        files = write_walk(run, out, figures=not args.no_figures, animation=args.animate)
+        files.append(run.gait.save(out / "gait.json"))
+        files.append(
+            write_manifest(
+                out,
+                argv=args.argv,
+                inputs=exp.given(),
+                resolved={
+                    "options": exp.to_dict(),
+                    "robot": run.model.params.to_dict(),
+                    "plant": run.plant.params.to_dict(),
+                    "gait": gait_summary(run.gait),
+                },
+                started=t0,
+                status=tr.status.to_dict(),
+                files=files,
+            )
+        )
+    if args.json:
+        print_json(walk_summary(run))
+    else:
+        m = run.metrics
+        print(f"{run.plant.name}, {exp['controller']} controller: {tr.status.message}")
+        for k in (
+            "steps",
+            "steps_to_converge",
+            "paper_converged_at",
+            "final_period",
+            "peak_torque",
+            "required_friction",
+            "final_mean_disc_speed",
+            "disc_speed_drift_per_step",
+            "cost_of_transport",
+        ):
+            if k in m:
+                print(f"  {k:27s} {m[k]}")
+        if files:
+            print(f"wrote {len(files)} files in {args.out}")
+    return 0 if tr.status.ok else 1

@@ -1,0 +1,70 @@
+"""Guard geometry: where the swing foot of a straight-legged walker meets the ground.
+
+With identical straight legs, the stance foot at the origin and the ground a
+line of slope ``slope`` through it, the swing foot is on the ground (ahead or
+behind) exactly when the legs make equal angles with the slope normal:
+
+.. math::
+
+    q_r = 2 (q_N - \\mathrm{slope}),
+
+where ``q_r`` is the relative angle between the legs (the coordinate named
+``q_r``) and ``q_N`` the stance leg's absolute angle.  This is the one place
+that states it; the gait design, the Poincare sections and the closed form
+read it from here.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.optimize import brentq
+
+
+def leg_index(robot) -> int:
+    """Position of the inter-leg angle ``q_r`` in ``q``."""
+    return robot.index("q_r")
+
+
+def q_leg_on_guard(robot, q_N):
+    """The inter-leg angle ``q_r`` that puts the swing foot on the ground at ``q_N``."""
+    return 2.0 * (np.asarray(q_N) - robot.slope)
+
+
+def q_N_on_guard(robot, q_leg):
+    """The stance-leg angle ``q_N`` at which an inter-leg angle ``q_leg`` touches down."""
+    return robot.slope + np.asarray(q_leg) / 2.0
+
+
+def landing_angle(robot, leg_reference, offset: float, nominal: float, width: float, margin=0.0):
+    """``q_N`` where the swing foot lands when the leg angle is
+    ``leg_reference(q_N)[0] + offset`` (a shape error ``offset`` on the leg).
+
+    ``leg_reference(q_N) -> (h, dh/dq_N)`` is the leg's reference; the root of
+    ``2 (q_N - slope) - (h + offset)`` is sought by Newton from the nominal
+    landing ``nominal`` (there ``2 - h' > 0``: the foot comes down), else the
+    upward crossing nearest to it on a grid over ``[nominal - 0.35 width,
+    nominal + (0.35 + margin) width]`` is refined by Brent's method.  Raises
+    ``ValueError`` when the foot does not land near ``nominal``.
+    """
+
+    def f(qN):
+        return float(q_leg_on_guard(robot, qN) - (leg_reference(qN)[0] + offset))
+
+    q = nominal
+    for _ in range(50):
+        fq, d = f(q), 2.0 - leg_reference(q)[1]
+        if d <= 0:
+            break
+        step = fq / d
+        q -= step
+        if abs(step) < 1e-15 * (1 + abs(q)):
+            if abs(q - nominal) < 0.25 * width:
+                return q
+            break
+    grid = np.linspace(nominal - 0.35 * width, nominal + (0.35 + margin) * width, 1401)
+    fv = np.array([f(x) for x in grid])
+    ups = np.nonzero((fv[:-1] < 0) & (fv[1:] >= 0))[0]
+    if ups.size == 0:
+        raise ValueError(f"no landing configuration near q_N^- for a leg error {offset:g}")
+    k = ups[np.argmin(np.abs(grid[ups] - nominal))]
+    return brentq(f, grid[k], grid[k + 1], xtol=1e-15, rtol=1e-15)

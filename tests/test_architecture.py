@@ -1,0 +1,152 @@
+"""The package's import graph obeys the layer order of docs/architecture.md.
+
+Every ``import`` and ``from ... import`` in the package (module level and
+inside functions), and in the closed-loop template, is read with ``ast``; the
+test fails on an import of a higher layer or on any import cycle between
+modules, so the one-way data flow stays true as the code grows.
+"""
+
+from __future__ import annotations
+
+import ast
+import re
+from pathlib import Path
+
+import discwalker
+
+PACKAGE = Path(discwalker.__file__).parent
+
+#: lowest first; a module may import its own layer and the layers before it
+LAYERS = (
+    ("errors", "progress"),
+    ("description",),
+    ("dynamics",),
+    ("impact",),
+    ("gait",),
+    ("control",),
+    ("sim",),
+    ("closedloop",),
+    ("analysis",),
+    ("viz",),
+    ("app",),
+    ("cli",),
+)
+RANK = {name: i for i, names in enumerate(LAYERS) for name in names}
+
+
+def _module_name(path: Path) -> str:
+    rel = path.relative_to(PACKAGE.parent).with_suffix("")
+    parts = list(rel.parts)
+    if parts[-1] == "__init__":
+        parts = parts[:-1]
+    return ".".join(parts)
+
+
+def _imports(path: Path) -> set[str]:
+    """Absolute names of the discwalker modules that ``path`` imports."""
+    text = path.read_text()
+    if path.suffix == ".tmpl":
+        return set(re.findall(r"^from (discwalker[\w.]*) import", text, re.M))
+    mod = _module_name(path)
+    is_pkg = path.name == "__init__.py"
+    pkg = mod.split(".") if is_pkg else mod.split(".")[:-1]
+    out = set()
+    for node in ast.walk(ast.parse(text)):
+        if isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = pkg[: len(pkg) - node.level + 1]
+                target = ".".join(base + ([node.module] if node.module else []))
+            else:
+                target = node.module or ""
+            names = [target] if node.module else [f"{target}.{a.name}" for a in node.names]
+            for name in names:
+                if name.startswith("discwalker"):
+                    out.add(name)
+        elif isinstance(node, ast.Import):
+            out |= {a.name for a in node.names if a.name.startswith("discwalker")}
+    return out
+
+
+def _layer(module: str) -> str | None:
+    parts = module.split(".")
+    return parts[1] if len(parts) > 1 else None
+
+
+def _graph() -> dict[str, set[str]]:
+    files = sorted(PACKAGE.rglob("*.py")) + sorted(PACKAGE.rglob("*.tmpl"))
+    known = {_module_name(f) for f in files if f.suffix == ".py"}
+    graph = {}
+    for f in files:
+        name = _module_name(f) if f.suffix == ".py" else f"{_module_name(f)}[template]"
+        targets = set()
+        for t in _imports(f):
+            while t not in known and "." in t:  # "from pkg import name" of a non-module
+                t = t.rsplit(".", 1)[0]
+            targets.add(t)
+        graph[name] = targets - {name}
+    return graph
+
+
+def test_every_subpackage_has_a_layer():
+    subpackages = {p.name for p in PACKAGE.iterdir() if (p / "__init__.py").exists()}
+    modules = {p.stem for p in PACKAGE.glob("*.py") if p.stem != "__init__"}
+    assert subpackages | modules == set(RANK), (
+        "a top-level module or subpackage is not in LAYERS (docs/architecture.md)"
+    )
+
+
+def _violations(graph) -> list[str]:
+    bad = []
+    for mod, targets in graph.items():
+        src = _layer(mod.removesuffix("[template]"))
+        if src is None:  # the top-level facade re-exports lazily
+            continue
+        for t in targets:
+            dst = _layer(t)
+            if dst is not None and RANK[dst] > RANK[src]:
+                bad.append(f"{mod} ({src}) imports {t} ({dst})")
+    return sorted(bad)
+
+
+def test_no_import_of_a_higher_layer():
+    bad = _violations(_graph())
+    assert not bad, "imports against the layer order:\n" + "\n".join(bad)
+
+
+def test_no_import_cycles():
+    graph = {k.removesuffix("[template]"): v for k, v in _graph().items()}
+    # packages import their modules in __init__; a module importing its own
+    # package's __init__ is then a cycle, so that counts too
+    state: dict[str, int] = {}
+    stack: list[str] = []
+    cycles = []
+
+    def visit(n):
+        state[n] = 1
+        stack.append(n)
+        for m in graph.get(n, ()):
+            if m == "discwalker":
+                continue
+            if state.get(m) == 1:
+                cycles.append(" -> ".join(stack[stack.index(m) :] + [m]))
+            elif m not in state:
+                visit(m)
+        stack.pop()
+        state[n] = 2
+
+    for n in sorted(graph):
+        if n not in state:
+            visit(n)
+    assert not cycles, "import cycles:\n" + "\n".join(cycles)
+
+
+def test_the_checker_is_not_vacuous():
+    """The reader finds a relative import two levels up and a function-local
+    one, and an upward import in a made-up graph is reported."""
+    found = _imports(PACKAGE / "dynamics" / "robot.py")
+    assert "discwalker.description.loader" in found
+    assert "discwalker.description.urdf" in found  # imported inside a method
+    fake = {"discwalker.dynamics.robot": {"discwalker.gait.gait", "discwalker.errors"}}
+    assert _violations(fake) == [
+        "discwalker.dynamics.robot (dynamics) imports discwalker.gait.gait (gait)"
+    ]
