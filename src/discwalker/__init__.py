@@ -12,7 +12,7 @@ CLI's start) stays light.
 
 from __future__ import annotations
 
-from .errors import DesignError, DiscwalkerError, InputError, RobotFailure
+from .errors import DesignError, DiscwalkerError, InputError
 
 __version__ = "0.1.0"
 
@@ -30,7 +30,7 @@ _LAZY = {
     "ClosedLoop": ("closedloop.loop", "ClosedLoop"),
 }
 
-__all__ = ["DesignError", "DiscwalkerError", "InputError", "RobotFailure", "__version__", *_LAZY]
+__all__ = ["DesignError", "DiscwalkerError", "InputError", "__version__", *_LAZY]
 
 
 def __getattr__(name):

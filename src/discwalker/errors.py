@@ -8,8 +8,10 @@ prints its message on one line and exits with :attr:`DiscwalkerError.exit_code`.
   field or argument, the value given and what is allowed.
 * :class:`DesignError` (exit code 2): a gait request that has no solution;
   the message names the condition that fails and what would help.
-* :class:`RobotFailure` (exit code 1): the computation ran, but the robot
-  failed (fell, slipped, exceeded a limit).  Results are still written.
+
+A robot that falls, slips or exceeds a limit is not an exception: the
+simulation reports it in its status (``Trajectory.status``) and the CLI exits
+with code 1 after writing the results.
 """
 
 from __future__ import annotations
@@ -31,12 +33,6 @@ class DesignError(DiscwalkerError):
     """No gait satisfies the request; the message says which condition fails."""
 
     exit_code = 2
-
-
-class RobotFailure(DiscwalkerError):
-    """The robot failed (fell, slipped, limits); results were still written."""
-
-    exit_code = 1
 
 
 def read_input_file(path, what: str, fmt: str) -> str:

@@ -1,12 +1,10 @@
-"""Scenarios for comparing controllers: start from rest, a push, model errors.
+"""Walks with a push: a horizontal hip impulse in the middle of a step.
 
 A push is a horizontal impulse ``P`` [N s] on the hip at mid-step: with the
 stance foot pinned the velocities jump by ``D(q)^-1 J_hip(q)^T (P, 0)``.
 """
 
 from __future__ import annotations
-
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -19,18 +17,6 @@ def push_velocity(robot, q, dq, impulse: float) -> np.ndarray:
     """Post-push velocities for a horizontal hip impulse ``impulse`` [N s]."""
     J = robot.point_jacobian("hip", q)
     return dq + np.linalg.solve(robot.mass_matrix(q), J.T @ np.array([impulse, 0.0]))
-
-
-@dataclass(frozen=True)
-class Scenario:
-    """``start``: ``"rest"`` or ``"orbit"``; ``push`` [N s] at mid-step of
-    step ``push_step``; ``plant_error``: spec (see :mod:`discwalker.control.plant_errors`)."""
-
-    name: str
-    start: str = "orbit"
-    push: float | None = None
-    push_step: int = 2
-    plant_error: str | None = None
 
 
 def run_with_push(

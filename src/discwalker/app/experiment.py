@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
@@ -292,13 +291,3 @@ class Experiment:
     def replace(self, **changes) -> Experiment:
         """A copy with some option values changed."""
         return dataclasses.replace(self, values={**self.values, **changes})
-
-
-def resolve_path(p: str | None, base: Path) -> str | None:
-    """Paths in an experiment file are relative to the file."""
-    if p is None:
-        return None
-    path = Path(p)
-    if not path.is_absolute() and (base / path).exists():
-        return str(base / path)
-    return p

@@ -28,7 +28,6 @@ _SCHEMA: dict[str, dict[str, bool]] = {
     "limits": {"torque": False, "max_disc_speed": False},
 }
 _REQUIRED_SECTIONS = ("robot", "environment", "hip")
-_OPTIONAL_SECTIONS = ("torso", "disc", "limits")
 
 
 def preset_names() -> list[str]:

@@ -1,8 +1,8 @@
 """Symbolic (sympy) derivation of a walker's swing-phase dynamics.
 
-This is the only module that imports sympy.  From the *structure* of a robot
-(torso or not, disc on the hip or on the torso) it builds, with every physical
-parameter kept as a symbol:
+sympy is imported here and in :mod:`.codegen` (to print the generated code),
+nowhere else.  From the *structure* of a robot (torso or not, disc on the hip
+or on the torso) it builds, with every physical parameter kept as a symbol:
 
 * the positions of the named points (feet, hip, disc, centres of mass) of the
   chain pinned at the stance foot, x forward and z up;
