@@ -184,7 +184,7 @@ def test_reproduce_runs_and_reports(tmp_path):
     assert res.returncode == 0, res.stderr
     s = json.loads((out / "summary.json").read_text())
     a = s["runs"]["a_exact_model"]
-    assert a["ok"] and a["steps"] == 50 and a["paper_converged_at_step"] <= 4
+    assert a["ok"] and a["steps"] == 50 and a["converged_at_step"] <= 4
     assert all(r["ok"] for r in s["runs"].values())
     assert abs(s["runs"]["c_errors_with_disc_regulation"]["final_mean_disc_speed"]) < 1e-6
     assert s["poincare"]["spectral_radius"] < 1

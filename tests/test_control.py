@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from conftest import robot
-from discwalker.analysis.metrics import paper_converged_at, walk_metrics
+from discwalker.analysis.metrics import converged_at, walk_metrics
 from discwalker.closedloop import layout as L
 from discwalker.closedloop.loop import ClosedLoop
 from discwalker.control import _kernels as CK
@@ -52,10 +52,13 @@ def test_from_rest_converges_within_five_steps_and_keeps_walking():
     assert tr.status.ok and tr.n_steps == 50
     # the paper's start is outside W (h_r != 0) and far from Z (b, c != 0)
     assert abs(tr.y[0, 0]) > 0.05 and abs(tr.y[0, 3]) > 0.5
-    k = paper_converged_at(tr, r, g.info["S_range"])
-    assert k is not None and k <= 4  # converged after at most 5 steps (steps 0..4)
-    y = tr.steps[4].y_minus
-    assert abs(y[0]) < 1e-3 and abs(y[3]) < 1e-3 and abs(y[2]) < 1e-3 * g.info["S_range"]
+    k = converged_at(tr, r)
+    assert k is not None and k <= 4  # settled after at most 5 steps (steps 0..4)
+    # ... on the designed orbit: from step 4 on, the paper's y = (h_r, dh_r, b, c) is small
+    for s in tr.steps[4:]:
+        y = s.y_minus
+        assert np.all(np.abs(y[:2]) < 1e-3) and abs(y[3]) < 1e-3
+        assert abs(y[2]) < 1e-3 * g.info["S_range"]
 
 
 def test_every_sign_combination_of_10_percent_errors_walks_and_settles():

@@ -37,9 +37,10 @@ class DesignError(DiscwalkerError):
 
 def read_input_file(path, what: str, fmt: str) -> str:
     """The text of a user's ``what`` file (robot, gait, experiment) in format
-    ``fmt`` (TOML, JSON); an unreadable or binary file is an :class:`InputError`."""
+    ``fmt`` (TOML, JSON); an unreadable or binary file is an :class:`InputError`.
+    A UTF-8 byte-order mark (as some Windows editors write) is dropped."""
     try:
-        return path.read_text(encoding="utf-8")
+        return path.read_text(encoding="utf-8-sig")
     except OSError as exc:
         raise InputError(f"{path}: cannot read the {what} file ({exc.strerror})") from None
     except UnicodeDecodeError:

@@ -1,26 +1,34 @@
 """Metrics of a walk, for comparing controllers on the same scenario.
 
-* ``steps_to_converge``: the first step after which the pre-impact state
-  (without the disc angle and speed, which the paper's law leaves free)
-  changes by less than ``tol`` from step to step for the rest of the walk:
-  the walk has settled on a periodic orbit (the nominal one or not).
-* ``paper_converged_at``: for the paper's law, the first step from which on
-  ``|h_r|, |dh_r| < 1e-3``, ``|c| < 1e-3 rad/s`` and ``|b| < 1e-3 range(S)``.
+* ``converged_at`` (the one definition of convergence, used by ``simulate``,
+  ``reproduce``, the claims table and the basin): the first step ``k``
+  (0-based) from which on every pre-impact state differs from the next
+  step's by less than ``CONVERGENCE_TOL`` (max-norm over ``q`` and ``dq``
+  without the disc's ``q_d``, ``dq_d``, which the paper's law leaves free):
+  the walk has settled on a period-one orbit, the nominal one or, with model
+  errors, a nearby one.  ``None`` if that never happens before the last step.
 * actuator effort: positive work ``int sum max(0, u_i dq_i) dt`` [J],
   ``int |u|^2 dt``, peak torque; cost of transport = positive work /
   (m g distance travelled).
-* disc drift: absolute disc angle change per step and the trend of the
-  mean disc speed over the last steps.
+* disc drift, over the steps after convergence only (a from-rest transient
+  is not a drift): the change of the absolute disc angle per step and the
+  slope of a line through the per-step mean disc speeds; ``None`` when fewer
+  than three converged steps exist.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+#: step-to-step change of the pre-impact state (rad, rad/s) below which a walk
+#: counts as converged
+CONVERGENCE_TOL = 1e-4
 
-def steps_to_converge(tr, robot, tol: float = 1e-4) -> int | None:
+
+def converged_at(tr, robot, tol: float = CONVERGENCE_TOL) -> int | None:
     """First step index ``k`` such that all later consecutive pre-impact
-    states differ by < ``tol`` (q_d, dq_d excluded); ``None`` if never."""
+    states differ by < ``tol`` (q_d, dq_d excluded); ``None`` if never (see
+    module docstring)."""
     if tr.n_steps < 3:
         return None
     n = robot.n
@@ -34,25 +42,6 @@ def steps_to_converge(tr, robot, tol: float = 1e-4) -> int | None:
     return k if k < tr.n_steps - 1 else None
 
 
-def paper_converged_at(tr, robot, s_range: float) -> int | None:
-    """First step from which on the paper's thresholds hold (see module doc)."""
-    nr = robot.n_shape
-    ok = []
-    for s in tr.steps:
-        y = s.y_minus
-        ok.append(
-            bool(
-                np.all(np.abs(y[: 2 * nr]) < 1e-3)
-                and abs(y[2 * nr + 1]) < 1e-3
-                and abs(y[2 * nr]) < 1e-3 * s_range
-            )
-        )
-    for k in range(len(ok)):
-        if all(ok[k:]):
-            return k
-    return None
-
-
 def walk_metrics(tr, robot, nominal_period: float | None = None, last: int = 10) -> dict:
     """Summary numbers of a trajectory (see module docstring)."""
     st = tr.steps
@@ -60,7 +49,7 @@ def walk_metrics(tr, robot, nominal_period: float | None = None, last: int = 10)
         "ok": tr.status.ok,
         "status": tr.status.message,
         "steps": tr.n_steps,
-        "steps_to_converge": steps_to_converge(tr, robot),
+        "converged_at": converged_at(tr, robot),
     }
     if not st:
         return out
@@ -82,11 +71,13 @@ def walk_metrics(tr, robot, nominal_period: float | None = None, last: int = 10)
         drow = robot.disc_row()
         th = np.array([drow @ s.x_minus[: robot.n] for s in st])
         md = np.array([s.mean_disc_speed for s in st])
-        k = min(last, len(st) - 1)
         out["final_mean_disc_speed"] = float(md[-1])
-        out["disc_angle_drift_per_step"] = float((th[-1] - th[-1 - k]) / k) if k else 0.0
-        out["disc_speed_drift_per_step"] = (
-            float(np.polyfit(np.arange(k + 1), md[-k - 1 :], 1)[0]) if k >= 2 else 0.0
-        )
         out["max_disc_speed"] = max(s.max_disc_speed for s in st)
+        k0 = out["converged_at"]
+        k = min(last, len(st) - 1 - k0) if k0 is not None else 0
+        ok = k >= 2
+        out["disc_angle_drift_per_step"] = float((th[-1] - th[-1 - k]) / k) if ok else None
+        out["disc_speed_drift_per_step"] = (
+            float(np.polyfit(np.arange(k + 1), md[-k - 1 :], 1)[0]) if ok else None
+        )
     return out

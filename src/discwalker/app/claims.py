@@ -37,7 +37,7 @@ CLAIM_CONTROLLERS = {
 }
 COLUMNS = [
     ("steps", "steps walked", "{:d}"),
-    ("steps_to_converge", "steps to settle", "{}"),
+    ("converged_at", "converged at step", "{}"),
     ("positive_work_per_step", "positive work / step [J]", "{:.2f}"),
     ("int_u2_per_step", "int u^2 dt / step [N^2 m^2 s]", "{:.1f}"),
     ("peak", "peak torque [N m]", "{:.1f}"),
@@ -117,7 +117,7 @@ def claims_table(base_experiment, gait=None, steps: int = 50, progress=None) -> 
                     "controller": cname,
                     "status": run.trajectory.status.message,
                     "steps": m.get("steps", 0),
-                    "steps_to_converge": m.get("steps_to_converge"),
+                    "converged_at": m.get("converged_at"),
                     "positive_work_per_step": m.get("positive_work_per_step"),
                     "int_u2_per_step": m["int_u2"] / n if "int_u2" in m else None,
                     "peak": max(m["peak_torque"]) if "peak_torque" in m else None,

@@ -34,7 +34,7 @@ class Option:
 OPTIONS: tuple[Option, ...] = (
     # robot
     Option("robot", str, "compass_disc", "preset name or robot TOML file", "robot"),
-    Option("slope", float, None, "override the ground slope [rad]", "robot"),
+    Option("slope", float, None, "override the ground slope [deg]", "robot"),
     # gait
     Option("gait", str, None, "gait file written by 'discwalker design' (else design one)", "gait"),
     Option("step_angle", float, 12.0, "half the inter-leg angle at impact [deg]", "gait"),
@@ -51,6 +51,13 @@ OPTIONS: tuple[Option, ...] = (
     Option("walk_speed", float, None, "target walking speed [m/s]", "gait"),
     Option("clearance", float, None, "required swing-foot clearance [m]", "gait"),
     Option("torso_angle", float, 0.0, "torso lean at impact [deg]", "gait"),
+    Option(
+        "no_cache",
+        bool,
+        False,
+        "design the gait anew instead of reusing the cached design of this robot and settings",
+        "gait",
+    ),
     # controller
     Option("controller", str, "paper", "control law", "controller", ("paper", "hzd", "time")),
     Option("beta0", float, 4.5, "paper: decay rate of c [1/s]", "controller"),
@@ -97,9 +104,14 @@ OPTIONS: tuple[Option, ...] = (
 
 OPTION_BY_NAME = {o.name: o for o in OPTIONS}
 
+#: a resting swing foot this close to the ground (fraction of a leg) is on it
+REST_GROUND_TOL = 1e-4
+
 
 def check_values(values: dict, origin: str) -> dict:
-    """Validate names and types of option values (from a file or the CLI)."""
+    """Validate names and types of option values (from a file or the CLI);
+    errors start with ``origin`` (a file path, or "command line")."""
+    what = "option" if origin == "command line" else "key"
     out = {}
     for k, v in values.items():
         o = OPTION_BY_NAME.get(k)
@@ -114,16 +126,16 @@ def check_values(values: dict, origin: str) -> dict:
         if o.name == "from_rest" and isinstance(v, list):
             v = ",".join(str(x) for x in v)
         if not isinstance(v, o.type) or (o.type is not bool and isinstance(v, bool)):
-            raise InputError(f"{origin}: option {k!r} = {v!r}: expected {o.type.__name__}")
+            raise InputError(f"{origin}: {what} {k!r} = {v!r}: expected {o.type.__name__}")
         if o.choices and v not in o.choices:
-            raise InputError(f"{origin}: option {k!r} = {v!r}: allowed {', '.join(o.choices)}")
+            raise InputError(f"{origin}: {what} {k!r} = {v!r}: allowed {', '.join(o.choices)}")
         if o.type is float and not np.isfinite(v):
-            raise InputError(f"{origin}: option {k!r} = {v!r}: must be a finite number")
+            raise InputError(f"{origin}: {what} {k!r} = {v!r}: must be a finite number")
         out[k] = v
     for k, (lo, hi) in _RANGES.items():
         if k in out and not lo <= out[k] <= hi:
             raise InputError(
-                f"{origin}: option {k!r} = {out[k]!r}: must be between {lo:g} and {hi:g}"
+                f"{origin}: {what} {k!r} = {out[k]!r}: must be between {lo:g} and {hi:g}"
             )
     return out
 
@@ -180,7 +192,7 @@ class Experiment:
 
         r = load_robot(self["robot"])
         if self["slope"] is not None:
-            r = r.with_params(slope=self["slope"])
+            r = r.with_params(slope=float(np.radians(self["slope"])))
         return r
 
     def plant(self, model=None):
@@ -206,16 +218,17 @@ class Experiment:
         )
 
     def gait(self, model=None):
-        """Load the ``gait`` file, or design a gait on ``model``."""
-        from ..gait.design import design_gait
+        """Load the ``gait`` file, or design a gait on ``model`` (reusing the
+        cached design unless ``no_cache``: :mod:`discwalker.app.gait_cache`)."""
         from ..gait.gait import Gait
+        from .gait_cache import cached_gait
 
         model = model or self.model()
         if self["gait"] is not None:
             g = Gait.load(self["gait"])
             g.check_robot(model)
             return g
-        return design_gait(model, self.design_settings())
+        return cached_gait(model, self.design_settings(), use_cache=not self["no_cache"])
 
     def controller(self, model, gait):
         """The controller named by ``controller`` with the given gains."""
@@ -252,35 +265,66 @@ class Experiment:
         return ClosedLoop(plant, ctrl.blocks(), saturate=self["saturate"], checks=self.checks())
 
     def initial_state(self, model, gait) -> np.ndarray:
-        """``x0 = (q, dq)``: at rest at ``from_rest`` (default: the paper's
-        -10, -20 deg) or on the nominal orbit just after impact."""
+        """``x0 = (q, dq)``: at rest at ``from_rest`` (default: the symmetric
+        stance 10 deg behind the slope normal, i.e. the paper's -10, -20 deg on
+        level ground) or on the nominal orbit just after impact.
+
+        A posture at rest must have no foot below the ground: both feet down
+        (within :data:`REST_GROUND_TOL` of a leg length, then ``q_r`` is put
+        exactly on the guard ``q_r = 2 (q_N - slope)``), or the swing foot in the
+        air (a notice on stderr says so); the stance foot is the one at the
+        origin."""
         from ..gait.design import nominal_velocity
+        from ..impact.guard import leg_index, q_leg_on_guard
 
         if self["from_orbit"]:
             Q, DQ = nominal_velocity(model, gait, [gait.q_plus])
             return np.r_[Q[0], DQ[0]]
-        s_deg = np.degrees(model.slope)
-        text = self["from_rest"] or f"{s_deg - 10:g},-20"
-        try:
-            qN, qr = (float(x) for x in text.replace(" ", "").split(","))
-        except ValueError:
-            raise InputError(
-                f"from_rest = {text!r}: expected 'QN_DEG,QR_DEG', e.g. '-10,-20'"
-            ) from None
-        if not (np.isfinite(qN) and np.isfinite(qr) and abs(qN - s_deg) < 60 and abs(qr) < 120):
-            raise InputError(
-                f"from_rest = {text!r}: q_N must be within 60 deg of the slope normal and "
-                "|q_r| < 120 deg (hip above the ground, legs less than 120 deg apart)"
-            )
+        text = self["from_rest"]
+        if text is None:
+            qN = model.slope - np.radians(10.0)
+            qr = float(q_leg_on_guard(model, qN))
+        else:
+            try:
+                qN_deg, qr_deg = (float(x) for x in text.replace(" ", "").split(","))
+            except ValueError:
+                raise InputError(
+                    f"from_rest = {text!r}: expected 'QN_DEG,QR_DEG', e.g. '-10,-20'"
+                ) from None
+            s_deg = np.degrees(model.slope)
+            if not (
+                np.isfinite(qN_deg)
+                and np.isfinite(qr_deg)
+                and abs(qN_deg - s_deg) < 60
+                and abs(qr_deg) < 120
+            ):
+                raise InputError(
+                    f"from_rest = {text!r}: q_N must be within 60 deg of the slope normal "
+                    "and |q_r| < 120 deg (hip above the ground, legs less than 120 deg apart)"
+                )
+            qN, qr = np.radians(qN_deg), np.radians(qr_deg)
         q = np.zeros(model.n)
-        q[model.index("q_N")] = np.radians(qN)
-        q[model.index("q_r")] = np.radians(qr)
+        q[model.index("q_N")] = qN
+        q[leg_index(model)] = qr
         if model.n_shape > 1:  # torso upright
             q[model.index("q_t")] = q[model.index("q_N")] - np.radians(self["torso_angle"])
-        if abs(model.swing_foot_height(q)) > 1e-9:
+        height = model.swing_foot_height(q)
+        tol = REST_GROUND_TOL * model.params.leg.length
+        if abs(height) <= tol:  # both feet down: exactly on the guard
+            q[leg_index(model)] = q_leg_on_guard(model, qN)
+        elif height < 0:
             raise InputError(
-                f"from_rest = {text!r}: both feet must be on the ground (symmetric stance: "
-                f"q_r = 2 (q_N - slope) in degrees, e.g. '-10,-20' on level ground)"
+                f"from_rest = {text!r}: the swing foot is {-height * 1000:.3g} mm below the "
+                f"ground; both feet are down when q_r = 2 (q_N - slope) (in degrees: q_r = "
+                f"{2 * (np.degrees(qN) - np.degrees(model.slope)):.4g} for this q_N), and a "
+                "larger |q_r| lifts the swing foot"
+            )
+        else:
+            from ..progress import notice
+
+            notice(
+                f"starting at rest on the stance foot; the swing foot is "
+                f"{height * 1000:.3g} mm above the ground"
             )
         return np.r_[q, np.zeros(model.n)]
 

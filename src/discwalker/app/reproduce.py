@@ -107,8 +107,7 @@ def reproduce(out, animate: bool = True, log=print, argv=None) -> dict:
             "status": tr.status.message,
             "ok": tr.status.ok,
             "steps": tr.n_steps,
-            "paper_converged_at_step": m.get("paper_converged_at"),
-            "steps_to_settle": m.get("steps_to_converge"),
+            "converged_at_step": m.get("converged_at"),
             "final_period": m.get("final_period"),
             "period_error": m.get("period_error"),
             "peak_torque": m.get("peak_torque"),
@@ -176,7 +175,7 @@ def print_summary(summary: dict, out) -> None:
     print("-" * len(hdr))
     for name, r in summary["runs"].items():
         pk = "/".join(f"{v:.1f}" for v in (r["peak_torque"] or []))
-        conv = r["paper_converged_at_step"]
+        conv = r["converged_at_step"]
         print(
             f"{name:32s} {r['steps']:5d} {str(conv):>5s} {r['final_period'] or 0:7.4f} "
             f"{pk:>16s} {r['required_friction'] or 0:7.3f} "

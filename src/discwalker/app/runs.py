@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..analysis.metrics import paper_converged_at, walk_metrics
+from ..analysis.metrics import walk_metrics
 from ..analysis.scenarios import run_with_push
 from .manifest import json_default
 
@@ -43,8 +43,6 @@ def run_walk(exp, gait=None, model=None, record: bool = True) -> WalkRun:
     loop = exp.closed_loop(plant, ctrl)
     tr = run_with_push(loop, x0, exp["steps"], exp["push"], rtol=exp["rtol"], record=record)
     m = walk_metrics(tr, plant, gait.period)
-    if exp["controller"] == "paper":
-        m["paper_converged_at"] = paper_converged_at(tr, plant, gait.s_range)
     return WalkRun(exp, model, plant, gait, ctrl, tr, m)
 
 

@@ -36,6 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
+from ..gait.gait import content_digest
 from .store import SweepStore
 
 Y_NAMES = ("h_r", "dh_r", "b", "c")
@@ -139,7 +140,7 @@ def _y_index(name: str, nr: int) -> int:
 
 def run_one(spec: dict, idx: int) -> dict:
     """Simulate run ``idx`` of the sweep and classify it (a JSON-able row)."""
-    from ..analysis.metrics import paper_converged_at, steps_to_converge
+    from ..analysis.metrics import converged_at
 
     ctx = _context(spec)
     loop, x0, extra = _initial_state(ctx, spec, idx)
@@ -151,11 +152,7 @@ def run_one(spec: dict, idx: int) -> dict:
     tr = loop.simulate(
         x0, steps=int(spec["steps"]), rtol=exp["rtol"], atol=exp["rtol"], record=False
     )
-    model = ctx["model"]
-    if exp["controller"] == "paper" and spec["kind"] == "basin":
-        conv = paper_converged_at(tr, model, ctx["gait"].s_range)
-    else:
-        conv = steps_to_converge(tr, loop.plant)
+    conv = converged_at(tr, loop.plant)
     if not tr.status.ok:
         status = "failed"
         conv = None
@@ -228,12 +225,17 @@ def run_sweep(
     resume: bool = False,
     chunk: int | None = None,
     progress: bool = True,
+    overwrite: bool = False,
 ) -> SweepResult:
-    """Run (or resume) the sweep ``spec`` into ``out/sweep.sqlite``."""
+    """Run (or resume) the sweep ``spec`` into ``out/sweep.sqlite``;
+    ``overwrite`` starts over, deleting a store already there."""
     from dask.distributed import as_completed
 
     t0 = time.time()
     out = Path(out)
+    if overwrite and not resume:
+        for f in out.glob("sweep.sqlite*"):
+            f.unlink()
     store = SweepStore(out / "sweep.sqlite", spec, resume)
     total = task_count(spec)
     todo = [i for i in range(total) if i not in store.done()]
@@ -511,4 +513,5 @@ def _base_spec(exp, gait, kind: str) -> dict:
         "steps": int(exp["steps"]),
     }
     spec["gait"]["info"] = {"S_range": gait.s_range, "period": gait.period}
+    spec["gait"]["content_digest"] = content_digest(spec["gait"])  # after trimming the info
     return spec

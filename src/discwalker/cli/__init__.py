@@ -12,6 +12,8 @@ subcommands so that ``discwalker robots`` starts fast.
 from __future__ import annotations
 
 import argparse
+import os
+import re
 import sys
 
 from ..errors import DiscwalkerError
@@ -53,6 +55,9 @@ def build_parser() -> argparse.ArgumentParser:
         description="Planar bipeds with an inertial disc: describe, design, control, "
         "simulate, analyse.",
     )
+    from .. import __version__
+
+    p.add_argument("--version", action="version", version=f"discwalker {__version__}")
     sub = p.add_subparsers(dest="command", parser_class=Parser)
     for module in SUBCOMMANDS:
         module.register(sub)
@@ -65,9 +70,32 @@ def subcommand_parsers() -> dict:
     return build_parser().subparsers
 
 
-def main(argv=None) -> int:
-    """Entry point of the ``discwalker`` command; returns the exit code."""
-    argv = list(sys.argv[1:] if argv is None else argv)
+#: a value made of numbers that starts with a minus sign, e.g. ``-10,-20``
+_NEGATIVE_VALUES = re.compile(r"^-[\d.]+([eE][-+]?\d+)?(\s*,\s*-?[\d.]+([eE][-+]?\d+)?)*$")
+
+
+def _join_negative_values(argv: list[str]) -> list[str]:
+    """``--from-rest -10,-20`` -> ``--from-rest=-10,-20``: argparse takes a
+    value starting with ``-`` for an option unless it is written with ``=``."""
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        a = argv[i]
+        nxt = argv[i + 1] if i + 1 < len(argv) else None
+        if a.startswith("--") and "=" not in a and nxt and _NEGATIVE_VALUES.match(nxt):
+            out.append(f"{a}={nxt}")
+            i += 2
+            continue
+        out.append(a)
+        i += 1
+    return out
+
+
+def main(argv=None, origin: str = "command line") -> int:
+    """Entry point of the ``discwalker`` command; returns the exit code.
+    ``origin`` names where the options come from in error messages (an
+    experiment file run by ``discwalker run``)."""
+    argv = _join_negative_values(list(sys.argv[1:] if argv is None else argv))
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
@@ -75,6 +103,7 @@ def main(argv=None) -> int:
             parser.print_help()
             return 0
         args.argv = argv  # for the manifests
+        args.origin = origin
         args.main = main  # for ``run``, which dispatches an experiment file's command
         args.parsers = parser.subparsers
         return int(args.func(args) or 0)
@@ -82,6 +111,10 @@ def main(argv=None) -> int:
         msg = " ".join(str(exc).split("\n"))
         print(f"discwalker: error: {msg}", file=sys.stderr)
         return exc.exit_code
+    except BrokenPipeError:  # e.g. `discwalker robots --json | head`: not an error
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # no second error when Python flushes stdout
+        return 0
     except OSError as exc:  # an output or input path that cannot be used
         where = f" {exc.filename!r}" if getattr(exc, "filename", None) else ""
         print(
@@ -92,8 +125,6 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("discwalker: interrupted; results computed so far are kept", file=sys.stderr)
         return 130
-    except BrokenPipeError:
-        return 0
 
 
 if __name__ == "__main__":  # pragma: no cover

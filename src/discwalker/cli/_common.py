@@ -100,4 +100,30 @@ def experiment(args):
     """The :class:`~discwalker.app.experiment.Experiment` of the parsed ``args``."""
     from ..app.experiment import Experiment
 
-    return Experiment.from_values(values_from_args(args))
+    return Experiment.from_values(values_from_args(args), getattr(args, "origin", "command line"))
+
+
+def add_force(parser) -> None:
+    """The ``--force`` option of subcommands that write a result directory."""
+    parser.add_argument(
+        "--force", action="store_true", help="overwrite the --out directory if it holds a run"
+    )
+
+
+def check_out_dir(path, force: bool, resume: bool | None = None) -> None:
+    """Refuse to write into an existing non-empty ``--out`` directory (a
+    previous run would be silently overwritten or mixed with this one) unless
+    ``force``; ``resume`` is ``None`` for commands that cannot resume, else
+    whether ``--resume`` was given (a resumed sweep writes into its directory)."""
+    from pathlib import Path
+
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise InputError(f"--out {path}: is a file, not a directory; choose another path")
+    if force or resume or not p.is_dir() or not any(p.iterdir()):
+        return
+    hint = "--resume to continue it, " if resume is False else ""
+    raise InputError(
+        f"--out {path}: the directory already holds files (a previous run?); use "
+        f"{hint}--force to overwrite it, or choose another directory"
+    )

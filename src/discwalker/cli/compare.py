@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ._common import add_options, experiment
+from ._common import add_force, add_options, check_out_dir, experiment
 
 
 def register(sub) -> None:
@@ -14,6 +14,7 @@ def register(sub) -> None:
         exclude=("controller", "from_rest", "from_orbit", "push", "regulate_disc"),
     )
     c.add_argument("--out", help="directory for claims.md/.csv/.json")
+    add_force(c)
     c.set_defaults(func=run)
 
 
@@ -27,6 +28,8 @@ def run(args) -> int:
 
     t0 = time.time()
     exp = experiment(args)
+    if args.out:
+        check_out_dir(args.out, args.force)
     table = claims_table(exp, steps=exp["steps"])
     print(table.markdown())
     if args.out:

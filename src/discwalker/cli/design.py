@@ -24,9 +24,9 @@ def run(args) -> int:
     import time
     from pathlib import Path
 
+    from ..app.gait_cache import gait_figure
     from ..app.manifest import write_manifest
     from ..app.summary import DESIGN_KEYS, gait_summary
-    from ..viz.figures import design_figure
 
     t0 = time.time()
     if not args.out.endswith(".json"):
@@ -40,7 +40,7 @@ def run(args) -> int:
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     gait.save(out)
-    figs = design_figure(gait, out.with_suffix(""))
+    figs = gait_figure(gait, out.with_suffix(""))
     man = write_manifest(
         out.parent,
         argv=args.argv,

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ..errors import InputError
-from ._common import add_options, experiment, print_json
+from ._common import add_force, add_options, check_out_dir, experiment, print_json
 
 
 def register(sub) -> None:
@@ -21,6 +21,7 @@ def register(sub) -> None:
     gn.add_argument("--draws", type=int, default=8, help="random draws per robustness cell")
     gn.add_argument("--out", default="gains", help="output directory")
     gn.add_argument("--json", action="store_true", help="machine-readable output")
+    add_force(gn)
     gn.set_defaults(func=run)
 
 
@@ -42,6 +43,7 @@ def run(args) -> int:
         raise InputError(f"--points {args.points}: must be >= 2")
     if args.draws < 1:
         raise InputError(f"--draws {args.draws}: must be >= 1")
+    check_out_dir(args.out, args.force)
     out = Path(args.out)
     study, ctrl, files = write_gain_study(
         exp, out, points=args.points, robustness=args.robustness, draws=args.draws

@@ -22,9 +22,17 @@ def run(args) -> int:
     from ..description import PARAM_INFO, load_params, preset_names, to_urdf
 
     if args.action is None:
-        for name in preset_names():
-            p = load_params(name)
-            print(f"{name:18s} {p.topology:22s} {p.description}")
+        presets = [load_params(name) for name in preset_names()]
+        if args.json:
+            print_json(
+                [
+                    {"name": p.name, "structure": p.topology, "description": p.description}
+                    for p in presets
+                ]
+            )
+            return 0
+        for p in presets:
+            print(f"{p.name:18s} {p.topology:22s} {p.description}")
         return 0
     if args.target is None:
         raise InputError(f"discwalker robots {args.action}: give a preset name or a robot file")

@@ -18,9 +18,11 @@ def register(sub) -> None:
 def experiment_argv(path, subparsers) -> list[str]:
     """The command line equivalent to an experiment file (see docs/tutorial.md).
 
-    The file holds ``command = "simulate"`` (or another subcommand) and any of
-    that subcommand's options under their CLI names with ``_`` for ``-``;
-    relative paths (``robot``, ``gait``, ``out``) are relative to the file.
+    The file holds ``command = "simulate"`` (or another subcommand: required)
+    and any of that subcommand's options under their CLI names with ``_`` for
+    ``-``; relative paths (a ``robot`` file ending in ``.toml``, ``gait``,
+    ``out``) are relative to the file's folder.  Every key and value is
+    checked here, so errors name the file and the key.
     ``subparsers``: ``{command: Parser}`` (their ``options`` tables say what
     each command takes).
     """
@@ -32,7 +34,14 @@ def experiment_argv(path, subparsers) -> list[str]:
         data = tomllib.loads(read_input_file(path, "experiment", "TOML"))
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{path}: not valid TOML ({exc})") from None
-    command = data.pop("command", "simulate")
+    if not data:
+        raise InputError(
+            f"{path}: the experiment file is empty; it needs at least command = "
+            f'"simulate" (or one of {", ".join(RUNNABLE)})'
+        )
+    if "command" not in data:
+        raise InputError(f"{path}: missing key 'command'; allowed: {', '.join(RUNNABLE)}")
+    command = data.pop("command")
     if command not in RUNNABLE:
         raise InputError(f"{path}: command = {command!r}; allowed: {', '.join(RUNNABLE)}")
     argv = [command]
@@ -52,10 +61,20 @@ def experiment_argv(path, subparsers) -> list[str]:
         if (act.nargs == 0) != isinstance(val, bool):
             want = "true or false" if act.nargs == 0 else "a value, not true/false"
             raise InputError(f"{path}: key {key!r} = {val!r}: expected {want}")
+        if act.nargs != 0 and not isinstance(val, list):
+            try:
+                if act.type is not None:
+                    act.type(str(val))
+            except (TypeError, ValueError):
+                want = getattr(act.type, "__name__", "a value")
+                raise InputError(f"{path}: key {key!r} = {val!r}: expected {want}") from None
+            if act.choices and val not in act.choices:
+                raise InputError(
+                    f"{path}: key {key!r} = {val!r}: allowed {', '.join(map(str, act.choices))}"
+                )
         if key in PATH_KEYS and isinstance(val, str):
-            cand = path.parent / val
-            if key != "robot" or cand.suffix == ".toml":
-                val = str(cand.resolve()) if (cand.exists() or key == "out") else val
+            if key != "robot" or val.endswith(".toml"):  # else a preset name
+                val = str((path.parent / val).resolve())
         flag = "--" + key.replace("_", "-")
         if isinstance(val, bool):
             if val:
@@ -70,4 +89,4 @@ def experiment_argv(path, subparsers) -> list[str]:
 def run(args) -> int:
     """Carry out ``run``: the experiment file's command line, dispatched by the
     entry point that parsed ``args`` (``args.main``, ``args.parsers``)."""
-    return args.main(experiment_argv(args.file, args.parsers))
+    return args.main(experiment_argv(args.file, args.parsers), origin=str(args.file))

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ._common import add_options, experiment, print_json
+from ._common import add_force, add_options, check_out_dir, experiment, print_json
 
 
 def register(sub) -> None:
@@ -13,6 +13,7 @@ def register(sub) -> None:
     s.add_argument("--animate", action="store_true", help="also write the animation")
     s.add_argument("--no-figures", action="store_true", help="skip the figures")
     s.add_argument("--json", action="store_true", help="machine-readable output")
+    add_force(s)
     s.set_defaults(func=run)
 
 
@@ -27,6 +28,8 @@ def run(args) -> int:
 
     t0 = time.time()
     exp = experiment(args)
+    if args.out:
+        check_out_dir(args.out, args.force)
     run = run_walk(exp)
     tr = run.trajectory
     files = []
@@ -57,8 +60,7 @@ def run(args) -> int:
         print(f"{run.plant.name}, {exp['controller']} controller: {tr.status.message}")
         for k in (
             "steps",
-            "steps_to_converge",
-            "paper_converged_at",
+            "converged_at",
             "final_period",
             "peak_torque",
             "required_friction",

@@ -3,7 +3,14 @@
 from __future__ import annotations
 
 from ..errors import InputError
-from ._common import add_options, experiment, print_json, value_range
+from ._common import (
+    add_force,
+    add_options,
+    check_out_dir,
+    experiment,
+    print_json,
+    value_range,
+)
 
 
 def register(sub) -> None:
@@ -48,6 +55,7 @@ def register(sub) -> None:
         b.add_argument("--out", required=True, help="result directory (sweep.sqlite, ...)")
         b.add_argument("--quiet", action="store_true", help="no progress bar")
         b.add_argument("--json", action="store_true", help="machine-readable summary")
+        add_force(b)
         b.set_defaults(func=lambda a, k=kind: run(a, k))
 
 
@@ -85,6 +93,7 @@ def run(args, kind: str) -> int:
     t0 = time.time()
     if args.workers is not None and args.workers < 1:
         raise InputError(f"--workers {args.workers}: must be >= 1")
+    check_out_dir(args.out, args.force, resume=args.resume)
     spec = _spec(args, kind)
     out = Path(args.out)
     res = run_sweep(
@@ -95,6 +104,7 @@ def run(args, kind: str) -> int:
         resume=args.resume,
         chunk=args.chunk,
         progress=not args.quiet,
+        overwrite=args.force,
     )
     files = export(res)
     if kind == "basin":

@@ -15,7 +15,8 @@ from importlib import resources
 from pathlib import Path
 
 from ..errors import InputError, read_input_file
-from .params import Disc, Environment, Leg, Limits, RobotParams, Torso
+from ..progress import notice
+from .params import Disc, Environment, Leg, Limits, RobotParams, Torso, plausibility_warnings
 
 # section -> {field: required?}
 _SCHEMA: dict[str, dict[str, bool]] = {
@@ -50,13 +51,23 @@ def resolve(name_or_path: str | Path) -> Path:
     p = Path(s)
     if p.is_file():
         return p
+    if p.is_dir():
+        raise InputError(
+            f"robot {s!r}: is a directory, not a robot file; give a preset name "
+            f"({', '.join(preset_names())}) or a robot TOML file"
+        )
     raise InputError(f"robot {s!r}: not a preset ({', '.join(preset_names())}) and no such file")
 
 
 def load_params(name_or_path: str | Path) -> RobotParams:
-    """Parse and validate a preset name or a TOML file into :class:`RobotParams`."""
+    """Parse and validate a preset name or a TOML file into :class:`RobotParams`;
+    an implausible description (:func:`plausibility_warnings`) gets a notice
+    on stderr."""
     path = resolve(name_or_path)
-    return parse_params(read_input_file(path, "robot", "TOML"), str(path))
+    params = parse_params(read_input_file(path, "robot", "TOML"), str(path))
+    for w in plausibility_warnings(params):
+        notice(f"warning: {path}: {w}")
+    return params
 
 
 def parse_params(text: str, origin: str = "<string>") -> RobotParams:

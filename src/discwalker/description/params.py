@@ -399,6 +399,39 @@ class RobotParams:
         return d
 
 
+#: a walker heavier than this per metre of leg is flagged as implausible [kg/m]
+PLAUSIBLE_MASS_PER_LENGTH = 500.0
+
+
+def plausibility_warnings(p: RobotParams) -> list[str]:
+    """Things a valid description allows but no real walker has, usually a
+    unit slip: more than :data:`PLAUSIBLE_MASS_PER_LENGTH` kg per metre of
+    leg, or a leg or torso inertia about the centre of mass larger than a rigid
+    body of that mass and reach can have (``m r^2``, ``r`` the largest
+    distance of its ends from the centre of mass).  Warnings, not errors."""
+    out = []
+    L = p.leg.length
+    for name, m in (
+        ("leg.mass", p.leg.mass),
+        ("hip.mass", p.hip_mass),
+        ("total mass", p.total_mass),
+    ):
+        if m > PLAUSIBLE_MASS_PER_LENGTH * L:
+            out.append(
+                f"{name} = {m:g} kg on a {L:g} m leg is implausible (more than "
+                f"{PLAUSIBLE_MASS_PER_LENGTH:g} kg per metre of leg); check the units"
+            )
+            break
+    reach = max(p.leg.com, L - p.leg.com)
+    if p.leg.inertia > p.leg.mass * reach**2:
+        out.append(
+            f"leg.inertia = {p.leg.inertia:g} kg m^2 exceeds what a {L:g} m leg of "
+            f"{p.leg.mass:g} kg can have ({p.leg.mass * reach**2:.3g}: all its mass at the "
+            "far end); check the units"
+        )
+    return out
+
+
 def coordinates_for(torso: bool, disc: bool) -> tuple[str, ...]:
     """Coordinate names ``(q_d, q_r, q_t, q_N)`` for a robot's structure.
 

@@ -39,6 +39,13 @@ def params_digest(params_dict: dict) -> str:
     return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:12]
 
 
+def content_digest(d: dict) -> str:
+    """SHA-256 of a gait dict (canonical JSON, without its ``content_digest``):
+    a gait file whose numbers were edited or damaged no longer matches it."""
+    body = {k: v for k, v in d.items() if k != "content_digest"}
+    return hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest()
+
+
 @dataclass(frozen=True)
 class Gait:
     """A designed nominal step (see module docstring).
@@ -156,8 +163,9 @@ class Gait:
 
     # ---- persistence -----------------------------------------------------------
     def to_dict(self) -> dict:
-        """JSON-ready dict (the gait file format)."""
-        return {
+        """JSON-ready dict (the gait file format), stamped with its
+        :func:`content_digest`."""
+        d = {
             "format": GAIT_FORMAT,
             "robot": self.robot_name,
             "robot_params": self.robot_params,
@@ -176,6 +184,8 @@ class Gait:
             "info": self.info,
             "settings": self.settings,
         }
+        d["content_digest"] = content_digest(d)
+        return d
 
     def save(self, path) -> Path:
         """Write the gait file (JSON) and return its path."""
@@ -189,6 +199,16 @@ class Gait:
             fmt = d.get("format") if isinstance(d, dict) else type(d).__name__
             raise InputError(
                 f"{origin}: not a discwalker gait file (format {fmt!r}, expected {GAIT_FORMAT!r})"
+            )
+        if "content_digest" not in d:
+            raise InputError(
+                f"{origin}: not a complete gait file: missing key 'content_digest' (files "
+                "written by discwalker 0.1 have none); design the gait again"
+            )
+        if d["content_digest"] != content_digest(d):
+            raise InputError(
+                f"{origin}: the gait file was edited or damaged (its content no longer "
+                "matches its content_digest); design the gait again with 'discwalker design'"
             )
         try:
             g = cls(
@@ -217,7 +237,9 @@ class Gait:
                 settings=dict(d.get("settings") or {}),
             )
             g.validate()
-        except (KeyError, TypeError, ValueError, AttributeError, IndexError) as exc:
+        except KeyError as exc:
+            raise InputError(f"{origin}: not a complete gait file: missing key {exc}") from None
+        except (TypeError, ValueError, AttributeError, IndexError) as exc:
             raise InputError(f"{origin}: malformed gait file ({exc})") from None
         return g
 

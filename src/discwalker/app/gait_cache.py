@@ -1,0 +1,89 @@
+"""Designed gaits kept on disk, so that every command reuses the nominal gait.
+
+A design takes seconds (SLSQP over the impact-invariance conditions); the
+same robot with the same design settings always gives the same gait.  The
+cache key hashes the robot's full description, the design settings and the
+sources of the layers the design depends on (description, dynamics, impact,
+gait), so a change of any of them designs anew.  Entries live in
+``<cache>/gaits/`` next to the compiled kernels (``DISCWALKER_CACHE_DIR``,
+see :func:`discwalker.dynamics.codegen.cache_root`), are written atomically,
+and a damaged entry is ignored (redesigned and overwritten).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import os
+import tempfile
+from pathlib import Path
+
+from ..dynamics.codegen import cache_root, source_fingerprint
+from ..errors import InputError
+from ..gait.gait import Gait
+
+#: the layers whose code decides what a design gives
+DESIGN_SOURCES = ("description", "dynamics", "impact", "gait")
+
+
+def gait_key(model, settings) -> str:
+    """Cache key of the gait of ``model`` designed with ``settings``."""
+    blob = json.dumps(
+        {
+            "robot": model.params.to_dict(),
+            "settings": dataclasses.asdict(settings),
+            "code": source_fingerprint(DESIGN_SOURCES),
+        },
+        sort_keys=True,
+    )
+    return f"{model.structure.key}_{hashlib.sha256(blob.encode()).hexdigest()[:20]}"
+
+
+def cached_gait(model, settings, *, use_cache: bool = True) -> Gait:
+    """The gait of ``model`` with ``settings``: from the cache when it holds it
+    (and ``use_cache``), else designed and stored (also when ``use_cache`` is
+    false, so the next command finds it)."""
+    path = cache_root() / "gaits" / f"{gait_key(model, settings)}.json"
+    if use_cache and path.exists():
+        try:
+            gait = Gait.load(path)
+            gait.check_robot(model)
+            return gait
+        except InputError:
+            pass  # a damaged or foreign entry: design anew and overwrite it
+    from ..gait.design import design_gait  # scipy.optimize: only when designing
+
+    gait = design_gait(model, settings)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
+    with os.fdopen(fd, "w") as f:
+        json.dump(gait.to_dict(), f, indent=1)
+    os.replace(tmp, path)
+    return gait
+
+
+def gait_figure(gait, stem) -> list:
+    """:func:`discwalker.viz.figures.design_figure` of ``gait`` at ``stem``
+    (``.png``, ``.svg``), copied from the cache when this gait's figure was
+    drawn before (drawing takes seconds; the gait file's digest is the key)."""
+    import shutil
+
+    from ..viz.figures import design_figure
+
+    text = json.dumps(gait.to_dict(), sort_keys=True)
+    key = hashlib.sha256((text + source_fingerprint(("viz",))).encode()).hexdigest()[:20]
+    cached = cache_root() / "gaits" / "figures" / key
+    suffixes = (".png", ".svg")
+    stem = Path(stem)
+    if all(cached.with_suffix(s).exists() for s in suffixes):
+        out = []
+        for s in suffixes:
+            shutil.copyfile(cached.with_suffix(s), stem.with_suffix(s))
+            out.append(stem.with_suffix(s))
+        return out
+    files = design_figure(gait, stem)
+    cached.parent.mkdir(parents=True, exist_ok=True)
+    for f in files:
+        shutil.copyfile(f, cached.with_suffix(Path(f).suffix))
+    return files
