@@ -104,6 +104,32 @@ def test_interrupted_sweep_exits_130_and_keeps_its_results(tmp_path):
     assert res.returncode == 0, res.stderr
 
 
+def test_ctrl_c_in_a_terminal_interrupts_quietly(tmp_path):
+    """A terminal's Ctrl-C sends SIGINT to the whole process group (the CLI,
+    the Dask scheduler, nannies and workers): one clean line, no tracebacks,
+    the store kept and resumable."""
+    out = tmp_path / "b"
+    args = [*BASIN, "--out", str(out)]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "discwalker.cli", *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
+    db = out / "sweep.sqlite"
+    deadline = time.time() + 120
+    while rows_in(db) < 10 and time.time() < deadline and proc.poll() is None:
+        time.sleep(0.02)
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert "Traceback" not in err and len(lines) <= 3, err
+    assert any("interrupted" in ln for ln in lines)
+    assert cli(*args, "--resume").returncode == 0
+
+
 def test_resume_refuses_another_sweep_and_existing_results(tmp_path):
     out = tmp_path / "b"
     assert cli(*BASIN, "--out", str(out)).returncode == 0

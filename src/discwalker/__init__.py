@@ -28,9 +28,24 @@ _LAZY = {
     "HZDController": ("control.controllers", "HZDController"),
     "TimeController": ("control.controllers", "TimeController"),
     "ClosedLoop": ("closedloop.loop", "ClosedLoop"),
+    "Checks": ("closedloop.loop", "Checks"),
+    "Trajectory": ("closedloop.trajectory", "Trajectory"),
+    "DesignSettings": ("gait.design", "DesignSettings"),
+    "nominal_velocity": ("gait.design", "nominal_velocity"),
+    "impact_map": ("impact.plastic", "impact_map"),
+    "apply_plant_error": ("control.plant_errors", "apply_plant_error"),
+    "find_passive_cycle": ("analysis.passive", "find_passive_cycle"),
+    "controlled_cycle": ("analysis.poincare", "controlled_cycle"),
+    "poincare_report": ("analysis.poincare", "poincare_report"),
+    "closed_form_jacobian": ("analysis.closed_form", "closed_form_jacobian"),
+    "walk_metrics": ("analysis.metrics", "walk_metrics"),
 }
 
 __all__ = ["DesignError", "DiscwalkerError", "InputError", "__version__", *_LAZY]
+
+
+def __dir__():
+    return sorted((set(globals()) - {"annotations"}) | set(_LAZY))
 
 
 def __getattr__(name):

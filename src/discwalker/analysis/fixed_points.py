@@ -78,6 +78,17 @@ class FixedPoint:
     def stable(self) -> bool:
         return self.spectral_radius < 1.0
 
+    def __repr__(self) -> str:
+        return (
+            f"FixedPoint(residual={self.residual:.2e}, spectral_radius="
+            f"{self.spectral_radius:.4f}, eigenvalues=[{eigenvalue_text(self.eigenvalues)}])"
+        )
+
+
+def eigenvalue_text(ev) -> str:
+    """Eigenvalues as ``+0.1105+0.0000j, ...`` (4 decimals)."""
+    return ", ".join(f"{e.real:+.4f}{e.imag:+.4f}j" for e in np.asarray(ev, dtype=complex))
+
 
 def eig_sorted(J: np.ndarray) -> np.ndarray:
     """Eigenvalues of ``J`` sorted by decreasing modulus."""

@@ -47,6 +47,13 @@ class PassiveCycle:
     def stable(self) -> bool:
         return self.fixed_point.stable
 
+    def __repr__(self) -> str:
+        return (
+            f"PassiveCycle({self.robot!r}, slope={self.slope:g} rad, period={self.period:.6g} s, "
+            f"step_length={self.step_length:.6g} m, spectral_radius="
+            f"{self.fixed_point.spectral_radius:.4f})"
+        )
+
     @property
     def speed(self) -> float:
         return self.step_length / self.period

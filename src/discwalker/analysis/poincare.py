@@ -23,7 +23,7 @@ from ..closedloop.loop import Checks, ClosedLoop
 from ..impact.guard import landing_angle
 from ..impact.plastic import impact_map
 from ..impact.sections import PreImpactSection
-from .fixed_points import FixedPoint, ReturnMapError, newton
+from .fixed_points import FixedPoint, ReturnMapError, eigenvalue_text, newton
 
 
 class ControlledSection(PreImpactSection):
@@ -105,6 +105,12 @@ class ControlledCycle:
     def spectral_radius(self) -> float:
         return self.y.spectral_radius
 
+    def __repr__(self) -> str:
+        return (
+            f"ControlledCycle(spectral_radius={self.spectral_radius:.4f}, "
+            f"eigenvalues=[{eigenvalue_text(self.eigenvalues)}], residual={self.y.residual:.2e})"
+        )
+
 
 def controlled_cycle(
     plant, controller, *, rtol: float = 1e-12, tol: float = 1e-10, h: float = JACOBIAN_STEP
@@ -122,12 +128,10 @@ def controlled_cycle(
     return ControlledCycle(y=fy, z=fz, x_minus=x)
 
 
-def _eig_list(ev) -> list:
-    return [[float(e.real), float(e.imag)] for e in ev]
-
-
 def poincare_report(plant, controller=None) -> dict:
-    """Fixed point and eigenvalues of the return map, as a JSON-ready dict.
+    """Fixed point and eigenvalues of the return map, as a dict (eigenvalues
+    as complex arrays sorted by decreasing modulus; ``json_default`` of
+    :mod:`discwalker.app.manifest` writes them as ``[re, im]`` pairs).
 
     Controlled walkers: numeric (paper chart, checked against the full-state
     chart) and closed form (corrected and as printed) when the plant is the
@@ -153,8 +157,8 @@ def poincare_report(plant, controller=None) -> dict:
                 "dq": cyc.x_plus[n:].tolist(),
                 "section": "just after impact",
             },
-            "eigenvalues_numeric": _eig_list(cyc.eigenvalues),
-            "eigenvalues_full_state": _eig_list(fz.eigenvalues),
+            "eigenvalues_numeric": np.asarray(cyc.eigenvalues, dtype=complex),
+            "eigenvalues_full_state": np.asarray(fz.eigenvalues, dtype=complex),
             "eigenvalues_closed_form": None,
             "eigenvalues_as_printed": None,
             "spectral_radius": cyc.fixed_point.spectral_radius,
@@ -169,8 +173,8 @@ def poincare_report(plant, controller=None) -> dict:
             "x_minus": cyc.x_minus.tolist(),
             "section": "just before impact, y = (h_r, dh_r, b, c)",
         },
-        "eigenvalues_numeric": _eig_list(cyc.eigenvalues),
-        "eigenvalues_full_state": _eig_list(cyc.z.eigenvalues),
+        "eigenvalues_numeric": np.asarray(cyc.eigenvalues, dtype=complex),
+        "eigenvalues_full_state": np.asarray(cyc.z.eigenvalues, dtype=complex),
         "jacobian_numeric": cyc.y.jacobian.J.tolist(),
         "jacobian_step_change": cyc.y.jacobian.rel_change,
         "spectral_radius": cyc.spectral_radius,
@@ -181,10 +185,10 @@ def poincare_report(plant, controller=None) -> dict:
     if controller.name == "paper" and np.array_equal(plant.p, controller.model.p):
         cf = closed_form_jacobian(plant, controller)
         J = cyc.y.jacobian.J
-        out["eigenvalues_closed_form"] = _eig_list(cf.eigenvalues())
+        out["eigenvalues_closed_form"] = np.asarray(cf.eigenvalues(), dtype=complex)
         out["jacobian_closed_form"] = cf.corrected.tolist()
         out["closed_form_max_rel_diff"] = float(np.abs(J - cf.corrected).max() / np.abs(J).max())
         if np.all(np.isfinite(cf.as_printed)):
-            out["eigenvalues_as_printed"] = _eig_list(cf.eigenvalues(printed=True))
+            out["eigenvalues_as_printed"] = np.asarray(cf.eigenvalues(printed=True), dtype=complex)
             out["jacobian_as_printed"] = cf.as_printed.tolist()
     return out

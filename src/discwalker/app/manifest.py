@@ -81,9 +81,14 @@ def write_manifest(
 
 
 def json_default(o):
-    """``json.dumps(default=...)`` for numpy arrays and scalars (else ``str``)."""
+    """``json.dumps(default=...)`` for numpy arrays and scalars (else ``str``);
+    complex numbers become ``[re, im]`` pairs."""
     import numpy as np
 
+    if isinstance(o, np.ndarray) and np.iscomplexobj(o):
+        return np.stack([o.real, o.imag], axis=-1).tolist()
+    if isinstance(o, (complex, np.complexfloating)):
+        return [float(o.real), float(o.imag)]
     if isinstance(o, np.ndarray):
         return o.tolist()
     if isinstance(o, (np.floating, np.integer, np.bool_)):

@@ -29,6 +29,8 @@ from __future__ import annotations
 import json
 import logging
 import os
+import signal
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -206,13 +208,22 @@ def _client(workers: int | None, scheduler: str | None):
                 f"there ({exc}); give an address like tcp://host:8786"
             ) from None
     n = workers or max(os.cpu_count() or 1, 1)
-    cluster = LocalCluster(
-        n_workers=n,
-        threads_per_worker=1,
-        processes=True,
-        dashboard_address=None,
-        silence_logs=logging.ERROR,
-    )
+    # the worker processes ignore SIGINT (inherited across their start): a
+    # Ctrl-C in a terminal reaches the whole process group, and only this
+    # process should react (close the cluster, keep the store, exit 130)
+    main = threading.current_thread() is threading.main_thread()
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+    try:
+        cluster = LocalCluster(
+            n_workers=n,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=logging.ERROR,
+        )
+    finally:
+        if old is not None:
+            signal.signal(signal.SIGINT, old)
     return Client(cluster), cluster
 
 

@@ -24,9 +24,11 @@ def run(args) -> int:
     import time
     from pathlib import Path
 
+    import numpy as np
+
     from ..app.gait_cache import gait_figure
     from ..app.manifest import write_manifest
-    from ..app.summary import DESIGN_KEYS, gait_summary
+    from ..app.summary import design_lines, gait_summary
 
     t0 = time.time()
     if not args.out.endswith(".json"):
@@ -63,8 +65,8 @@ def run(args) -> int:
     if args.json:
         print_json(summary)
         return 0
-    print(f"gait of {model.name}: q_N from {gait.q_plus:+.4f} to {gait.q_minus:+.4f} rad")
-    for k in DESIGN_KEYS[2:]:
-        print(f"  {k:26s} {summary[k]}")
+    qp, qm = np.degrees(gait.q_plus), np.degrees(gait.q_minus)
+    print(f"gait of {model.name}: q_N from {qp:+.3f} to {qm:+.3f} deg")
+    print("\n".join(design_lines(summary)))
     print(f"wrote {out}, {', '.join(str(f) for f in figs)} and {man}")
     return 0

@@ -48,7 +48,7 @@ def run(args) -> int:
         "eigenvalues_as_printed",
     ):
         if rep.get(k) is not None:
-            ev = ", ".join(f"{a:+.6f}{b:+.6f}j" for a, b in rep[k])
+            ev = ", ".join(f"{e.real:+.6f}{e.imag:+.6f}j" for e in rep[k])
             print(f"  {k:24s} {ev}")
     if "closed_form_max_rel_diff" in rep:
         print(

@@ -24,7 +24,7 @@ def run(args) -> int:
 
     from ..app.manifest import write_manifest
     from ..app.runs import run_walk, write_walk
-    from ..app.summary import gait_summary, walk_summary
+    from ..app.summary import gait_summary, walk_lines, walk_summary
 
     t0 = time.time()
     exp = experiment(args)
@@ -56,20 +56,8 @@ def run(args) -> int:
     if args.json:
         print_json(walk_summary(run))
     else:
-        m = run.metrics
         print(f"{run.plant.name}, {exp['controller']} controller: {tr.status.message}")
-        for k in (
-            "steps",
-            "converged_at",
-            "final_period",
-            "peak_torque",
-            "required_friction",
-            "final_mean_disc_speed",
-            "disc_speed_drift_per_step",
-            "cost_of_transport",
-        ):
-            if k in m:
-                print(f"  {k:27s} {m[k]}")
+        print("\n".join(walk_lines(run.metrics)))
         if files:
             print(f"wrote {len(files)} files in {args.out}")
     return 0 if tr.status.ok else 1

@@ -83,6 +83,12 @@ class StepRecord:
     sigma_offset: float
     y_minus: np.ndarray
 
+    def __repr__(self) -> str:
+        return (
+            f"StepRecord(index={self.index}, period={self.period:.6g} s, step_length="
+            f"{self.step_length:.6g} m, mean_disc_speed={self.mean_disc_speed:.4g} rad/s)"
+        )
+
     def to_dict(self) -> dict:
         """JSON-ready dict."""
         d = {}
@@ -125,6 +131,27 @@ class Trajectory:
     @property
     def n_steps(self) -> int:
         return len(self.steps)
+
+    def __repr__(self) -> str:
+        t = f"{self.t[0]:.4g}..{self.t[-1]:.4g} s" if len(self.t) else "no dense series"
+        return (
+            f"Trajectory({self.meta.get('robot', '?')!r}, controller={self.controller!r}, "
+            f"{self.n_steps} steps, {t}, status={self.status.message!r})"
+        )
+
+    def _repr_html_(self) -> str:
+        rows = "".join(
+            f"<tr><td>{s.index}</td><td>{s.period:.4f}</td><td>{s.step_length:.4f}</td>"
+            f"<td>{s.mean_disc_speed:.4g}</td><td>{s.required_friction:.3f}</td></tr>"
+            for s in self.steps[:10]
+        )
+        more = f"<p>... {self.n_steps - 10} more steps</p>" if self.n_steps > 10 else ""
+        return (
+            f"<p><b>Trajectory</b> of {self.meta.get('robot', '?')} ({self.controller} "
+            f"controller): {self.status.message}</p><table><tr><th>step</th><th>period [s]</th>"
+            "<th>step length [m]</th><th>mean disc speed [rad/s]</th><th>required friction</th>"
+            f"</tr>{rows}</table>{more}"
+        )
 
     def step_table(self) -> dict[str, np.ndarray]:
         """Per-step quantities as arrays (``period``, ``step_length`` ...)."""

@@ -74,6 +74,13 @@ class Gait:
     info: dict = field(default_factory=dict)
     settings: dict = field(default_factory=dict)
 
+    def __repr__(self) -> str:
+        return (
+            f"Gait({self.robot_name!r}, q_N {np.degrees(self.q_plus):+.3f}..."
+            f"{np.degrees(self.q_minus):+.3f} deg, period={self.period:.6g} s, "
+            f"mean_disc_speed={self.mean_disc_speed:g} rad/s)"
+        )
+
     # ---- evaluation ------------------------------------------------------
     @property
     def width(self) -> float:
