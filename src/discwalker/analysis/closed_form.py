@@ -95,8 +95,26 @@ def _f2(model, gait, qN) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------------- flow
-def _quadrature(gait, model, dS_only=False, n=400):
-    """Gauss-Legendre nodes on the step with zeta, psi, V, S', f2 there."""
+#: quadratures of recent (gait, model) pairs: they do not depend on the gains,
+#: so a gain study computes each once (the objects are kept, so ids stay theirs)
+_QUADRATURES: dict = {}
+
+
+def _quadrature(gait, model, n=400):
+    """Gauss-Legendre nodes on the step with zeta, psi, V, S', f2 there
+    (memoized per gait and model: see :data:`_QUADRATURES`)."""
+    key = (id(gait), id(model), n)
+    hit = _QUADRATURES.get(key)
+    if hit is not None and hit[0] is gait and hit[1] is model:
+        return hit[2]
+    if len(_QUADRATURES) > 8:
+        _QUADRATURES.clear()
+    d = _compute_quadrature(gait, model, n)
+    _QUADRATURES[key] = (gait, model, d)
+    return d
+
+
+def _compute_quadrature(gait, model, n):
     qp, qm = gait.q_plus, gait.q_minus
     x, w = np.polynomial.legendre.leggauss(n)
     qs = qp + (x + 1) * (qm - qp) / 2
@@ -121,6 +139,21 @@ def _quadrature(gait, model, dS_only=False, n=400):
     )
 
 
+def _expm_along(M, zetas) -> np.ndarray:
+    """``expm(M zeta)`` for every ``zeta`` (shape ``(len(zetas), m, m)``): by
+    the eigendecomposition ``M = W diag(lam) W^-1`` when it is well
+    conditioned (distinct shape poles: ``Kv^2 != 4 Kp``), else by scipy's
+    Pade ``expm`` for each (critical damping makes ``M`` defective)."""
+    lam, W = np.linalg.eig(M)
+    if np.linalg.cond(W) < 1e6:
+        Wi = np.linalg.inv(W)
+        E = np.einsum("ij,zj,jk->zik", W, np.exp(np.outer(zetas, lam)), Wi)
+        if np.all(np.isreal(M)):
+            E = E.real
+        return E
+    return expm(M[None, :, :] * np.asarray(zetas)[:, None, None])
+
+
 def flow_transition(ctrl, printed: bool = False) -> tuple[np.ndarray, float, float]:
     """``Phi_y(q_N^-, q_N^+)`` (corrected, or as printed in the paper).
 
@@ -139,8 +172,9 @@ def flow_transition(ctrl, printed: bool = False) -> tuple[np.ndarray, float, flo
         Phi[: 2 * nr, : 2 * nr] = expm(M * T)
         # b row: int e^{-r (psi_T - psi)} [f2^T, 0] expm(M zeta) dzeta
         acc = np.zeros(2 * nr)
-        for zi, wi, f2 in zip(d["zeta"], weight, d["f2"], strict=True):
-            acc += wi * (np.r_[f2, np.zeros(nr)] @ expm(M * zi))
+        E = _expm_along(M, d["zeta"])
+        for Ei, wi, f2 in zip(E, weight, d["f2"], strict=True):
+            acc += wi * (np.r_[f2, np.zeros(nr)] @ Ei)
         Phi[2 * nr, : 2 * nr] = acc
         Phi[2 * nr, 2 * nr + 1] = -np.sum(weight * d["dS"] * np.exp(-beta0 * d["zeta"]))
     else:

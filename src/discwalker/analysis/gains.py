@@ -59,8 +59,9 @@ def default_values(ctrl, name: str, n: int = 25) -> np.ndarray:
     return base * np.logspace(np.log10(lo), np.log10(hi), n)
 
 
-def gain_study(ctrl, n: int = 25) -> dict:
-    """Spectral radius against each gain (others at ``ctrl``'s values)."""
+def gain_study(ctrl, n: int = 25, progress=None) -> dict:
+    """Spectral radius against each gain (others at ``ctrl``'s values);
+    ``progress()`` (optional) is called after each evaluation."""
     out = {
         "base": {
             "beta0": ctrl.beta0,
@@ -81,6 +82,8 @@ def gain_study(ctrl, n: int = 25) -> dict:
                 rho.append(spectral_radius(c))
             except (ValueError, np.linalg.LinAlgError):
                 rho.append(float("nan"))
+            if progress is not None:
+                progress()
         out["studies"][name] = {"values": vals.tolist(), "spectral_radius": rho}
     return out
 

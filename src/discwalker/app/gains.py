@@ -22,7 +22,8 @@ def write_gain_study(exp, out: Path, *, points: int, robustness: bool, draws: in
     model = exp.model()
     gait = exp.gait(model)
     ctrl = exp.controller(model, gait)
-    study = gain_study(ctrl, n=points)
+    with _bar(4 * points, "gain study") as bar:
+        study = gain_study(ctrl, n=points, progress=bar.update)
     study["suggested_gamma_5pct"] = suggested_gamma(ctrl, 0.05)
     out.mkdir(parents=True, exist_ok=True)
     files = gains_figure(study, out / "gains")
@@ -48,3 +49,14 @@ def write_gain_study(exp, out: Path, *, points: int, robustness: bool, draws: in
                 f.write(f"{name},{v:.6g},{rho:.6g}\n")
     files.append(p)
     return study, ctrl, files
+
+
+def _bar(total: int, desc: str):
+    """A tqdm progress bar on stderr (silent with ``DISCWALKER_QUIET``)."""
+    import os
+
+    from tqdm import tqdm
+
+    return tqdm(
+        total=total, desc=desc, unit="eval", disable=bool(os.environ.get("DISCWALKER_QUIET"))
+    )
