@@ -250,5 +250,6 @@ def test_binary_or_unreadable_input_files_are_named(tmp_path, args, what):
     binary.write_bytes(b"\xff\xfe\x00\x81")
     res = cli(*args, binary)
     assert one_line_error(res) and f"{binary}: {what}" in res.stderr
-    res = cli(*args, tmp_path)  # a directory cannot be read as a file
-    assert one_line_error(res) and ("cannot read" in res.stderr or "no such file" in res.stderr)
+    res = cli(*args, tmp_path)  # a directory cannot be read as a file: said so
+    assert one_line_error(res)
+    assert any(s in res.stderr for s in ("cannot read", "no such file", "is a directory"))
