@@ -1,5 +1,6 @@
 """Progress notices for long work (first-time code generation and
-compilation, sweeps) on stderr; silenced by ``DISCWALKER_QUIET=1``."""
+compilation, sweeps) on stderr, silenced by ``DISCWALKER_QUIET=1``; and
+warnings about the user's input, never silenced."""
 
 from __future__ import annotations
 
@@ -12,3 +13,9 @@ def notice(msg: str) -> None:
     if os.environ.get("DISCWALKER_QUIET"):
         return
     print(f"discwalker: {msg}", file=sys.stderr, flush=True)
+
+
+def warning(msg: str) -> None:
+    """Print ``discwalker: warning: msg`` on stderr (not silenced by
+    ``DISCWALKER_QUIET``: it says something about the user's input)."""
+    print(f"discwalker: warning: {msg}", file=sys.stderr, flush=True)

@@ -320,9 +320,9 @@ class Experiment:
                 "larger |q_r| lifts the swing foot"
             )
         else:
-            from ..progress import notice
+            from ..progress import warning
 
-            notice(
+            warning(
                 f"starting at rest on the stance foot; the swing foot is "
                 f"{height * 1000:.3g} mm above the ground"
             )

@@ -105,7 +105,7 @@ def walk_lines(metrics: dict) -> list[str]:
             continue
         v = metrics[key]
         if v is None:
-            text = "-"
+            text, unit = "-", ""
         elif isinstance(v, list):
             text = ", ".join(fmt.format(x) for x in v)
         else:

@@ -15,7 +15,7 @@ from importlib import resources
 from pathlib import Path
 
 from ..errors import InputError, read_input_file
-from ..progress import notice
+from ..progress import warning
 from .params import Disc, Environment, Leg, Limits, RobotParams, Torso, plausibility_warnings
 
 # section -> {field: required?}
@@ -66,7 +66,7 @@ def load_params(name_or_path: str | Path) -> RobotParams:
     path = resolve(name_or_path)
     params = parse_params(read_input_file(path, "robot", "TOML"), str(path))
     for w in plausibility_warnings(params):
-        notice(f"warning: {path}: {w}")
+        warning(f"{path}: {w}")
     return params
 
 

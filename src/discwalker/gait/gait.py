@@ -207,6 +207,25 @@ class Gait:
             raise InputError(
                 f"{origin}: not a discwalker gait file (format {fmt!r}, expected {GAIT_FORMAT!r})"
             )
+        required = (
+            "robot",
+            "robot_params",
+            "coordinates",
+            "q_plus",
+            "q_minus",
+            "shape",
+            "speed",
+            "sigma_plus",
+            "momentum",
+            "period",
+            "mean_disc_speed",
+        )
+        missing = [k for k in required if k not in d]
+        if missing:
+            raise InputError(
+                f"{origin}: not a complete gait file: missing key "
+                f"{', '.join(repr(k) for k in missing)}"
+            )
         if "content_digest" not in d:
             raise InputError(
                 f"{origin}: not a complete gait file: missing key 'content_digest' (files "
