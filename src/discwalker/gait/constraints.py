@@ -1,0 +1,208 @@
+"""The design's inequality constraints (``>= 0`` feasible) and the failure
+messages that name the condition a request could not meet.
+
+Every margin is a named constant here (``docs/gait-design.md``, "Solver").
+State layout ``q = (q_d, q_r..., q_N)``.  The functions take the
+:class:`~discwalker.gait.problem.DesignProblem` (``prob``) and a candidate
+``z``; the constraint vector is, in order:
+
+1. ``lambda^2 >= LAMBDA2_MIN`` (a periodic momentum exists),
+2. ``delta >= DELTA_MIN`` (the impact keeps ``q_N`` moving forward),
+3. ``min V >= MIN_SPEED sqrt(g / l)`` (a walk, not a creep),
+4. landing and take-off leg slopes below ``MAX_LEG_SLOPE``,
+5. swing-foot clearance on the uniform grid (one entry per point),
+6. normal force ``>= NORMAL_FORCE_FRACTION m_tot g`` (one entry per point),
+7. the ground reaction inside ``FRICTION_MARGIN`` of the friction cone,
+8. trailing-foot lift-off and the impact impulse inside the same cone.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import DesignError
+from ..impact.plastic import impact_map
+
+#: lower bound of lambda^2 (V = lambda v): a strictly positive speed scale
+LAMBDA2_MIN = 1e-4
+#: an infeasible lambda^2 <= 0 still gets an orbit, from max(|lambda^2|, this),
+#: so that every constraint stays a continuous function of z
+LAMBDA2_FLOOR = 1e-8
+#: smallest speed ratio dq_N^+ / dq_N^- at impact (below: the impact nearly
+#: stops or reverses q_N)
+DELTA_MIN = 0.05
+#: a walking gait, not a creep: dq_N >= MIN_SPEED sqrt(g / l) all along the step
+MIN_SPEED = 0.08
+#: the leg slope dh_r/dq_N at which the swing foot would graze the ground
+#: tangentially at the ends (the guard's own slope)
+MAX_LEG_SLOPE = 2.0
+#: the leg slope at landing stays this far below MAX_LEG_SLOPE: a clear downward
+#: approach, so that small shape errors still end the step
+LANDING_MARGIN = 0.5
+#: the leg slope at take-off stays this far below MAX_LEG_SLOPE (the foot leaves
+#: the ground upward at the start)
+TAKEOFF_MARGIN = 0.05
+#: smallest normal force, as a fraction of the robot's weight m_tot g
+NORMAL_FORCE_FRACTION = 0.05
+#: the ground reaction and the impact impulse stay inside this fraction of the
+#: friction coefficient: a nominal gait on the edge of the cone slips when perturbed
+FRICTION_MARGIN = 0.95
+#: default swing-foot clearance required away from midstance, in leg lengths
+DEFAULT_CLEARANCE = 0.005
+#: default half width of the midstance band (scuffing ignored there), in leg lengths
+DEFAULT_SCUFF_BAND = 0.1
+#: the clearance requirement ramps up over this fraction of the band outside it
+BAND_RAMP = 0.5
+#: ... and back down over this fraction of the step length before the feet meet
+END_RAMP = 0.25
+#: denominators of the friction ratios (a vanishing normal force or impulse)
+FORCE_FLOOR = 1e-9
+IMPULSE_FLOOR = 1e-12
+#: a start is feasible (phase 1 done) when no constraint is below -FEASIBLE_TOL
+FEASIBLE_TOL = 1e-12
+#: a design is accepted when no constraint is below -ACCEPT_TOL ...
+ACCEPT_TOL = 1e-6
+#: ... and it meets a requested walking speed to this relative tolerance
+SPEED_TOL = 1e-4
+#: height [m] by which the swing foot may miss the clearance before the
+#: failure message blames it
+CLEARANCE_REPORT_TOL = 1e-9
+
+
+def smoothstep(x):
+    """``3 x^2 - 2 x^3`` on ``[0, 1]``, clipped to 0 and 1 outside (C1)."""
+    x = np.clip(x, 0.0, 1.0)
+    return x * x * (3 - 2 * x)
+
+
+def clearance_profile(prob, ahead):
+    """Required clearance as a fraction of ``prob.clear`` at the swing-foot
+    distances ``ahead`` [m]: 0 inside the midstance band, 1 away from it,
+    back to 0 where the foot leaves or reaches the ground (smooth, so the
+    constraints are continuous)."""
+    d = np.abs(ahead)
+    ell = prob.step_length
+    return smoothstep((d - prob.band) / (BAND_RAMP * prob.band)) * smoothstep(
+        (ell - d) / (END_RAMP * ell)
+    )
+
+
+def impact_check(prob, e, z) -> dict:
+    """The impact at the end of candidate ``e``: ``vtrail`` (trailing-foot
+    normal velocity, > 0 lifts off), ``mu`` (friction the impulse needs),
+    ``impact`` (the :class:`~discwalker.impact.plastic.Impact`)."""
+    par = prob.par
+    qm = par.q_end.copy()
+    dqm = e.orbit.dq[-1].copy()
+    # the grid does not contain q_N^- itself: rebuild the end state exactly
+    # (dq_d stays that of the last grid point: the disc spin moves no foot, so
+    # neither the impulse nor the trailing foot's velocity depends on it)
+    Vm = e.lam * e.vshape[-1]
+    dqm[prob.r.shape_slice] = par.end_slopes(z) * Vm
+    dqm[-1] = Vm
+    imp = impact_map(prob.r, qm, dqm)
+    mu_imp = abs(imp.impulse_tn[0]) / max(imp.impulse_tn[1], IMPULSE_FLOOR)
+    return {"vtrail": imp.trailing_normal_velocity, "mu": mu_imp, "impact": imp}
+
+
+def constraint_vector(prob, z) -> np.ndarray:
+    """The inequality constraints (``>= 0`` feasible) of candidate ``z`` (see
+    the module docstring for their order)."""
+    r = prob.r
+    env = r.params.environment
+    L = r.params.leg.length
+    e = prob.evaluate(z)
+    c = [e.lam2 - LAMBDA2_MIN, e.delta - DELTA_MIN]
+    w0 = np.sqrt(env.gravity / L)
+    c.append(float(e.orbit.V.min()) / w0 - MIN_SPEED)
+    # the swing foot comes down onto the ground at the end (the guard is a
+    # downward crossing) and leaves it at the start
+    dh_plus, _, _ = prob.par.impact_slopes(prob.par.end_slopes(z))
+    c += [(MAX_LEG_SLOPE - z[0]) - LANDING_MARGIN, (MAX_LEG_SLOPE - dh_plus[0]) - TAKEOFF_MARGIN]
+    height, ahead = prob.swing_foot(z)
+    c += list((height - prob.clear * clearance_profile(prob, ahead)) / L)
+    grf = e.orbit.grf
+    fn = grf[:, 1]
+    g_mtot = r.total_mass * env.gravity
+    c += list(fn / g_mtot - NORMAL_FORCE_FRACTION)
+    mu = FRICTION_MARGIN * env.friction
+    c.append(mu - np.max(np.abs(grf[:, 0]) / np.maximum(fn, FORCE_FLOOR)))
+    imp = impact_check(prob, e, z)
+    c += [imp["vtrail"], mu - imp["mu"]]
+    return np.array(c)
+
+
+def fail_message(e, step_angle: float) -> str:
+    """Why candidate ``e`` cannot be a gait at all (the impact stops ``q_N``,
+    or no speed makes the momentum periodic), or ``""``."""
+    a = np.degrees(step_angle)
+    if e.delta <= DELTA_MIN:
+        return (
+            f"the impact reverses or stops q_N (speed ratio {e.delta:.3g}) at step angle "
+            f"{a:g} deg: no forward gait; try a shorter step"
+        )
+    if e.lam2 <= 0:
+        sign = "negative" if -e.kappa > 0 else "positive"
+        return (
+            f"the net gravity impulse over the step is {sign} ({e.I:.3g} kg m^2/s per "
+            f"unit speed) while the impact changes the momentum by {e.kappa:.3g} per "
+            f"rad/s: no positive V can make the momentum periodic at step angle {a:g} deg; "
+            "try a shorter step, a downhill slope or more freedom in V (--deg-v)"
+        )
+    return ""
+
+
+def constraint_message(prob, z, res) -> str:
+    """The failed constraints of ``z`` in words (``res``: the last SLSQP
+    result, quoted when no single condition is to blame)."""
+    e = prob.evaluate(z)
+    r = prob.r
+    st = prob.st
+    parts = []
+    height, ahead = prob.swing_foot(z)
+    if np.any(height < prob.clear * clearance_profile(prob, ahead) - CLEARANCE_REPORT_TOL):
+        parts.append(
+            f"the swing foot cannot keep {prob.clear * 100:.3g} cm of clearance away "
+            "from midstance (try a smaller --clearance or a longer step)"
+        )
+    mu = r.params.environment.friction
+    fn = e.orbit.grf[:, 1]
+    req = float(np.max(np.abs(e.orbit.grf[:, 0]) / np.maximum(fn, FORCE_FLOOR)))
+    if req > mu or fn.min() <= 0:
+        parts.append(
+            f"the gait needs a friction coefficient {req:.3g} > the robot's {mu:g} "
+            "or a negative normal force"
+        )
+    imp = impact_check(prob, e, z)
+    if imp["vtrail"] < 0:
+        parts.append("the trailing foot would not lift off at impact")
+    if imp["mu"] > mu:
+        parts.append(f"the impact impulse needs friction {imp['mu']:.3g} > {mu:g}")
+    detail = "; ".join(parts) or f"the optimizer stopped: {res.message}"
+    return (
+        f"no gait satisfies the constraints at step angle {np.degrees(st.step_angle):g} "
+        f"deg: {detail}"
+    )
+
+
+def feasible(prob, z) -> bool:
+    """Whether ``z`` is an acceptable design: every constraint above
+    ``-ACCEPT_TOL`` and a requested speed met to ``SPEED_TOL``."""
+    ok = prob.constraints(z).min() >= -ACCEPT_TOL
+    return ok and (prob.st.speed is None or abs(prob.speed_gap(z)) <= SPEED_TOL)
+
+
+def check_design(prob, z, res) -> None:
+    """Raise :class:`~discwalker.errors.DesignError` naming the failed
+    condition unless ``z`` is an acceptable design."""
+    st = prob.st
+    msg = fail_message(prob.evaluate(z), st.step_angle)
+    if msg:
+        raise DesignError(msg)
+    if prob.constraints(z).min() < -ACCEPT_TOL:
+        raise DesignError(constraint_message(prob, z, res))
+    if st.speed is not None and abs(prob.speed_gap(z)) > SPEED_TOL:
+        raise DesignError(
+            f"no gait walks at {st.speed:g} m/s with step angle "
+            f"{np.degrees(st.step_angle):g} deg within the constraints (SLSQP: {res.message})"
+        )

@@ -1,0 +1,72 @@
+"""What a gait design is asked for: :class:`DesignSettings`.
+
+Only the request and its validation live here; the defaults that depend on
+the robot (the clearance and the midstance band, in units of the leg) are
+resolved by :class:`~discwalker.gait.problem.DesignProblem` from the margins
+named in :mod:`discwalker.gait.constraints`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InputError
+
+#: what SLSQP minimizes: ``int |u|^2 dt`` or the largest torque
+OBJECTIVES = ("effort", "peak")
+
+
+@dataclass(frozen=True)
+class DesignSettings:
+    """What to design.
+
+    ``step_angle`` [rad]: half the angle between the legs at impact, measured
+    about the slope normal (step length ``2 l sin(step_angle)``).
+    ``mean_disc_speed`` [rad/s]: time average over a step of the disc's
+    absolute angular velocity.  ``deg_h``/``deg_v``: Bezier degrees of the
+    shape and of ``V``.  ``objective``: ``"effort"`` (``int |u|^2 dt``) or
+    ``"peak"`` (largest torque).  ``speed`` [m/s]: optional target walking
+    speed.  ``clearance`` [m]: swing-foot height required away from the ends
+    and outside the midstance band ``scuff_band`` [m] (defaults 0.5 % and 10 %
+    of the leg: rigid legs without knees clear the ground only by swinging
+    ahead of the mirror position, so large clearances force violent swings).
+    ``min_speed_ratio``: lower bound of the interior control points of ``V``
+    relative to ``V(q_N^-)``.  ``torso_angle`` [rad]: torso lean from the vertical at impact
+    (robots with a torso).  ``extension`` [rad]: width of the pieces that
+    continue ``S`` beyond the step.  ``n_eval``: Gauss-Legendre points of the
+    candidate orbit; ``max_iter``: SLSQP iterations of the effort phase.
+    """
+
+    step_angle: float
+    mean_disc_speed: float = 0.0
+    deg_h: int = 6
+    deg_v: int = 4
+    objective: str = "effort"
+    speed: float | None = None
+    clearance: float | None = None
+    scuff_band: float | None = None
+    torso_angle: float = 0.0
+    extension: float = 0.35
+    min_speed_ratio: float = 0.3
+    n_eval: int = 64
+    max_iter: int = 200
+
+    def check(self) -> None:
+        """Raise :class:`~discwalker.errors.InputError` for out-of-range settings."""
+        if not (np.isfinite(self.step_angle) and 0.01 < self.step_angle < 0.7):
+            raise InputError(
+                f"step angle = {np.degrees(self.step_angle):g} deg: must be between "
+                f"{np.degrees(0.01):.2g} and {np.degrees(0.7):.3g} deg"
+            )
+        if not (3 <= self.deg_h <= 12):
+            raise InputError(f"deg_h = {self.deg_h}: must be between 3 and 12")
+        if not (1 <= self.deg_v <= 10):
+            raise InputError(f"deg_v = {self.deg_v}: must be between 1 and 10")
+        if self.objective not in OBJECTIVES:
+            raise InputError(f"objective = {self.objective!r}: allowed {', '.join(OBJECTIVES)}")
+        if self.speed is not None and not self.speed > 0:
+            raise InputError(f"speed = {self.speed}: must be > 0 m/s")
+        if not np.isfinite(self.mean_disc_speed):
+            raise InputError(f"mean disc speed = {self.mean_disc_speed}: must be finite")
