@@ -1,4 +1,6 @@
-"""Gait design: impact invariance, the momentum reference, disc speed, errors."""
+"""Gait design: impact invariance, the momentum reference, the orbit evaluator
+against the robot's own dynamics, the diagnostics against a simulated step,
+disc speed, errors."""
 
 from __future__ import annotations
 
@@ -13,8 +15,10 @@ from conftest import robot
 from discwalker.closedloop.loop import ClosedLoop
 from discwalker.control.controllers import PaperController
 from discwalker.gait import _kernels as K
+from discwalker.gait.constraints import BAND_RAMP, DEFAULT_CLEARANCE, DEFAULT_SCUFF_BAND, END_RAMP
 from discwalker.gait.design import design_gait, nominal_velocity
 from discwalker.gait.gait import Gait
+from discwalker.gait.orbit import gait_orbit
 from discwalker.impact import delta_omega, impact_map
 
 CASES = [
@@ -31,6 +35,19 @@ def gait(name, deg, mean_disc_speed=0.0):
     return design_gait(robot(name), step_angle=np.radians(deg), mean_disc_speed=mean_disc_speed)
 
 
+@functools.cache
+def nominal_run(name, deg, mean_disc_speed=0.0):
+    """Three closed-loop steps of the paper's controller from the nominal
+    state just after impact (the compiled loop integrates the robot's own
+    forward dynamics: independent of the design's inverse dynamics)."""
+    r, g = robot(name), gait(name, deg, mean_disc_speed)
+    loop = ClosedLoop(r, PaperController(r, g).blocks())
+    Q, DQ = nominal_velocity(r, g, [g.q_plus])
+    tr = loop.simulate(np.r_[Q[0], DQ[0]], steps=3, rtol=1e-11, atol=1e-11)
+    assert tr.status.ok
+    return tr
+
+
 @pytest.mark.parametrize("name,deg", CASES)
 def test_gait_is_impact_invariant(name, deg):
     r, g = robot(name), gait(name, deg)
@@ -41,8 +58,7 @@ def test_gait_is_impact_invariant(name, deg):
     np.testing.assert_allclose(imp.q[1:], Qp[0, 1:], atol=1e-12)
     np.testing.assert_allclose(imp.dq, DQp[0], atol=1e-10)
     assert abs(r.momentum(imp.q, imp.dq) - g.S(g.q_plus)[0][0]) < 1e-10
-    # the swing foot is on the ground at both ends; V > 0 all along
-    assert abs(r.swing_foot_height(Qm[0])) < 1e-12 and r.swing_foot_ahead(Qm[0]) > 0
+    # V > 0 all along, its continuations beyond the step included
     assert g.V(np.linspace(g.q_plus - 0.3, g.q_minus + 0.3, 400))[0].min() > 0
 
 
@@ -74,14 +90,46 @@ def test_momentum_periodicity_matches_the_impact():
 
 @pytest.mark.parametrize("target", [0.0, 5.0, -3.0])
 def test_requested_mean_disc_speed_is_met_in_closed_loop(target):
-    r = robot("compass_disc")
-    g = gait("compass_disc", 12, target)
-    loop = ClosedLoop(r, PaperController(r, g).blocks())
-    Q, DQ = nominal_velocity(r, g, [g.q_plus])
-    tr = loop.simulate(np.r_[Q[0], DQ[0]], steps=3, rtol=1e-11, atol=1e-11)
-    assert tr.status.ok
+    tr = nominal_run("compass_disc", 12, target)
     for s in tr.steps:
         assert abs(s.mean_disc_speed - target) < 1e-7
+
+
+@pytest.mark.parametrize("name,deg", [("compass_disc", 12), ("torso_disc", 10)])
+def test_orbit_obeys_the_equations_of_motion(name, deg):
+    # the evaluator's (q, dq, ddq, u, grf, ...) against the Robot's own methods:
+    # sigma_N = D_N dq = S, forward dynamics with u gives back ddq, F = m (a_com + g)
+    r, g = robot(name), gait(name, deg)
+    qs = np.linspace(g.q_plus - 0.1, g.q_minus + 0.1, 17)  # continuations included
+    both = [gait_orbit(r, g, qs, compiled=c) for c in (True, False)]
+    for o in both:
+        for i in range(qs.size):
+            q, dq, ddq = o.q[i], o.dq[i], o.ddq[i]
+            assert abs(r.momentum(q, dq) - o.S[i]) < 1e-12
+            np.testing.assert_allclose(r.forward_dynamics(q, dq, o.u[i]), ddq, rtol=0, atol=1e-9)
+            np.testing.assert_allclose(r.ground_reaction(q, dq, ddq), o.grf[i], rtol=1e-12)
+            sw = r.point("swing_foot", q)
+            tan, nrm = r.ground_frame()
+            assert abs(sw @ nrm - o.swing_height[i]) < 1e-14
+            assert abs(sw @ tan - o.swing_ahead[i]) < 1e-14
+            assert abs(r.disc_speed(q, dq) - o.disc_speed[i]) < 1e-11
+    # its two implementations (batch kernels, per-point loop) agree to round-off
+    a, b = both
+    for k in ("q", "dq", "ddq", "u", "grf", "swing_height", "swing_ahead", "disc_speed"):
+        x, y = getattr(a, k), getattr(b, k)
+        assert np.abs(x - y).max() <= 1e-14 * np.abs(y).max(), k
+
+
+def test_simulated_motion_stays_on_the_nominal_orbit():
+    # started on the orbit, the closed loop (forward dynamics) follows it: at each
+    # sample, the whole state equals the orbit's at that q_N, the disc angle
+    # (the disc reference h_d) included
+    r, g = robot("compass_disc"), gait("compass_disc", 12)
+    tr = nominal_run("compass_disc", 12)
+    first = tr.step_index == 0
+    Q, DQ = nominal_velocity(r, g, tr.q[first, -1])
+    np.testing.assert_allclose(tr.q[first], Q, rtol=0, atol=1e-10)
+    np.testing.assert_allclose(tr.dq[first], DQ, rtol=0, atol=1e-10 * np.abs(DQ).max())
 
 
 def test_compiled_and_numpy_evaluations_agree_and_extensions_are_smooth():
@@ -119,13 +167,39 @@ def test_gait_file_round_trips(tmp_path):
 
 
 def test_design_reports_what_it_promises():
+    # the diagnostics against a simulated step and the robot's kinematics
     r, g = robot("compass_disc"), gait("compass_disc", 12)
     i = g.info
-    assert i["min_clearance"] >= 0.005 * r.params.leg.length - 1e-9
-    assert i["required_friction"] <= r.params.environment.friction
-    assert i["min_normal_force"] > 0 and i["trailing_liftoff_velocity"] > 0
-    assert abs(i["step_length"] - 2 * 0.6 * np.sin(np.radians(12))) < 1e-12
-    assert abs(i["speed"] - i["step_length"] / g.period) < 1e-12
+    s = nominal_run("compass_disc", 12).steps[0]
+    # the simulator's guard (the swing foot reaching the ground) ends the step at q_N^-
+    assert abs(s.x_minus[r.n - 1] - g.q_minus) < 1e-9
+    # step length: distance between the feet in the nominal end configuration
+    # (the stance foot is the origin); the period and the horizontal walking
+    # speed: from the simulated step's duration
+    Qm, _ = nominal_velocity(r, g, [g.q_minus])
+    foot = r.point("swing_foot", Qm[0])
+    assert abs(np.linalg.norm(foot) - i["step_length"]) < 1e-12
+    assert abs(s.step_length - i["step_length"]) < 1e-9
+    assert abs(s.period - g.period) < 1e-9
+    assert abs(foot[0] / s.period - i["speed"]) < 1e-9
+    # friction (largest at the impact), lift-off and the torques (largest at the
+    # ends of the step, on both grids) as monitored by the closed loop
+    env = r.params.environment
+    assert s.required_friction <= env.friction
+    assert abs(s.required_friction - i["required_friction"]) < 1e-8
+    assert s.liftoff_velocity > 0
+    assert abs(s.liftoff_velocity - i["trailing_liftoff_velocity"]) < 1e-9
+    np.testing.assert_allclose(s.max_torque, i["max_torque"], rtol=1e-9)
+    assert s.min_normal_force > 0 and i["min_normal_force"] > 0
+    # the clearance along the simulated swing, where the full clearance is due
+    # (outside the midstance band and its ramp, before the ramp down to the landing)
+    tr = nominal_run("compass_disc", 12)
+    L, band = r.params.leg.length, DEFAULT_SCUFF_BAND * r.params.leg.length
+    d = np.abs(tr.swing_ahead[tr.step_index == 0])
+    due = (d >= (1 + BAND_RAMP) * band) & (d <= (1 - END_RAMP) * np.linalg.norm(foot))
+    assert due.sum() > 10
+    assert tr.swing_height[tr.step_index == 0][due].min() >= DEFAULT_CLEARANCE * L - 1e-9
+    assert i["min_clearance"] >= DEFAULT_CLEARANCE * L - 1e-9
 
 
 def test_uphill_request_fails_with_the_gravity_impulse_message():
