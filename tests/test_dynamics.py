@@ -2,7 +2,10 @@
 
 Reference: Pinocchio (https://github.com/stack-of-tasks/pinocchio, ``pin`` on
 PyPI), loaded from our exported URDF; its algorithms (CRBA, RNEA) share no
-code or derivation with our sympy-generated kernels.
+code or derivation with our sympy-generated kernels.  Only the test that
+compares with Pinocchio needs it (it skips alone when ``pinocchio`` cannot be
+imported); the structure tests (SPD, ``D`` independent of ``q_d`` and ``q_N``,
+``dD/dt - 2C`` skew, energy, momentum) need nothing but numpy and scipy.
 """
 
 from __future__ import annotations
@@ -11,6 +14,7 @@ import os
 import subprocess
 import sys
 import textwrap
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,10 +22,8 @@ from scipy.integrate import solve_ivp
 
 from conftest import PRESETS, random_states, robot
 
-pin = pytest.importorskip("pinocchio")
 
-
-def pin_model(r, gravity=True):
+def pin_model(pin, r, gravity=True):
     model = pin.buildModelFromXML(r.to_urdf())
     g = r.params.environment.gravity if gravity else 0.0
     model.gravity.linear = np.array([0.0, 0.0, -g])
@@ -36,9 +38,10 @@ def rel_err(a, b):
 
 @pytest.mark.parametrize("name", PRESETS)
 def test_against_pinocchio_mass_gravity_coriolis(name):
+    pin = pytest.importorskip("pinocchio")
     r = robot(name)
-    model, data, perm = pin_model(r)
-    model0, data0, _ = pin_model(r, gravity=False)  # C(q, v) v without cancellation
+    model, data, perm = pin_model(pin, r)
+    model0, data0, _ = pin_model(pin, r, gravity=False)  # C(q, v) v without cancellation
     worst = {"D": 0.0, "G": 0.0, "Cdq": 0.0, "points": 0.0}
     for q, dq in random_states(r, 200, seed=1):
         qp, vp = np.empty(r.n), np.empty(r.n)
@@ -191,3 +194,38 @@ def test_second_process_neither_derives_nor_compiles(tmp_path):
         [sys.executable, "-c", code], capture_output=True, text=True, check=True, env={**os.environ}
     ).stdout.split()
     assert out == ["False", "0", "1"], out
+
+
+# pytest in a subprocess where ``import pinocchio`` raises ImportError
+WITHOUT_PINOCCHIO = (
+    "import sys; sys.modules['pinocchio'] = None; import pytest; "
+    "sys.exit(pytest.main(['-p', 'no:cacheprovider', *sys.argv[1:]]))"
+)
+
+
+def test_only_the_pinocchio_comparisons_skip_without_it():
+    tests = Path(__file__).parent
+    files = [str(tests / "test_dynamics.py"), str(tests / "test_impact.py")]
+
+    def pytest_run(*args, block):
+        cmd = (
+            [sys.executable, "-c", WITHOUT_PINOCCHIO] if block else [sys.executable, "-m", "pytest"]
+        )
+        res = subprocess.run(
+            [*cmd, "-q", *args, *files], capture_output=True, text=True, cwd=tests.parent
+        )
+        return res.returncode, res.stdout
+
+    def collected(block):
+        rc, out = pytest_run("--collect-only", block=block)
+        assert rc == 0, out
+        return {ln for ln in out.splitlines() if "::" in ln}
+
+    # every test is collected without Pinocchio (no module-level skip) ...
+    ids = collected(block=True)
+    assert ids == collected(block=False) and len(ids) > 20
+    # ... the two comparisons skip, and a structure test of each module passes
+    k = "against_pinocchio or matches_pinocchio or involutive or spd"
+    rc, out = pytest_run("-rs", "-k", k, block=True)
+    n_pin = sum("against_pinocchio" in i or "matches_pinocchio" in i for i in ids)
+    assert rc == 0 and f"{2 * len(PRESETS)} passed, {n_pin} skipped" in out, out

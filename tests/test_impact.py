@@ -2,7 +2,9 @@
 
 Reference for the post-impact velocity: Pinocchio's ``impulseDynamics``
 (floating base, plastic contact of the swing-foot frame), an implementation
-independent of our extended-coordinates solve.
+independent of our extended-coordinates solve.  Only that test needs
+Pinocchio (it skips alone when ``pinocchio`` cannot be imported); the
+conservation and relabeling tests need nothing but numpy.
 """
 
 from __future__ import annotations
@@ -113,11 +115,9 @@ def test_delta_omega_first_column_is_e1(name):
         np.testing.assert_allclose(W @ r.omega(q, dq), r.omega(imp.q, imp.dq), atol=1e-10)
 
 
-pin = pytest.importorskip("pinocchio")
-
-
 @pytest.mark.parametrize("name", PRESETS)
 def test_post_impact_velocity_matches_pinocchio_impulse_dynamics(name):
+    pin = pytest.importorskip("pinocchio")
     r = robot(name)
     # floating base = the stance leg itself (its orientation about y is q_N)
     urdf = re.sub(r'  <link name="base"/>\n', "", r.to_urdf())
