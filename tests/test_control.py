@@ -18,6 +18,7 @@ from discwalker.closedloop.loop import ClosedLoop
 from discwalker.control import _kernels as CK
 from discwalker.control.controllers import HZDController, PaperController, TimeController
 from discwalker.control.plant_errors import apply_plant_error, error_factors, sign_combinations
+from discwalker.errors import InputError
 from discwalker.gait.design import design_gait, nominal_velocity
 
 REST = np.r_[0.0, np.radians(-20), np.radians(-10), 0.0, 0.0, 0.0]  # paper, sec. 5
@@ -164,7 +165,7 @@ def test_plant_error_specs():
     a = error_factors(r, "random=10%,seed=3")
     b = error_factors(r, "random=10%,seed=3")
     assert a == b and all(0.9 <= v <= 1.1 for v in a.values())
-    with pytest.raises(Exception, match="unknown parameter"):
+    with pytest.raises(InputError, match=r"plant error 'wings=\+3%': unknown parameter 'wings'"):
         error_factors(r, "wings=+3%")
 
 
