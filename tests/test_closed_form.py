@@ -11,10 +11,17 @@ from __future__ import annotations
 import functools
 
 import numpy as np
+from scipy.optimize import linear_sum_assignment
 
 from conftest import robot
 from discwalker.analysis import closed_form as CF
-from discwalker.analysis.poincare import ControlledSection, controlled_cycle, poincare_report
+from discwalker.analysis.poincare import (
+    ControlledSection,
+    controlled_cycle,
+    poincare_report,
+    return_map,
+)
+from discwalker.closedloop.loop import Checks, ClosedLoop
 from discwalker.control.controllers import PaperController
 from discwalker.gait.design import design_gait
 from discwalker.impact import delta_omega, delta_omega_derivative
@@ -31,19 +38,61 @@ def numeric():
     return controlled_cycle(robot("compass_disc"), ctrl())
 
 
+#: difference steps, halving: central differences of a smooth return map
+#: converge as h^2 (each halving divides J(h) - J(h/2) by 4) down to about
+#: 1e-5, below which the integrator's error (rtol 1e-12) / h takes over
+STEPS = (2e-3, 1e-3, 5e-4, 2.5e-4)
+
+
+def paired(a, b):
+    """Largest distance between two complex spectra, eigenvalue to nearest
+    partner (an optimal one-to-one pairing, so no eigenvalue is used twice)."""
+    cost = np.abs(np.subtract.outer(a, b))
+    i, j = linear_sum_assignment(cost)
+    return cost[i, j].max()
+
+
+def assert_closed_form_is_the_limit_of_finite_differences(plant, controller, z, cf):
+    """Central-difference Jacobians of the return map at the fixed point ``z``
+    for the halving steps ``STEPS``: they converge at second order, their
+    Richardson extrapolation lands on the closed form ``cf`` at least 20 times
+    closer than the finest difference does, and so do the full complex spectra."""
+    loop = ClosedLoop(plant, controller.blocks(), checks=Checks(friction=False, normal=False))
+    P = return_map(loop, ControlledSection(plant, controller), "y")
+    n = len(z)
+
+    def J(h):
+        return np.column_stack([(P(z + h * e) - P(z - h * e)) / (2 * h) for e in np.eye(n)])
+
+    Js = [J(h) for h in STEPS]
+    scale = np.abs(cf).max()
+    diff = np.array([np.abs(a - b).max() for a, b in zip(Js, Js[1:], strict=False)]) / scale
+    # second order: each halving divides the difference by 4
+    np.testing.assert_allclose(diff[:-1] / diff[1:], 4.0, rtol=0.1)
+    # the leading error term removed (Richardson), J is the closed form to far
+    # better than the h^2 error of J(h) itself, (4/3) diff
+    richardson = (4 * Js[-1] - Js[-2]) / 3
+    assert np.abs(richardson - cf).max() / scale < 0.05 * diff[-1]
+    # the full spectra (complex, paired) converge the same way
+    ev = np.linalg.eigvals(cf)
+    err = np.array([paired(np.linalg.eigvals(Jh), ev) for Jh in Js])
+    assert np.all(err[1:] < err[:-1] / 3)
+    assert paired(np.linalg.eigvals(richardson), ev) < 0.05 * err[-1]
+
+
 def test_numeric_and_corrected_closed_form_jacobians_agree_entry_by_entry():
     c = ctrl()
     cyc = numeric()
     assert cyc.y.residual <= 1e-10  # Newton on the return map
-    assert cyc.y.jacobian.rel_change < 1e-4  # converged over the difference step
-    J = cyc.y.jacobian.J
-    cf = CF.closed_form_jacobian(c.model, c)
-    assert np.abs(J - cf.corrected).max() <= 1e-4 * np.abs(J).max()
+    np.testing.assert_array_equal(cyc.y.z, 0)  # plant = model: the designed orbit
+    cf = CF.closed_form_jacobian(c.model, c).corrected
+    assert_closed_form_is_the_limit_of_finite_differences(c.model, c, cyc.y.z, cf)
     assert np.all(np.abs(cyc.eigenvalues) < 1.0)
-    # the full-state chart gives the same spectrum (similar maps)
-    np.testing.assert_allclose(
-        np.sort(cyc.z.eigenvalues.real), np.sort(cyc.eigenvalues.real), atol=1e-4
-    )
+    # the full-state chart gives the same spectrum (similar maps), within the
+    # step-convergence estimates of the two Jacobians (h = 1e-5 and 2.5e-6)
+    bound = 10 * (cyc.y.jacobian.rel_change + cyc.z.jacobian.rel_change)
+    bound *= max(np.abs(cyc.y.jacobian.J).max(), np.abs(cyc.z.jacobian.J).max())
+    assert paired(cyc.z.eigenvalues, cyc.eigenvalues) < bound
 
 
 def test_corrected_transition_matches_the_variational_equation():
@@ -135,8 +184,6 @@ def test_vector_shape_torso_robot_closed_form_matches_numeric():
     r = robot("torso_disc")
     c = PaperController(r, design_gait(r, step_angle=np.radians(10)), gamma=0.01)
     cyc = controlled_cycle(r, c)
-    cf = CF.closed_form_jacobian(r, c)
-    J = cyc.y.jacobian.J
-    assert J.shape == (6, 6)
-    assert np.abs(J - cf.corrected).max() <= 1e-4 * np.abs(J).max()
-    assert cyc.spectral_radius < 1
+    cf = CF.closed_form_jacobian(r, c).corrected
+    assert cf.shape == (6, 6) and cyc.spectral_radius < 1
+    assert_closed_form_is_the_limit_of_finite_differences(r, c, cyc.y.z, cf)
