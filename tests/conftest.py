@@ -27,3 +27,17 @@ def random_states(r: dw.Robot, count: int, seed: int = 0):
     g = np.random.default_rng(seed)
     for _ in range(count):
         yield g.uniform(-np.pi, np.pi, r.n), g.normal(0.0, 2.0, r.n)
+
+
+@pytest.fixture(scope="session")
+def reproduction(tmp_path_factory):
+    """``discwalker reproduce`` run once per session, in-process and without
+    the animation (about a minute): ``(output directory, summary.json as read
+    back from disk)``.  Shared by the golden test and the docs test."""
+    import json
+
+    from discwalker.app.reproduce import reproduce
+
+    out = tmp_path_factory.mktemp("reproduce")
+    reproduce(out, animate=False, log=lambda *args, **kw: None)
+    return out, json.loads((out / "summary.json").read_text())
