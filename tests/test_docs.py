@@ -1,0 +1,127 @@
+"""The documents' numbers are the code's.
+
+README.md, docs/paper-errata.md and docs/gains.md are written by
+``docs/make_docs.py`` from their templates (``docs/*.md.in``); the test runs
+the generator into a temporary directory (on the session's reproduction, see
+``conftest.reproduction``) and fails when a committed file differs: a stale
+number.  The same values back the numbers in the ``compass_disc`` preset's
+comment, and the error message quoted in docs/robot-format.md is the one the
+loader gives.  (docs/tutorial.md has its own generator, docs/make_tutorial.py,
+whose outputs include wall times.)
+"""
+
+from __future__ import annotations
+
+import difflib
+import importlib.util
+import re
+from pathlib import Path
+
+import pytest
+
+from discwalker.description import load_params
+from discwalker.errors import InputError
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def make_docs():
+    spec = importlib.util.spec_from_file_location("make_docs", ROOT / "docs" / "make_docs.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.fixture(scope="module")
+def generated(reproduction, tmp_path_factory):
+    md = make_docs()
+    root = tmp_path_factory.mktemp("docs")
+    _, values = md.generate(root, reproduction=reproduction, log=lambda m: None)
+    return md, root, values
+
+
+@pytest.mark.slow
+def test_committed_documents_are_what_the_generator_writes(generated):
+    md, root, _ = generated
+    stale = []
+    for name in md.TEMPLATES:
+        old, new = (ROOT / name).read_text(), (root / name).read_text()
+        if old != new:
+            diff = difflib.unified_diff(
+                old.splitlines(True), new.splitlines(True), f"{name} (committed)", "regenerated"
+            )
+            stale.append("".join(diff))
+    assert not stale, (
+        "stale numbers: edit the docs/*.md.in template, then run `python docs/make_docs.py`\n"
+        + "\n".join(stale)
+    )
+
+
+@pytest.mark.slow
+def test_compass_disc_preset_comment_states_the_computed_numbers(generated, reproduction):
+    _, _, v = generated
+    text = (ROOT / "src/discwalker/description/presets/compass_disc.toml").read_text()
+    comment = " ".join(ln.lstrip("# ") for ln in text.splitlines() if ln.startswith("#"))
+
+    def number(pattern):
+        m = re.search(pattern, comment)
+        assert m, f"{pattern!r} not in the compass_disc.toml comment"
+        return m.group(1)
+
+    assert number(r"S'\^2 is about ([\d.]+) 1/s") == v["gains_rate"]
+    assert number(r"shrinks by about (\d+)x per step") == v["gains_contraction"]
+    assert int(number(r"converges within (\d+) steps")) == v["readme_converged_steps"]
+    peak = max(reproduction[1]["runs"]["a_exact_model"]["peak_torque"])
+    assert peak < int(number(r"peak torques under (\d+) N m")) < peak + 5
+    assert number(r"rate near ([\d.]+) 1/s") == v["gains_big_rate"]
+    assert number(r"speeds of ~([\d.]+) rad/s") == v["gains_big_demand"]
+    assert "slips" in v["gains_big_status"] and "foot slips" in comment
+
+
+def test_fill_refuses_unknown_and_unused_values():
+    md = make_docs()
+    assert md.fill("a {{readme_x}} b", {"readme_x": 1}, "README.md") == "a 1 b"
+    with pytest.raises(KeyError, match=r"README.md: no value for \{\{readme_y\}\}"):
+        md.fill("{{readme_y}}", {}, "README.md")
+    with pytest.raises(KeyError, match=r"computed but not used: \['readme_z'\]"):
+        md.fill("x", {"readme_z": 1}, "README.md")
+
+
+def test_number_formats():
+    md = make_docs()
+    assert md.sci(2.2e-6) == "2.2e-6" and md.sci(-0.036253, 4) == "-0.03625"
+    assert md.sci(449.99) == "450" and md.sci(0.0017983, 4) == "1.798e-3"
+    assert md.signed(0.06430, 4) == "+0.0643" and md.order(3.2e-9) == "1e-8"
+    assert md.spectrum([0.1105, 1e-9, 0.019 + 0.047j, 0.019 - 0.047j]) == (
+        "0.110500, 0.019000 +- 0.047000 i, ~0"
+    )
+    assert md.matrix_lines([[0.0, -1.5], [2.25, -1e-9]], 2) == ["[    0 -1.50]", "[ 2.25  0.00]"]
+
+
+def test_templates_keep_the_readme_set_up_commands():
+    # the README's first two code blocks (the set-up commands) live in its template
+    blocks = [
+        re.findall(r"```\n(.*?)\n```", p.read_text(), flags=re.S)[:2]
+        for p in (ROOT / "README.md", ROOT / "docs" / "README.md.in")
+    ]
+    assert blocks[0] == blocks[1]
+
+
+def test_robot_format_quotes_the_loaders_message(tmp_path, monkeypatch):
+    # docs/robot-format.md shows the error for examples/my_walker.toml with com = 0.9
+    text = (ROOT / "examples" / "my_walker.toml").read_text()
+    assert "com = 0.3" in text
+    (tmp_path / "bad.toml").write_text(text.replace("com = 0.3", "com = 0.9"))
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(InputError, match="leg.com") as info:
+        load_params("bad.toml")
+    line = f"discwalker: error: {info.value}"
+    assert line in (ROOT / "docs" / "robot-format.md").read_text().splitlines()
+
+
+def test_robot_format_example_is_a_valid_robot_file(tmp_path):
+    text = (ROOT / "docs" / "robot-format.md").read_text()
+    example = re.search(r"## Example\n\n```toml\n(.*?)```", text, flags=re.S).group(1)
+    (tmp_path / "example.toml").write_text(example)
+    p = load_params(tmp_path / "example.toml")
+    assert p.name == "my_walker" and p.disc is not None
