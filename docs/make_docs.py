@@ -182,8 +182,8 @@ def readme_values(out: Path, summary: dict) -> dict:
     a, b = summary["runs"]["a_exact_model"], summary["runs"]["b_parametric_errors"]
     return {
         "readme_table": "\n".join(lines[start : end + 1]),
-        # paper_converged_at_step counts steps from 0
-        "readme_converged_steps": a["paper_converged_at_step"] + 1,
+        # converged_at_step counts steps from 0 (docs/conventions.md, "Convergence")
+        "readme_converged_steps": a["converged_at_step"] + 1,
         "readme_b_slower_pct": f"{100 * b['period_error']:.0f}",
         "readme_b_disc_mean": f"{b['final_mean_disc_speed']:.2f}",
     }

@@ -153,3 +153,24 @@ def test_one_convergence_definition_in_simulate_and_reproduce_outputs():
     assert m["converged_at"] is not None and m["converged_at"] <= 4
     # the drift is measured after convergence: a from-rest transient is not a drift
     assert abs(m["disc_speed_drift_per_step"]) < 1e-2
+
+
+def test_the_readme_tour_works_as_written(tmp_path):
+    """The tour's lines run in a shell after the README's set-up: the
+    activation puts ``discwalker`` on PATH; the quick commands run, the long
+    ones at least parse (``--help``)."""
+    text = (ROOT / "README.md").read_text()
+    block = text.split("## A five-minute tour", 1)[1].split("```", 2)[1]
+    lines = [ln.split("#", 1)[0].strip() for ln in block.splitlines()]
+    lines = [ln for ln in lines if ln]
+    assert lines[0] == ". .venv/bin/activate"
+    script = [f". {ROOT / '.venv/bin/activate'}"]
+    for ln in lines[1:]:
+        assert ln.startswith("discwalker"), ln
+        quick = ln in ("discwalker --version", "discwalker robots")
+        script.append(ln if quick else f"{ln} --help > /dev/null")
+    res = subprocess.run(
+        ["bash", "-ec", "\n".join(script)], capture_output=True, text=True, cwd=tmp_path
+    )
+    assert res.returncode == 0, res.stderr
+    assert "compass_disc" in res.stdout and dw.__version__ in res.stdout
