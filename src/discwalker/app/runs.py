@@ -141,7 +141,7 @@ def write_walk(
     if animation and len(tr.t):
         from ..viz.animation import animate
 
-        files += animate(run.plant, tr, out / "animation", fps=20, max_frames=300)
+        files += animate(run.plant, tr, out / "animation")
     return files
 
 
