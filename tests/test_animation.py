@@ -1,13 +1,16 @@
-"""Animation of walks: uniform resampling, GIF/MP4/HTML output."""
+"""Animation of walks: uniform resampling, MP4/GIF/HTML output, the disc's
+swept sector and dial, progress, the ``animate`` command."""
 
 from __future__ import annotations
 
 import json
 import math
 import re
-import shutil
+import subprocess
+import sys
 from types import SimpleNamespace
 
+import imageio_ffmpeg
 import numpy as np
 import pytest
 from PIL import Image
@@ -17,7 +20,7 @@ from discwalker.analysis.passive import find_passive_cycle
 from discwalker.closedloop.loop import Checks, ClosedLoop
 from discwalker.errors import InputError
 from discwalker.viz import animation
-from discwalker.viz.animation import animate, frames
+from discwalker.viz.animation import animate, frames, playback
 
 FPS = 20
 
@@ -94,13 +97,35 @@ def test_frame_count_and_uniform_times(passive):
     assert f["torso_top"] is None and f["disc"] is None and f["disc_marker"] is None
 
 
-def test_max_frames_lowers_the_rate(passive):
+def test_max_frames_lowers_the_rate_and_says_so(passive):
     r, tr = passive
     f = frames(r, tr, fps=FPS, max_frames=10)
-    assert f["n_frames"] == 10
+    assert f["n_frames"] == 10 and f["capped"]
     assert f["t"][0] == tr.t[0] and f["t"][-1] == tr.t[-1]
     assert f["fps"] < FPS
     np.testing.assert_allclose(f["fps"] * f["dt"], 1.0)
+    line = playback(tr, fps=FPS, max_frames=10)
+    assert line.startswith("10 frames at ") and "lowered the rate from the 20 fps" in line
+
+
+def test_default_is_real_time_at_25_fps_without_a_frame_cap(passive):
+    """A 60 s walk: 1501 frames at 25 fps, nothing capped (the old default
+    capped at 300 frames, i.e. 5 fps)."""
+    r, _ = passive
+    n = 200
+    traj = SimpleNamespace(
+        t=np.linspace(0.0, 60.0, n),
+        q=np.tile([0.4, 0.2], (n, 1)),
+        stance_x=np.zeros(n),
+        stance_z=np.zeros(n),
+        step_index=np.zeros(n, dtype=int),
+    )
+    f = frames(r, traj)
+    assert f["fps"] == 25 and f["n_frames"] == 1501 and not f["capped"]
+    np.testing.assert_allclose(f["dt"], 0.04)
+    line = playback(traj)
+    assert line.startswith("1501 frames at 25 fps, 60.0 s (real time)")
+    assert "GIF at 12.5 fps (1 frame in 2)" in line and "lowered" not in line
 
 
 def test_frames_show_last_sample_at_or_before(passive):
@@ -186,29 +211,91 @@ def test_bad_arguments(passive, tmp_path):
         frames(r, tr, fps=0)
     with pytest.raises(InputError, match="max_frames"):
         frames(r, tr, max_frames=0)
+    with pytest.raises(InputError, match="max_frames"):
+        playback(tr, max_frames=2.5)
     with pytest.raises(InputError, match="formats"):
         animate(r, tr, tmp_path / "x", formats=("avi",))
 
 
 # ---- files ------------------------------------------------------------------------
 
+GIF_EVERY = math.ceil(FPS / animation.GIF_MAX_FPS)  # 2: the GIF plays at 10 fps
 
-def test_gif_frames(passive, passive_files):
+
+def gif_count(traj, fps=FPS):
+    return len(range(0, expected_count(traj, fps), math.ceil(fps / animation.GIF_MAX_FPS)))
+
+
+def test_files_written(passive_files, disc_files):
+    assert [p.name for p in passive_files] == ["passive.gif", "passive.mp4", "passive.html"]
+    assert [p.name for p in disc_files] == ["disc.walk.gif", "disc.walk.html"]
+    for p in passive_files + disc_files:
+        assert p.exists() and p.stat().st_size > 0
+
+
+def test_mp4_plays_every_frame_in_real_time(passive, passive_files):
+    """The MP4 is a real MP4 (an ISO 'ftyp' box first), H.264 at the asked
+    rate, one video frame per animation frame, lasting the walk."""
+    r, tr = passive
+    mp4 = by_suffix(passive_files, "mp4")
+    head = mp4.read_bytes()[:12]
+    assert head[4:8] == b"ftyp"
+    n = expected_count(tr)
+    count, secs = imageio_ffmpeg.count_frames_and_secs(str(mp4))
+    assert count == n
+    assert abs(secs - n / FPS) < 1.5 / FPS
+    reader = imageio_ffmpeg.read_frames(str(mp4))
+    meta = next(reader)
+    assert meta["fps"] == FPS and "h264" in meta["codec"]
+    w, h = meta["size"]
+    assert w % 2 == 0 and h % 2 == 0 and 320 <= w <= 1280
+    frames_rgb = [np.frombuffer(b, np.uint8).reshape(h, w, 3) for b in reader]
+    assert len(frames_rgb) == n
+    mid = frames_rgb[n // 2].astype(int)
+    # the stance leg is drawn in its colour (H.264 blurs colours a little)
+    stance = np.array([0x1F, 0x5F, 0xA8])
+    assert (np.abs(mid - stance).sum(axis=2) < 60).sum() > 100
+    assert not np.array_equal(frames_rgb[0], frames_rgb[-1])
+
+
+def test_gif_is_the_small_real_time_fallback(passive, passive_files):
     r, tr = passive
     gif = by_suffix(passive_files, "gif")
-    assert gif is not None and gif.exists() and gif.name == "passive.gif"
+    mp4 = by_suffix(passive_files, "mp4")
+    w, h = next(imageio_ffmpeg.read_frames(str(mp4)))["size"]
     with Image.open(gif) as im:
-        assert im.n_frames == expected_count(tr)
-        im.seek(im.n_frames // 2)
-        pix = np.asarray(im.convert("RGB"), dtype=float)
+        assert im.n_frames == gif_count(tr)
+        assert abs(im.size[0] - animation.GIF_SCALE * w) <= 2
+        assert abs(im.size[1] - animation.GIF_SCALE * h) <= 2
+        assert im.info["loop"] == 0
+        durations = []
+        for k in range(im.n_frames):
+            im.seek(k)
+            durations.append(im.info["duration"])
+            if k == im.n_frames // 2:
+                rgb = im.convert("RGB")
+                pix = np.asarray(rgb, dtype=float)
+                colors = rgb.getcolors(maxcolors=256)
     assert pix.var() > 0
+    assert colors is not None and len(colors) <= 100
+    # 10 fps: every delay is 100 ms, and the GIF lasts as long as the walk
+    assert set(durations) == {1000 * GIF_EVERY // FPS}
+    assert abs(sum(durations) / 1000 - gif_count(tr) * GIF_EVERY / FPS) < 1e-9
+
+
+def test_gif_delays_keep_real_time_in_whole_centiseconds():
+    """30 fps cannot be written in centiseconds: delays of 3 and 4 cs that add
+    up to the real duration."""
+    d = animation._gif_delays(90, 1, 30.0)
+    assert len(d) == 90 and set(d) == {3, 4} and sum(d) == 300
+    d = animation._gif_delays(100, 3, 30.0)  # every 3rd frame: 10 fps
+    assert len(d) == 34 and set(d) == {10}
 
 
 def test_gif_frames_disc(disc_walk, disc_files):
     _, tr2 = disc_walk
-    assert [p.name for p in disc_files] == ["disc.walk.gif", "disc.walk.html"]
     with Image.open(disc_files[0]) as im:
-        assert im.n_frames == expected_count(tr2)
+        assert im.n_frames == gif_count(tr2)
         im.seek(im.n_frames // 2)
         assert np.asarray(im.convert("RGB"), dtype=float).var() > 0
 
@@ -227,22 +314,27 @@ def test_html_player(passive, passive_files, disc_walk, disc_files):
         assert f'"n_frames":{n}' in text
     _, data = html_data(by_suffix(disc_files, "html"))
     assert data["disc"] is not None and len(data["disc_marker"]) == data["n_frames"]
+    assert len(data["disc_swept"]) == len(data["disc_speed"]) == data["n_frames"]
 
 
-def test_mp4_only_with_ffmpeg(passive_files):
-    mp4 = by_suffix(passive_files, "mp4")
-    if shutil.which("ffmpeg") is None:
-        assert mp4 is None
-    else:
-        assert mp4 is not None and mp4.exists() and mp4.stat().st_size > 0
-    for p in passive_files:
-        assert p.exists()
-
-
-def test_mp4_skipped_when_ffmpeg_absent(passive, tmp_path, monkeypatch):
+def test_mp4_skipped_with_a_warning_without_ffmpeg(passive, tmp_path, monkeypatch):
     r, tr = passive
-    monkeypatch.setattr(animation.shutil, "which", lambda name: None)
-    out = animate(r, tr, tmp_path / "walk", fps=FPS, formats=("mp4", "html"))
+
+    def missing():
+        raise RuntimeError("No ffmpeg exe could be found")
+
+    monkeypatch.setattr(imageio_ffmpeg, "get_ffmpeg_exe", missing)
+    with pytest.warns(UserWarning, match="mp4 not written: no ffmpeg"):
+        out = animate(r, tr, tmp_path / "walk", fps=FPS, formats=("mp4", "gif", "html"))
+    assert out == [tmp_path / "walk.gif", tmp_path / "walk.html"]
+    assert not (tmp_path / "walk.mp4").exists()
+
+
+def test_a_failing_ffmpeg_leaves_no_broken_mp4(passive, tmp_path, monkeypatch):
+    r, tr = passive
+    monkeypatch.setattr(imageio_ffmpeg, "get_ffmpeg_exe", lambda: "false")
+    with pytest.warns(UserWarning, match="mp4 not written: ffmpeg failed"):
+        out = animate(r, tr, tmp_path / "walk", fps=FPS, formats=("mp4", "html"))
     assert out == [tmp_path / "walk.html"]
     assert not (tmp_path / "walk.mp4").exists()
 
@@ -277,3 +369,109 @@ def test_html_player_script_runs_in_node(tmp_path, disc_walk):
     script.write_text(stub + code + "\nif (calls < 10) { throw new Error('nothing drawn'); }\n")
     res = subprocess.run([node, str(script)], capture_output=True, text=True, timeout=60)
     assert res.returncode == 0, res.stderr
+
+
+# ---- the disc: swept sector and dial -----------------------------------------------
+
+SWEPT = np.array([0xA8, 0x5A, 0x00])
+DISC = np.array([0xED, 0xB5, 0x64])
+
+
+def _pixel(img, height, centre, radius, angle):
+    x = centre[0] + radius * math.sin(angle)
+    y = centre[1] + radius * math.cos(angle)
+    return img[int(height - y), int(x)]
+
+
+def test_swept_sector_shows_how_far_and_which_way_the_disc_turned(disc_walk):
+    """In each frame the dark sector covers the angle turned since the last
+    frame (area within a few per cent of |swept| / 2 pi), behind the marker
+    and not ahead of it."""
+    r2, tr2 = disc_walk
+    f = frames(r2, tr2, fps=FPS)
+    canvas = animation._Canvas(f, r2.name)
+    H = canvas.height
+    checked = 0
+    for k in range(1, f["n_frames"]):
+        swept, th = float(f["disc_swept"][k]), float(f["disc_angle"][k])
+        if not 0.3 < abs(swept) < 4.0:
+            continue
+        img = canvas.draw(k)[:, :, :3].astype(int)
+        cx, cy = canvas.px["disc"][k]
+        R = f["disc_radius"] * canvas.scale
+        yy, xx = np.mgrid[0:H, 0 : canvas.width]
+        rr = np.hypot(xx + 0.5 - cx, (H - yy - 0.5) - cy)
+        ring = (rr > 0.15 * R) & (rr < 0.9 * R)
+        is_swept = ring & (np.abs(img - SWEPT).sum(axis=2) < 40)
+        is_disc = ring & (np.abs(img - DISC).sum(axis=2) < 40)
+        frac = is_swept.sum() / (is_swept.sum() + is_disc.sum())
+        assert abs(frac - abs(swept) / (2 * np.pi)) < 0.03, (k, frac, swept)
+
+        # world angles, from the vertical towards +x
+        behind = _pixel(img, H, (cx, cy), 0.6 * R, th - swept / 2)
+        ahead = _pixel(img, H, (cx, cy), 0.6 * R, th + swept / 4)
+        assert np.abs(behind - SWEPT).sum() < 40
+        assert np.abs(ahead - DISC).sum() < 40
+        checked += 1
+    assert checked > 10
+
+
+def test_disc_speed_and_dial(disc_walk):
+    r2, tr2 = disc_walk
+    f = frames(r2, tr2, fps=FPS)
+    w = tr2.dq[f["sample"]] @ r2.disc_row()
+    np.testing.assert_allclose(f["disc_speed"], w)
+    np.testing.assert_allclose(np.diff(f["disc_angle"]), f["disc_swept"][1:])
+    assert f["disc_swept"][0] == 0
+    M = f["dial_range"]
+    assert M >= np.percentile(np.abs(w), animation.DIAL_PERCENTILE)
+    mant = M / 10 ** math.floor(math.log10(M))
+    assert min(abs(mant - m) for m in (1, 2, 5)) < 1e-9
+
+
+def test_no_disc_no_dial(passive):
+    r, tr = passive
+    f = frames(r, tr, fps=FPS)
+    assert f["dial_range"] is None and f["disc_speed"] is None and f["disc_swept"] is None
+
+
+# ---- progress -----------------------------------------------------------------------
+
+
+def test_progress_bar_on_stderr(passive, tmp_path, monkeypatch, capsys):
+    r, tr = passive
+    monkeypatch.setattr(animation, "PROGRESS_DELAY", 0.0)
+    animate(r, tr, tmp_path / "a", fps=FPS, formats=("gif",), progress=True)
+    err = capsys.readouterr().err
+    assert "animation" in err and f"{expected_count(tr)}/{expected_count(tr)}" in err
+    monkeypatch.setenv("DISCWALKER_QUIET", "1")
+    animate(r, tr, tmp_path / "b", fps=FPS, formats=("gif",))
+    assert capsys.readouterr().err == ""
+
+
+# ---- the command ---------------------------------------------------------------------
+
+
+def test_animate_command_writes_mp4_and_says_when_the_rate_was_lowered(tmp_path):
+    def cli(*args):
+        return subprocess.run(
+            [sys.executable, "-m", "discwalker.cli", *map(str, args)],
+            capture_output=True,
+            text=True,
+        )
+
+    out = tmp_path / "s"
+    res = cli("simulate", "--steps", "2", "--from-orbit", "--out", out, "--no-figures")
+    assert res.returncode == 0, res.stderr
+    res = cli("animate", out)
+    assert res.returncode == 0, res.stderr
+    for ext in ("gif", "mp4", "html"):
+        assert (out / f"animation.{ext}").exists()
+    assert "at 25 fps" in res.stdout and "(real time)" in res.stdout
+    n, secs = imageio_ffmpeg.count_frames_and_secs(str(out / "animation.mp4"))
+    assert f"{n} frames at 25 fps" in res.stdout
+    res = cli("animate", out, "--fps", "10", "--max-frames", "8")
+    assert res.returncode == 0, res.stderr
+    assert "8 frames at" in res.stdout
+    assert "max_frames = 8 lowered the rate from the 10 fps asked for" in res.stdout
+    assert imageio_ffmpeg.count_frames_and_secs(str(out / "animation.mp4"))[0] == 8

@@ -83,6 +83,8 @@ VIEW_PIXELS = 260_000
 #: The disc dial's full scale: this percentile of |disc speed| over the walk,
 #: rounded up to 1, 2 or 5 x 10^k (faster moments peg the needle, drawn red).
 DIAL_PERCENTILE = 90
+#: Seconds of work before the progress bar appears.
+PROGRESS_DELAY = 2.0
 #: Height of the band above the view (label and disc dial) [px].
 HEADER_PX = 46
 
@@ -575,7 +577,7 @@ class _Progress:
         if enabled:
             from tqdm import tqdm
 
-            self.bar = tqdm(total=total, desc="animation", unit="frame", delay=2.0, file=sys.stderr)
+            self.bar = tqdm(total=total, desc="animation", unit="frame", delay=PROGRESS_DELAY, file=sys.stderr)
 
     def update(self):
         if self.bar is not None:
