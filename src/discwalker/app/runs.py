@@ -137,7 +137,7 @@ def write_walk(
     if figures and len(tr.t):
         from ..viz.figures import walk_figures
 
-        files += walk_figures(run, out, title=title)
+        files += walk_figures(tr, run.plant, out, gait=run.gait, title=title)
     if animation and len(tr.t):
         from ..viz.animation import animate
 

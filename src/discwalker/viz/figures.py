@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .style import COLORS, figure, save
+from .style import COLORS, RC, figure, plt, save
 
 
 def design_figure(gait, stem):
@@ -51,6 +51,50 @@ Y_LABELS = {
     "hzd": ("q_r error [rad]", "dq_r error [rad/s]", "q_d error [rad]", "dq_d error [rad/s]"),
     "time": ("q_r error [rad]", "dq_r error [rad/s]", "q_N error [rad]", "dq_N error [rad/s]"),
 }
+Y_NAMES = {
+    "paper": ("h_r [rad]", "dh_r [rad/s]", "b / S range [-]", "c [rad/s]"),
+    "hzd": ("q_r error [rad]", "dq_r error [rad/s]", "q_d error [rad]", "dq_d error [rad/s]"),
+    "time": ("q_r error [rad]", "dq_r error [rad/s]", "q_N error [rad]", "dq_N error [rad/s]"),
+}
+#: The first steps shown in detail in ``states`` (the transient from rest).
+FIRST_STEPS = 5
+#: The paper's convergence threshold on |h_r|, |dh_r|, |c| and |b| / S range.
+PAPER_THRESHOLD = 1e-3
+
+
+def _wrapped(title: str, width_in: float, fontsize: float = 11.0) -> str:
+    """``title`` broken between words into as few lines as fit a figure
+    ``width_in`` inches wide (measured with the figure font, 5 % margins),
+    the lines about equally long, so that long failure messages are not
+    clipped."""
+    from matplotlib.font_manager import FontProperties
+    from matplotlib.textpath import TextToPath
+
+    measure = TextToPath().get_text_width_height_descent
+    prop = FontProperties(size=fontsize)
+    words = title.split()
+
+    def width(text):
+        return measure(text, prop, ismath=False)[0]
+
+    def greedy(room):
+        lines: list[str] = []
+        for word in words:
+            if lines and width(f"{lines[-1]} {word}") <= room:
+                lines[-1] = f"{lines[-1]} {word}"
+            else:
+                lines.append(word)
+        return lines
+
+    room = 0.9 * width_in * 72.0  # points
+    lines = greedy(room)
+    if len(lines) > 1:  # balance: the narrowest room that needs no more lines
+        lo, hi = room / len(lines), room
+        for _ in range(12):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if len(greedy(mid)) > len(lines) else (lo, mid)
+        lines = greedy(hi)
+    return "\n".join(lines)
 
 
 def _broken(tr, *cols):
@@ -61,67 +105,186 @@ def _broken(tr, *cols):
     return [np.insert(np.asarray(c, dtype=float), jump, np.nan) for c in cols]
 
 
-def _shade_impacts(ax, tr):
+def _shade_impacts(ax, tr, t_max=None):
     for s in tr.steps:
-        ax.axvline(s.t_impact, color="0.75", lw=0.5, zorder=0)
+        if t_max is None or s.t_impact <= t_max:
+            ax.axvline(s.t_impact, color="0.75", lw=0.5, zorder=0)
 
 
-def walk_figures(run, out, title=None):
-    """Figures of a controlled walk (like the paper's, and more):
+def _robust_limits(values, include_zero=True):
+    """y-limits of a per-step series that ignore a first step far outside the
+    others (the transient from rest); returns ``(lo, hi, clipped indices)``."""
+    v = np.asarray(values, dtype=float)
+    rest = v[1:] if v.size >= 3 else v
+    lo, hi = float(np.min(rest)), float(np.max(rest))
+    if include_zero:
+        lo, hi = min(lo, 0.0), max(hi, 0.0)
+    pad = 0.08 * (hi - lo) if hi > lo else max(1e-3, 0.1 * abs(hi))
+    lo, hi = lo - pad, hi + pad
+    clipped = [i for i, x in enumerate(v) if not lo <= x <= hi]
+    return lo, hi, clipped
 
-    ``states``: the controller's coordinates against time (for the paper's law
-    ``h_r, dh_r, b, c``); ``motion``: ``q_N``, ``dq_N`` against time, the phase
-    portrait ``(q_N, dq_N)`` with ``V(q_N)``, ``sigma_N`` against ``S(q_N)``;
-    ``effort``: disc speed, torques (saturation shaded) and the friction the
-    ground must supply.  Returns the written paths."""
-    tr, r, g = run.trajectory, run.plant, run.gait
-    kind = run.experiment["controller"]
-    title = title or f"{r.name}, {kind} controller: {tr.status.message}"
+
+def walk_figures(
+    traj,
+    robot,
+    out=None,
+    *,
+    gait=None,
+    s_range: float | None = None,
+    title: str | None = None,
+):
+    """Figures of a controlled walk (like the paper's, and more).
+
+    ``traj``: a :class:`~discwalker.closedloop.trajectory.Trajectory` (its
+    ``controller`` names the coordinates drawn); ``robot``: the plant it was
+    simulated with (a :class:`~discwalker.dynamics.robot.Robot`); ``gait``
+    (optional): the nominal :class:`~discwalker.gait.gait.Gait`, which adds
+    the references ``V(q_N)`` and ``S(q_N)`` to ``motion`` and gives
+    ``s_range`` (the range of ``S`` [kg m^2/s], the scale of the paper's
+    threshold on ``b``; may be given alone).
+
+    * ``states``: the controller's coordinates (for the paper's law
+      ``h_r, dh_r, b, c``) during the first :data:`FIRST_STEPS` steps, and
+      below, their size at every impact on a log scale with the paper's
+      threshold (1e-3; ``|b| / S range`` for ``b``), so the transient and the
+      whole walk are both readable; (not drawn for a passive walk);
+    * ``motion``: ``q_N``, ``dq_N`` against time, the phase portrait
+      ``(q_N, dq_N)`` (with ``V(q_N)``), ``sigma_N`` (against ``S(q_N)``);
+    * ``effort``: disc speed, torques (saturation shaded), the friction the
+      ground must supply (with the robot's coefficient), and the mean disc
+      speed per step, scaled to the steps after the first (a first step far
+      off the scale is marked at the edge with its value), its last value
+      labelled.
+
+    ``out`` (a directory): writes ``states``, ``motion``, ``effort`` as PNG
+    and SVG there and returns the paths.  ``out=None``: returns the
+    matplotlib figures ``{"states": fig, "motion": fig, "effort": fig}``
+    (for a notebook).  ``title``: the figures' title (default: robot,
+    controller and how the walk ended; long titles are wrapped).
+    """
+    from ..errors import InputError
+
+    for name in ("t", "q", "dq", "u", "grf", "y", "steps", "status"):
+        if not hasattr(traj, name):
+            raise InputError(
+                f"walk_figures: traj has no {name!r}; allowed: a discwalker Trajectory "
+                "(e.g. ClosedLoop(...).simulate(...))"
+            )
+    if not hasattr(robot, "momentum") or not hasattr(robot, "coordinates"):
+        raise InputError(
+            f"walk_figures: robot = {robot!r}; allowed: the Robot the walk was simulated with"
+        )
+    if s_range is None and gait is not None:
+        s_range = gait.s_range
+    kind = getattr(traj, "controller", "paper")
+    title = title or f"{robot.name}, {kind} controller: {traj.status.message}"
+    figs = {}
+    with plt.rc_context(RC):
+        if kind in Y_LABELS and np.asarray(traj.y).ndim == 2 and len(traj.t):
+            figs["states"] = _states_figure(traj, robot, kind, title, s_range)
+        figs["motion"] = _motion_figure(traj, robot, gait, title)
+        figs["effort"] = _effort_figure(traj, robot, title)
+    if out is None:
+        return figs
+    files = []
+    for name, fig in figs.items():
+        files += save(fig, Path(out) / name)
+    return files
+
+
+def _states_figure(tr, r, kind, title, s_range):
     t = tr.t
     nr = r.n_shape
-    files = []
-    fig, ax = figure(2, 2, title)
-    labels = Y_LABELS[kind]
-    for k, (a, lab) in enumerate(zip(ax.ravel(), labels, strict=True)):
+    fig = _new_figure(title, size=(6.8, 7.2))
+    gs = fig.add_gridspec(3, 2, height_ratios=(1.0, 1.0, 1.15))
+    axes = [fig.add_subplot(gs[i, j]) for i in range(2) for j in range(2)]
+    n_first = min(FIRST_STEPS, tr.n_steps)
+    t_first = tr.steps[n_first - 1].t_impact if tr.n_steps > FIRST_STEPS else float(t[-1])
+    keep = t <= t_first
+    for k, (a, lab) in enumerate(zip(axes, Y_LABELS[kind], strict=True)):
         cols = range(k * nr, (k + 1) * nr) if k < 2 else [2 * nr + k - 2]
         for j, c in enumerate(cols):
-            a.plot(t, tr.y[:, c], color=COLORS[j])
-        _shade_impacts(a, tr)
+            a.plot(t[keep], tr.y[keep, c], color=COLORS[j])
+        _shade_impacts(a, tr, t_first)
         a.set(xlabel="t [s]", ylabel=lab)
-    files += save(fig, Path(out) / "states")
+        a.set_xlim(float(t[0]), t_first)
+        a.locator_params(axis="x", nbins=5)
+    span = "the whole walk" if tr.n_steps <= FIRST_STEPS else f"the first {n_first} steps"
+    axes[0].set_title(f"{span} (grey: impacts)", loc="left", fontsize=9)
+    a = fig.add_subplot(gs[2, :])
+    if tr.steps:
+        Y = np.abs(np.array([s.y_minus for s in tr.steps], dtype=float))
+        steps = np.arange(1, len(tr.steps) + 1)
+        names = Y_NAMES[kind]
+        comps = [Y[:, :nr].max(axis=1), Y[:, nr : 2 * nr].max(axis=1), Y[:, 2 * nr], Y[:, -1]]
+        if kind == "paper" and s_range:
+            comps[2] = comps[2] / s_range
+        elif kind == "paper":
+            names = names[:2] + ("b [kg m^2/s]",) + names[3:]
+        for j, (v, n) in enumerate(zip(comps, names, strict=True)):
+            a.semilogy(steps, np.maximum(v, 1e-16), "o-", ms=3, lw=1.0, color=COLORS[j], label=n)
+        if kind == "paper":
+            a.axhline(PAPER_THRESHOLD, color="k", lw=0.8, ls="--")
+            a.annotate(
+                "paper's threshold",
+                xy=(1.0, PAPER_THRESHOLD),
+                xycoords=("axes fraction", "data"),
+                xytext=(-4, 3),
+                textcoords="offset points",
+                ha="right",
+                va="bottom",
+                fontsize=7,
+            )
+        a.set_ylim(bottom=max(1e-16, a.get_ylim()[0]))
+        a.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=7)
+    else:
+        a.text(0.5, 0.5, "no completed step", ha="center", va="center", transform=a.transAxes)
+    a.set(xlabel="step", ylabel="|value| at impact", title="every step, at its impact")
+    return fig
 
+
+def _motion_figure(tr, r, g, title):
+    t = tr.t
     qN, dqN = tr.q[:, -1], tr.dq[:, -1]
     sigma = np.array([r.momentum(q, dq) for q, dq in zip(tr.q, tr.dq, strict=True)])
-    fig, ax = figure(2, 2, title)
+    fig, ax = figure(2, 2, None, size=(6.8, 5.2))
+    _suptitle(fig, title)
     ax[0, 0].plot(t, np.degrees(qN), color=COLORS[0])
     ax[0, 0].set(xlabel="t [s]", ylabel="q_N [deg]")
     ax[0, 1].plot(t, dqN, color=COLORS[0], label="dq_N")
-    ax[0, 1].plot(t, g.V(qN)[0], color=COLORS[1], lw=0.8, ls="--", label="V(q_N)")
+    if g is not None:
+        ax[0, 1].plot(t, g.V(qN)[0], color=COLORS[1], lw=0.8, ls="--", label="V(q_N)")
+        ax[0, 1].legend()
     ax[0, 1].set(xlabel="t [s]", ylabel="dq_N [rad/s]")
-    ax[0, 1].legend()
-    qs = np.linspace(g.q_plus, g.q_minus, 200)
     bq, bdq, bsig = _broken(tr, qN, dqN, sigma)
     ax[1, 0].plot(np.degrees(bq), bdq, color=COLORS[0], lw=0.8, label="walk")
-    ax[1, 0].plot(np.degrees(qs), g.V(qs)[0], color=COLORS[1], lw=1.6, label="V(q_N)")
+    ax[1, 1].plot(np.degrees(bq), bsig, color=COLORS[0], lw=0.8, label="sigma_N (plant)")
+    if g is not None:
+        qs = np.linspace(g.q_plus, g.q_minus, 200)
+        ax[1, 0].plot(np.degrees(qs), g.V(qs)[0], color=COLORS[1], lw=1.6, label="V(q_N)")
+        ax[1, 1].plot(np.degrees(qs), g.S(qs)[0], color=COLORS[1], lw=1.6, label="S(q_N)")
+        final_offset = tr.steps[-1].sigma_offset if tr.steps else 0.0
+        if final_offset:
+            ax[1, 1].plot(
+                np.degrees(qs),
+                g.S(qs)[0] + final_offset,
+                color=COLORS[3],
+                lw=1.0,
+                ls="--",
+                label="S + final offset",
+            )
     ax[1, 0].set(xlabel="q_N [deg]", ylabel="dq_N [rad/s]", title="phase portrait")
     ax[1, 0].legend()
-    ax[1, 1].plot(np.degrees(bq), bsig, color=COLORS[0], lw=0.8, label="sigma_N (plant)")
-    ax[1, 1].plot(np.degrees(qs), g.S(qs)[0], color=COLORS[1], lw=1.6, label="S(q_N)")
-    final_offset = tr.steps[-1].sigma_offset if tr.steps else 0.0
-    if final_offset:
-        ax[1, 1].plot(
-            np.degrees(qs),
-            g.S(qs)[0] + final_offset,
-            color=COLORS[3],
-            lw=1.0,
-            ls="--",
-            label="S + final offset",
-        )
     ax[1, 1].set(xlabel="q_N [deg]", ylabel="momentum [kg m^2/s]", title="sigma_N vs S")
     ax[1, 1].legend()
-    files += save(fig, Path(out) / "motion")
+    return fig
 
-    fig, ax = figure(2, 2, title)
+
+def _effort_figure(tr, r, title):
+    t = tr.t
+    fig, ax = figure(2, 2, None, size=(6.8, 5.2))
+    _suptitle(fig, title)
     wd = tr.dq @ r.disc_row() if r.has_disc else np.zeros_like(t)
     ax[0, 0].plot(t, wd, color=COLORS[1], label="absolute")
     if r.has_disc:
@@ -130,7 +293,7 @@ def walk_figures(run, out, title=None):
     ax[0, 0].legend()
     for j, c in enumerate(r.coordinates[:-1]):
         ax[0, 1].plot(t, tr.u[:, j], color=COLORS[j], label=f"u on {c}")
-    if tr.saturated.any():
+    if np.asarray(tr.saturated).any():
         ax[0, 1].fill_between(
             t,
             0,
@@ -143,46 +306,138 @@ def walk_figures(run, out, title=None):
         )
     ax[0, 1].set(xlabel="t [s]", ylabel="torque [N m]")
     ax[0, 1].legend()
+    a = ax[1, 0]
     mu = np.abs(tr.grf[:, 0]) / np.maximum(tr.grf[:, 1], 1e-9)
-    ax[1, 0].plot(t, mu, color=COLORS[2])
-    ax[1, 0].axhline(r.params.environment.friction, color="k", ls="--", lw=0.8, label="robot's mu")
-    ax[1, 0].set(xlabel="t [s]", ylabel="|F_t| / F_n [-]", title="friction needed")
-    ax[1, 0].legend()
-    k = np.arange(1, tr.n_steps + 1)
-    ax[1, 1].plot(
-        k,
-        [s.mean_disc_speed for s in tr.steps],
-        "o-",
-        ms=3,
-        color=COLORS[1],
-        label="mean disc speed",
+    robot_mu = float(r.params.environment.friction)
+    a.plot(t, mu, color=COLORS[2])
+    a.axhline(robot_mu, color="k", ls="--", lw=0.8)
+    top = max(1.15 * robot_mu, float(np.percentile(mu, 99.5)) * 1.05 if mu.size else 0.0)
+    a.set_ylim(0.0, top)
+    a.annotate(  # a label on the line, not a legend over it
+        f"robot's mu = {robot_mu:g}",
+        xy=(1.0, robot_mu),
+        xycoords=("axes fraction", "data"),
+        xytext=(-3, 2),
+        textcoords="offset points",
+        ha="right",
+        va="bottom",
+        fontsize=7,
+        bbox={"facecolor": "white", "edgecolor": "none", "alpha": 0.8, "pad": 1},
     )
-    ax[1, 1].set(xlabel="step", ylabel="mean disc speed [rad/s]", title="per step")
-    files += save(fig, Path(out) / "effort")
-    return files
+    a.set(xlabel="t [s]", ylabel="|F_t| / F_n [-]", title="friction needed")
+    a = ax[1, 1]
+    a.set(xlabel="step", ylabel="mean disc speed [rad/s]", title="per step")
+    if tr.steps:
+        k = np.arange(1, tr.n_steps + 1)
+        w = np.array([s.mean_disc_speed for s in tr.steps])
+        lo, hi, clipped = _robust_limits(w)
+        a.plot(k, np.clip(w, lo, hi), "o-", ms=3, color=COLORS[1], label="mean disc speed")
+        a.set_ylim(lo, hi)
+        a.axhline(0.0, color="0.5", lw=0.6)
+        for i in clipped:
+            edge = hi if w[i] > hi else lo
+            a.plot([k[i]], [edge], "^" if w[i] > hi else "v", ms=7, color=COLORS[1], clip_on=False)
+            a.annotate(
+                f"step {k[i]}: {w[i]:.3g} rad/s (off scale)",
+                xy=(k[i], edge),
+                xytext=(8, 3 if w[i] < lo else -3),
+                textcoords="offset points",
+                fontsize=7,
+                va="bottom" if w[i] < lo else "top",
+            )
+        a.annotate(
+            f"last: {w[-1]:.3g} rad/s",
+            xy=(k[-1], float(np.clip(w[-1], lo, hi))),
+            xytext=(-4, 6 if w[-1] <= 0.5 * (lo + hi) else -12),
+            textcoords="offset points",
+            ha="right",
+            fontsize=7,
+        )
+    else:
+        a.text(0.5, 0.5, "no completed step", ha="center", va="center", transform=a.transAxes)
+    return fig
 
 
-def basin_figure(rows, axes, axis_names, stem, *, mode: str, steps: int):
-    """Map of a basin sweep: steps to converge (colour), failures and invalid
-    starts (grey shades), the paper's start marked when it lies on the map.
+def _new_figure(title, size):
+    """An empty styled figure (constrained layout) with a wrapped title."""
+    with plt.rc_context(RC):
+        fig = plt.figure(figsize=size, layout="constrained")
+    _suptitle(fig, title)
+    return fig
 
-    ``rows``: one dict per run with ``ix``, ``iy``, ``status`` and
-    ``converged_at``; ``axes = (xs, ys)`` the grid values, ``axis_names`` their
-    names; ``mode`` ``"rest"`` or ``"y"``; ``steps`` the steps per run."""
-    from matplotlib.colors import ListedColormap
+
+def _suptitle(fig, title):
+    if title:
+        fig.suptitle(_wrapped(title, fig.get_figwidth()), fontsize=11)
+
+
+#: Failure classes of the basin map: name, failure codes
+#: (:data:`discwalker.closedloop.layout.CODES`), colour.
+FAILURE_CLASSES = (
+    ("failed: slips", (22, 32), "#8c564b"),
+    ("failed: torque limit", (36,), "#6a4c93"),
+    ("failed: falls", (33, 34, 35), "#3b3b3b"),
+    ("failed: loses contact", (21, 23, 31), "#17becf"),
+    ("failed: disc speed limit", (37,), "#d1495b"),
+    ("failed: singular", (11, 12, 24), "#c7519c"),
+    ("failed: other", (), "#9a9a9a"),
+)
+INVALID = ("invalid start", "#e6e6e6")
+WALKING = ("walking, not converged", "#e8a33d")
+
+
+def _failure_class(row) -> int:
+    """Index in :data:`FAILURE_CLASSES` of a failed run's row."""
+    code = row.get("code")
+    for i, (_, codes, _) in enumerate(FAILURE_CLASSES):
+        if code in codes:
+            return i
+    return len(FAILURE_CLASSES) - 1
+
+
+def _cell_edges(values) -> list[float]:
+    """``[first, last]`` edges of cells centred on the grid ``values``."""
+    v = np.asarray(values, dtype=float)
+    half = 0.5 * (v[-1] - v[0]) / (len(v) - 1) if len(v) > 1 else 0.5
+    return [float(v[0] - half), float(v[-1] + half)]
+
+
+def basin_figure(rows, axes, axis_names, stem=None, *, mode: str, steps: int):
+    """Map of a basin sweep: the step at which each run converged (a discrete
+    colour bar, one colour per step count), runs still walking but not
+    converged, failures coloured by their reason (slip, torque limit, fall,
+    lost contact, disc speed limit, singular, other: :data:`FAILURE_CLASSES`)
+    and invalid starts; the key lists only the classes present, with their
+    counts; the paper's start is marked when ``mode = "rest"``.
+
+    ``rows``: one dict per run with ``ix``, ``iy``, ``status`` (``converged``,
+    ``walking``, ``failed`` or ``invalid``), ``converged_at`` (0-based step)
+    and, for failures, ``code``; ``axes = (xs, ys)`` the grid values (cell
+    centres), ``axis_names`` their names; ``mode`` ``"rest"`` or ``"y"``;
+    ``steps`` the steps per run.  ``stem``: writes ``stem.png``/``.svg`` and
+    returns the paths; ``None``: returns the matplotlib figure.
+    """
+    from matplotlib.colors import BoundaryNorm, ListedColormap
+    from matplotlib.patches import Patch
+    from matplotlib.ticker import MaxNLocator
 
     xs, ys = axes
     conv = np.full((len(ys), len(xs)), np.nan)
     cat = np.full((len(ys), len(xs)), np.nan)
+    classes = [INVALID, WALKING] + [(n, c) for n, _, c in FAILURE_CLASSES]
+    counts = dict.fromkeys(range(len(classes)), 0)
+    n_conv = 0
     for r in rows:
+        i, j = r["iy"], r["ix"]
         if r["status"] == "converged":
-            conv[r["iy"], r["ix"]] = r["converged_at"] + 1
-        elif r["status"] == "walking":
-            cat[r["iy"], r["ix"]] = 2
-        elif r["status"] == "failed":
-            cat[r["iy"], r["ix"]] = 1
-        else:
-            cat[r["iy"], r["ix"]] = 0
+            conv[i, j] = r["converged_at"] + 1
+            n_conv += 1
+            continue
+        c = {"invalid": 0, "walking": 1}.get(r["status"])
+        if c is None:
+            c = 2 + _failure_class(r)
+        cat[i, j] = c
+        counts[c] += 1
     xname, yname = axis_names
     units = {
         "q_N_deg": "q_N [deg]",
@@ -192,41 +447,60 @@ def basin_figure(rows, axes, axis_names, stem, *, mode: str, steps: int):
         "b": "b [kg m^2/s]",
         "c": "c [rad/s]",
     }
-    fig, ax = figure(
-        1,
-        1,
-        f"basin of attraction ({mode} starts, {steps} steps)",
-        size=(6.4, 4.8),
-    )
-    a = ax[0, 0]
-    ext = [xs[0], xs[-1], ys[0], ys[-1]]
-    a.imshow(
-        cat,
-        origin="lower",
-        extent=ext,
-        aspect="auto",
-        interpolation="nearest",
-        cmap=ListedColormap(["#f0f0f0", "#9a9a9a", "#e8a33d"]),
-        vmin=0,
-        vmax=2,
-    )
-    im = a.imshow(
-        conv, origin="lower", extent=ext, aspect="auto", interpolation="nearest", cmap="viridis_r"
-    )
-    fig.colorbar(im, ax=a, label="steps to converge")
-    if mode == "rest":
-        a.plot([-10], [-20], "r*", ms=12, label="paper's start")
-        a.legend(loc="upper left")
-    a.set(xlabel=units.get(xname, xname), ylabel=units.get(yname, yname))
-    a.text(
-        0.99,
-        0.01,
-        "light grey: invalid start, dark grey: failed, orange: walking, not converged",
-        transform=a.transAxes,
-        ha="right",
-        va="bottom",
-        fontsize=7,
-    )
+    with plt.rc_context(RC):
+        fig, ax = figure(1, 1, None, size=(6.6, 5.6))
+        _suptitle(fig, f"basin of attraction ({mode} starts, {steps} steps)")
+        a = ax[0, 0]
+        a.grid(False)
+        ext = _cell_edges(xs) + _cell_edges(ys)
+        a.imshow(
+            cat,
+            origin="lower",
+            extent=ext,
+            aspect="auto",
+            interpolation="nearest",
+            cmap=ListedColormap([c for _, c in classes]),
+            norm=BoundaryNorm(np.arange(len(classes) + 1) - 0.5, len(classes)),
+        )
+        handles = []
+        if n_conv:
+            lo, hi = int(np.nanmin(conv)), int(np.nanmax(conv))
+            n = hi - lo + 1
+            cmap = plt.get_cmap("viridis_r", n) if n > 1 else ListedColormap(["#2a788e"])
+            norm = BoundaryNorm(np.arange(lo, hi + 2) - 0.5, n)
+            im = a.imshow(
+                conv,
+                origin="lower",
+                extent=ext,
+                aspect="auto",
+                interpolation="nearest",
+                cmap=cmap,
+                norm=norm,
+            )
+            cb = fig.colorbar(im, ax=a, label=f"converged at step ({n_conv} runs)")
+            if n <= 15:
+                cb.set_ticks(np.arange(lo, hi + 1))
+            else:
+                cb.locator = MaxNLocator(integer=True)
+            cb.minorticks_off()
+            cb.ax.tick_params(which="minor", length=0)
+        for c, (name, color) in enumerate(classes):
+            if counts[c]:
+                handles.append(
+                    Patch(facecolor=color, edgecolor="0.4", label=f"{name} ({counts[c]})")
+                )
+        if mode == "rest":
+            x_lo, x_hi = sorted(ext[:2])
+            y_lo, y_hi = sorted(ext[2:])
+            if x_lo <= -10 <= x_hi and y_lo <= -20 <= y_hi:
+                (star,) = a.plot([-10], [-20], "r*", ms=12, mec="k", mew=0.6, ls="none")
+                star.set_label("paper's start")
+                handles.append(star)
+        a.set(xlabel=units.get(xname, xname), ylabel=units.get(yname, yname))
+        if handles:
+            fig.legend(handles=handles, loc="outside lower center", ncols=2, fontsize=8)
+    if stem is None:
+        return fig
     return save(fig, stem)
 
 
