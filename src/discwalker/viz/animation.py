@@ -577,7 +577,9 @@ class _Progress:
         if enabled:
             from tqdm import tqdm
 
-            self.bar = tqdm(total=total, desc="animation", unit="frame", delay=PROGRESS_DELAY, file=sys.stderr)
+            self.bar = tqdm(
+                total=total, desc="animation", unit="frame", delay=PROGRESS_DELAY, file=sys.stderr
+            )
 
     def update(self):
         if self.bar is not None:

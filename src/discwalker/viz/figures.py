@@ -163,6 +163,7 @@ def walk_figures(
     (for a notebook).  ``title``: the figures' title (default: robot,
     controller and how the walk ended; long titles are wrapped).
     """
+    from ..dynamics.robot import Robot
     from ..errors import InputError
 
     for name in ("t", "q", "dq", "u", "grf", "y", "steps", "status"):
@@ -171,7 +172,7 @@ def walk_figures(
                 f"walk_figures: traj has no {name!r}; allowed: a discwalker Trajectory "
                 "(e.g. ClosedLoop(...).simulate(...))"
             )
-    if not hasattr(robot, "momentum") or not hasattr(robot, "coordinates"):
+    if not isinstance(robot, Robot):
         raise InputError(
             f"walk_figures: robot = {robot!r}; allowed: the Robot the walk was simulated with"
         )
