@@ -40,7 +40,7 @@ the paper's start from rest), so it is drawn with
   turns (right = clockwise on screen = positive absolute angular velocity,
   i.e. towards +x at the top), full scale ``frame["dial_range"]`` [rad/s]
   (the speed the disc stays under 90 % of the time, rounded up to 1, 2 or
-  5 x 10^k; faster moments, such as the start from rest, peg the needle and
+  5 x 10^k, at least 1 rad/s; faster moments, such as the start from rest, peg the needle and
   turn it red), with the value printed next to it.
 
 Conventions: world x forward, z up; the first stance foot of the trajectory
@@ -279,7 +279,7 @@ def frames(robot, traj, fps=DEFAULT_FPS, speed=1.0, max_frames=None) -> dict:
             w = np.asarray(dq, dtype=float)[idx] @ row
             out["disc_speed"] = w
             typical = float(np.percentile(np.abs(w), DIAL_PERCENTILE)) if w.size else 0.0
-            out["dial_range"] = _nice_ceil(typical) if typical > 0 else 1.0
+            out["dial_range"] = max(_nice_ceil(typical), 1.0) if typical > 0 else 1.0
     out["camera"] = _camera(out)
     out["tick"] = _nice_tick(2.0 * out["camera"]["half_width"])
     return out
