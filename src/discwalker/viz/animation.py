@@ -627,8 +627,6 @@ class _Mp4:
             "libx264",
             "-preset",
             "veryfast",
-            "-tune",
-            "animation",
             "-crf",
             "23",
             "-pix_fmt",
