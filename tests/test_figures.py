@@ -253,3 +253,10 @@ def test_basin_in_y_mode_has_no_star_and_one_converged_colour():
     assert [t.get_text() for t in fig.axes[1].get_yticklabels()] == ["3"]
     assert fig.axes[0].get_xlabel() == "h_r [rad]" and fig.axes[0].get_ylabel() == "c [rad/s]"
     plt.close(fig)
+
+
+def test_per_step_scale_keeps_a_first_step_that_is_not_far_off():
+    lo, hi, out = figures._robust_limits([-1.2, -1.0, -0.9, -0.9])
+    assert out == [] and lo < -1.2 and hi >= 0.0
+    lo, hi, out = figures._robust_limits([-100.0, -3.8, -1.26, -0.87])
+    assert out == [0] and -5 < lo < -3.8 and hi >= 0.0

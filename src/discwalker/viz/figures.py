@@ -112,17 +112,21 @@ def _shade_impacts(ax, tr, t_max=None):
 
 
 def _robust_limits(values, include_zero=True):
-    """y-limits of a per-step series that ignore a first step far outside the
-    others (the transient from rest); returns ``(lo, hi, clipped indices)``."""
+    """y-limits of a per-step series that leave out a first step far outside
+    the others (the transient from rest: more than the others' span beyond
+    them); returns ``(lo, hi, indices outside the limits)``."""
     v = np.asarray(values, dtype=float)
     rest = v[1:] if v.size >= 3 else v
     lo, hi = float(np.min(rest)), float(np.max(rest))
     if include_zero:
         lo, hi = min(lo, 0.0), max(hi, 0.0)
+    span = max(hi - lo, 1e-12)
+    if v.size >= 3 and lo - span <= v[0] <= hi + span:
+        lo, hi = min(lo, float(v[0])), max(hi, float(v[0]))
     pad = 0.08 * (hi - lo) if hi > lo else max(1e-3, 0.1 * abs(hi))
     lo, hi = lo - pad, hi + pad
-    clipped = [i for i, x in enumerate(v) if not lo <= x <= hi]
-    return lo, hi, clipped
+    outside = [i for i, x in enumerate(v) if not lo <= x <= hi]
+    return lo, hi, outside
 
 
 def walk_figures(
