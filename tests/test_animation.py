@@ -475,3 +475,15 @@ def test_animate_command_writes_mp4_and_says_when_the_rate_was_lowered(tmp_path)
     assert "8 frames at" in res.stdout
     assert "max_frames = 8 lowered the rate from the 10 fps asked for" in res.stdout
     assert imageio_ffmpeg.count_frames_and_secs(str(out / "animation.mp4"))[0] == 8
+
+
+@pytest.mark.parametrize(
+    "args,needle", [(["--fps", "0"], "--fps 0"), (["--max-frames", "0"], "--max-frames 0")]
+)
+def test_animate_command_refuses_a_bad_rate_in_one_line(tmp_path, args, needle):
+    res = subprocess.run(
+        [sys.executable, "-m", "discwalker.cli", "animate", str(tmp_path), *args],
+        capture_output=True,
+        text=True,
+    )
+    assert res.returncode == 2 and needle in res.stderr and "Traceback" not in res.stderr

@@ -11,7 +11,7 @@ def register(sub) -> None:
         description=(
             "Write animation.mp4 (H.264, real time), animation.gif (the portable "
             "fallback: at most 12.5 frames per second, smaller) and animation.html (a "
-            "self-contained player) into DIR.  The disc is drawn with the sector it "
+            "self-contained player) into RESULT_DIR.  The disc is drawn with the sector it "
             "swept since the previous frame, and a dial in the top right corner shows "
             "its angular velocity (right = clockwise)."
         ),
@@ -36,11 +36,17 @@ def register(sub) -> None:
 
 def run(args) -> int:
     """Carry out ``animate``."""
+    import math
     from pathlib import Path
 
     from ..app.runs import load_result
+    from ..errors import InputError
     from ..viz.animation import animate, playback
 
+    if not (math.isfinite(args.fps) and args.fps > 0):
+        raise InputError(f"--fps {args.fps:g}: allowed: a positive number of frames per second")
+    if args.max_frames is not None and args.max_frames < 1:
+        raise InputError(f"--max-frames {args.max_frames}: allowed: an integer >= 1")
     robot, tr = load_result(args.result_dir)
     line = playback(tr, fps=args.fps, max_frames=args.max_frames)
     files = animate(
