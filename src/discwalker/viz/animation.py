@@ -694,7 +694,7 @@ def _gif_palette(colors: list[str], levels=(0.25, 0.5, 0.75)):
 
 
 class _Gif:
-    """Writes a GIF frame by frame with Pillow's GIF encoder (its documented
+    """Writes a GIF frame by frame with Pillow's GIF encoder (its public
     ``getheader``/``getdata`` helpers): one global palette, each frame only
     where it differs from the previous one, so memory stays flat however
     long the walk."""
