@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from numba import carray, cfunc
 from scipy.integrate import solve_ivp
 
@@ -36,9 +37,12 @@ def test_event_time_is_located_to_the_solver_tolerance_not_the_grid():
 
 
 def test_the_guard_needs_a_downward_crossing_from_positive():
-    # Starting exactly on the guard (z = 0, moving up) must not fire at t = 0.
+    # Starting exactly on the guard (z = 0, moving up) must not fire at t = 0:
+    # the one event is the landing at 2 v0 / g, coming down at the launch speed.
     res = simulate(bouncing_ball(), [0.0, 3.0], max_events=1, rtol=1e-10, atol=1e-12)
-    assert res.event_t[0] == np.float64(res.event_t[0]) and abs(res.event_t[0] - 6 / 9.81) < 1e-12
+    assert res.status.ok and len(res.event_t) == 1
+    assert abs(res.event_t[0] - 6 / 9.81) < 1e-12
+    assert abs(res.x_minus[0, 1] + 3.0) < 1e-12
 
 
 def test_non_finite_state_is_reported_not_raised():
@@ -61,6 +65,41 @@ def test_time_limit_and_buffer_growth_keep_every_point():
     )
     assert res.status.ok and res.status.t == 5.0
     assert len(res.t) > 5000 and np.all(np.diff(res.t) >= 0)
+
+
+def test_solver_step_budget_is_a_total_over_resumed_calls():
+    # A tiny point buffer makes the compiled loop stop and resume many times;
+    # the step count and the step budget must both span the whole run.
+    ball = bouncing_ball(9.81, 0.9)
+    kw = dict(max_events=10_000, t_end=3.0, rtol=1e-10, atol=1e-12, max_step=1e-3)
+    once = simulate(ball, [1.0, 0.0], capacity=1 << 16, **kw)
+    resumed = simulate(ball, [1.0, 0.0], capacity=16, **kw)
+    assert once.status.ok and resumed.status.ok
+    # every accepted step records one point, an event two (pre and post), the start one
+    n = once.solver_steps
+    assert n == len(once.t) - 1 - once.status.events and n > 2000
+    assert resumed.solver_steps == n
+    np.testing.assert_array_equal(resumed.t, once.t)
+    budget = n // 2
+    cut = simulate(ball, [1.0, 0.0], capacity=16, max_solver_steps=budget, **kw)
+    assert not cut.status.ok and "maximum number of solver steps" in cut.status.reason
+    assert cut.solver_steps == budget == len(cut.t) - 1 - cut.status.events
+    assert cut.status.t < 3.0
+
+
+def test_dop853_coefficients_are_scipys():
+    # we own a copy of the tableau; it must be scipy's to the bit
+    ref = pytest.importorskip("scipy.integrate._ivp.dop853_coefficients")
+    from discwalker.sim import _dop853_coefficients as ours
+
+    for name in ("A", "B", "C", "D", "E3", "E5"):
+        a, b = getattr(ours, name), getattr(ref, name)
+        assert a.shape == b.shape and np.array_equal(a.view(np.uint64), b.view(np.uint64)), name
+    assert (ours.N_STAGES, ours.N_STAGES_EXTENDED, ours.INTERPOLATOR_POWER) == (
+        ref.N_STAGES,
+        ref.N_STAGES_EXTENDED,
+        ref.INTERPOLATOR_POWER,
+    )
 
 
 @cfunc(sig.FLOW)

@@ -1,109 +1,226 @@
-"""Layout of the flat ``data`` vector shared by a walker's compiled functions.
+"""Named layouts of the closed loop: its data vector and what its functions write.
 
-The generated closed-loop module (``_glue.tmpl``) and the Python packer
-(:func:`discwalker.closedloop.loop.pack`) both read these constants, so the
-layout is written down once.  ``data[:HEADER]`` holds offsets of the blocks.
+Each packed vector is a :class:`~discwalker.dynamics.codegen.Layout` built
+from a list of names, stated once here; the Python side (the packer
+:meth:`discwalker.closedloop.loop.ClosedLoop._pack`, the unpacker
+:func:`discwalker.closedloop.simulate._to_trajectory`) indexes with it, and
+the generated closed-loop module (``_glue.tmpl``) gets the same offsets as
+named constants (:func:`template_constants`, substituted for ``$LAYOUT``).
+
+* :data:`HEADER`: ``data[:len(HEADER)]``; ``size`` holds the length of
+  ``data`` (the generic core's convention: slot 0), ``kind`` the controller
+  kind (``KIND_*``), ``same_model`` 1.0 if the controller's model equals the
+  plant (the second dynamics evaluation is skipped), every other slot the
+  offset of a block (-1 if empty): ``plant`` and ``model`` parameter vectors
+  (:data:`~discwalker.dynamics.codegen.PARAM_LAYOUT`), ``relabel`` (Delta_q,
+  n x n row-major), ``gait`` (:data:`~discwalker.gait._kernels.GAIT_HEADER`),
+  ``ctrl`` (:func:`~discwalker.control._kernels.ctrl_layout`), ``state``
+  (:data:`STATE`), ``limits`` (:func:`~discwalker.control._kernels.limits_layout`),
+  ``checks`` (:data:`CHECKS`), ``scratch`` (:func:`scratch_layout`),
+  ``disc_row`` (absolute disc angle = row . q; zeros without a disc).
+* :data:`INFO`: what the reset writes at each impact;
+  :func:`stats_layout`: the per-step statistics the monitor accumulates;
+  :func:`out_layout`: what the monitor records at every point.
+* :data:`FAILURES`: the failure codes of the monitor and the reset.
+
+The blocks read by compiled code of lower layers (controller, state, limits,
+gait) are named next to that code; they are re-exported here.
 """
 
 from __future__ import annotations
 
-from ..control.blocks import KIND_HZD, KIND_NAMES, KIND_PAPER, KIND_PASSIVE, KIND_TIME  # noqa: F401
+from ..control._kernels import (
+    CODE_DECOUPLING,
+    CODE_ZERO_DYNAMICS,
+    CTRL_HEAD,
+    LIMITS_HEAD,
+    STATE,
+    ctrl_layout,
+    limits_layout,
+)
+from ..control.blocks import KIND_HZD, KIND_NAMES, KIND_PAPER, KIND_PASSIVE, KIND_TIME
+from ..dynamics.codegen import Layout
+from ..gait._kernels import GAIT_HEADER
 
-# ---- header slots -------------------------------------------------------
-H_LEN = 0  # total length (the cfuncs read it to build array views)
-H_KIND = 1  # controller kind, see KIND_*
-H_PLANT = 2  # plant parameter vector (PARAM_NAMES order)
-H_MODEL = 3  # controller's model parameter vector
-H_SAME = 4  # 1.0 if model == plant (skip the second dynamics evaluation)
-H_RELABEL = 5  # Delta_q, n x n row-major
-H_GAIT = 6  # packed gait block (discwalker.gait._kernels) or -1
-H_CTRL = 7  # controller gains block (discwalker.control._kernels)
-H_STATE = 8  # controller / step state block
-H_LIMITS = 9  # [saturate_on, max_disc_speed, |u_i|max ...]
-H_CHECKS = 10  # validity thresholds, see C_*
-H_SCRATCH = 11  # workspace for the compiled functions
-H_DISCROW = 12  # absolute disc angle = row . q (zeros without a disc)
-HEADER = 16
+__all__ = [
+    "CHECKS",
+    "CODES",
+    "CTRL_HEAD",
+    "FAILURES",
+    "GAIT_HEADER",
+    "HEADER",
+    "INFO",
+    "KIND_HZD",
+    "KIND_NAMES",
+    "KIND_PAPER",
+    "KIND_PASSIVE",
+    "KIND_TIME",
+    "LIMITS_HEAD",
+    "STATE",
+    "ctrl_layout",
+    "limits_layout",
+    "out_layout",
+    "scratch_layout",
+    "stats_layout",
+    "template_constants",
+]
 
-# ---- controller / step state block (offset data[H_STATE]) --------------------
-ST_SIGMA_OFFSET = 0
-ST_T_START = 1
-ST_DISC_START = 2
-ST_STEPS = 3
-ST_LAST_MEAN_DISC = 4
-STATE_LEN = 5
+#: the header of the data vector (offsets of the blocks; see module docstring)
+HEADER = Layout(
+    "data header",
+    [
+        "size",
+        "kind",
+        "plant",
+        "model",
+        "same_model",
+        "relabel",
+        "gait",
+        "ctrl",
+        "state",
+        "limits",
+        "checks",
+        "scratch",
+        "disc_row",
+        ("spare", 3),
+    ],
+)
+assert HEADER["size"] == 0  # discwalker.sim: data[0] holds the length of data
 
-# ---- validity checks block (offset data[H_CHECKS]) ------------------------------
-C_FRICTION = 0  # plant's Coulomb coefficient
-C_MIN_AHEAD = 1  # [m] the guard is armed once the swing foot is this far ahead
-C_HIP_MIN = 2  # [m] fall when the hip is lower than this above the ground
-C_MAX_STEP_TIME = 3  # [s] fall when a step lasts longer
-C_CHECK_FRICTION = 4
-C_CHECK_LIMITS = 5
-C_SCUFF_BAND = 6  # [m] swing-foot clearance is not tracked this close to the stance foot
-C_MIN_DQN = 7  # [rad/s] fall when dq_N drops below (walking backwards)
-C_CHECK_NORMAL = 8
-C_LIFTOFF_TOL = 9  # [m/s] trailing foot must leave faster than -tol
-CHECKS_LEN = 10
+#: validity thresholds (block at data[HEADER["checks"]]; see loop.Checks)
+CHECKS = Layout(
+    "checks block",
+    [
+        "friction",  # plant's Coulomb coefficient
+        "min_ahead",  # [m] the guard is armed once the swing foot is this far ahead
+        "hip_min",  # [m] fall when the hip is lower than this above the ground
+        "max_step_time",  # [s] fall when a step lasts longer
+        "check_friction",
+        "check_limits",
+        "scuff_band",  # [m] swing-foot clearance is not tracked this close to the stance foot
+        "min_dq_N",  # [rad/s] fall when dq_N drops below (walking backwards)
+        "check_normal",
+        "liftoff_tol",  # [m/s] trailing foot must leave faster than -tol
+    ],
+)
 
-# ---- failure codes (monitor and reset) and their messages --------------------------
-CODES = {
-    11: "the decoupling matrix LgLf h is singular (no disc torque reaches q_N)",
-    12: "the HZD zero-dynamics inertia vanished",
-    21: "the impact impulse pulls the foot into the ground (normal impulse <= 0)",
-    22: "the impact impulse leaves the friction cone: the striking foot slips",
-    23: "the trailing foot does not lift off after impact",
-    24: "the impact map is singular",
-    31: "the stance foot lifts off (normal force <= 0)",
-    32: "the stance foot slips (ground reaction outside the friction cone)",
-    33: "fall: the hip dropped too low",
-    34: "fall: q_N stopped advancing (the robot falls backwards)",
-    35: "fall: no impact within the maximum step time",
-    36: "an actuator torque exceeds its limit",
-    37: "the disc speed exceeds its limit",
+#: what the reset writes at each impact
+INFO = Layout(
+    "event info row",
+    [
+        "ft",  # impact impulse, tangential [N s]
+        "fn",  # impact impulse, normal [N s]
+        "v_trail",  # normal velocity of the trailing foot after impact [m/s]
+        "mu_impact",  # |ft| / fn
+        "step_length",  # [m]
+        "mean_disc",  # mean disc speed of the step [rad/s]
+        "sigma_offset",  # momentum offset after the step [kg m^2/s]
+        "duration",  # [s]
+        "pivot",  # smallest relative pivot of the impact solve
+    ],
+)
+
+#: failure codes of the monitor and the reset: name -> (code, message)
+FAILURES = {
+    "decoupling": (
+        CODE_DECOUPLING,
+        "the decoupling matrix LgLf h is singular (no disc torque reaches q_N)",
+    ),
+    "zero_dynamics": (CODE_ZERO_DYNAMICS, "the HZD zero-dynamics inertia vanished"),
+    "impulse_inward": (
+        21,
+        "the impact impulse pulls the foot into the ground (normal impulse <= 0)",
+    ),
+    "impact_slip": (22, "the impact impulse leaves the friction cone: the striking foot slips"),
+    "no_liftoff": (23, "the trailing foot does not lift off after impact"),
+    "impact_singular": (24, "the impact map is singular"),
+    "stance_liftoff": (31, "the stance foot lifts off (normal force <= 0)"),
+    "stance_slip": (32, "the stance foot slips (ground reaction outside the friction cone)"),
+    "hip_low": (33, "fall: the hip dropped too low"),
+    "backwards": (34, "fall: q_N stopped advancing (the robot falls backwards)"),
+    "no_impact": (35, "fall: no impact within the maximum step time"),
+    "torque_limit": (36, "an actuator torque exceeds its limit"),
+    "disc_speed_limit": (37, "the disc speed exceeds its limit"),
 }
-
-# ---- reset info row ------------------------------------------------------------------
-I_FT = 0
-I_FN = 1
-I_VTRAIL = 2
-I_MU_IMPACT = 3
-I_STEP_LENGTH = 4
-I_MEAN_DISC = 5
-I_SIGMA_OFFSET = 6
-I_DURATION = 7
-I_PIVOT = 8
-N_INFO = 9
+#: failure code -> message
+CODES = {code: message for code, message in FAILURES.values()}
 
 
-def stats_index(nu: int) -> dict[str, int]:
-    """Per-step statistics row: ``max_u`` is the first of ``nu`` entries."""
-    names = [
-        "max_mu",
-        "min_fn",
-        "max_dq_d",
-        "max_disc_speed",
-        "int_u2",
-        "int_pos_work",
-        "t_prev",
-        "u2_prev",
-        "pos_prev",
-        "min_clearance",
-        "sat_time",
-        "sat_prev",
-        "int_abs_work",
+def stats_layout(nu: int) -> Layout:
+    """Per-step statistics the monitor accumulates (``max_u``: ``nu`` entries).
+
+    ``*_prev`` hold the integrands at the previous point (trapezoidal rule):
+    ``u2_prev`` of ``int_u2``, ``pos_prev`` of ``int_pos_work``, ``abs_prev`` of
+    ``int_abs_work``; ``t_prev`` is that point's time."""
+    return Layout(
+        "per-step statistics",
+        [
+            ("max_u", nu),
+            "max_mu",
+            "min_fn",
+            "max_dq_d",
+            "max_disc_speed",
+            "int_u2",
+            "int_pos_work",
+            "t_prev",
+            "u2_prev",
+            "pos_prev",
+            "min_clearance",
+            "sat_time",
+            "abs_prev",
+            "int_abs_work",
+        ],
+    )
+
+
+def out_layout(nu: int, nr: int) -> Layout:
+    """Outputs recorded at every point: ``u`` (``nu``), the ground reaction
+    ``ft``, ``fn``, ``sat`` (1 when saturated), the swing foot's ``height``
+    and ``ahead``, the controller's ``y`` (``2 nr + 2``) and ``code``."""
+    return Layout(
+        "recorded outputs",
+        [("u", nu), "ft", "fn", "sat", "height", "ahead", ("y", 2 * nr + 2), "code"],
+    )
+
+
+def scratch_layout(nq: int, nr: int, npts: int) -> Layout:
+    """Workspace of the compiled functions (block at ``data[HEADER["scratch"]]``)."""
+    return Layout(
+        "scratch block",
+        [
+            ("D", nq * nq),  # mass matrix
+            ("H", nq),  # bias C dq + G
+            ("G", nq),  # gravity vector
+            ("HB", 3 * nr),  # h_r_ref and its two derivatives
+            ("PTS", 2 * npts),  # named points (npts, 2)
+            ("J", 2 * npts * nq),  # their Jacobians (npts, 2, nq)
+            ("JD", 2 * npts),  # dJ/dt dq (npts, 2)
+            ("DDQ", nq),  # accelerations
+            ("U", nq - 1),  # inputs
+            ("Y", 2 * nr + 2),  # controller outputs
+            ("K", (nq + 4) * (nq + 4)),  # impact system matrix
+            ("R", nq + 4),  # its right-hand side
+            ("DQP", nq),  # post-impact velocity (pre-impact labels)
+            ("BASE_VEL", 2),  # velocity of the former stance foot (world x, z)
+            ("IMPULSE", 2),  # impact impulse on the swing foot (world x, z)
+        ],
+    )
+
+
+def template_constants(nq: int, nr: int, npts: int) -> str:
+    """The named offsets of every layout, as source for ``_glue.tmpl``."""
+    nu = nq - 1
+    parts = [
+        HEADER.constants("H_"),
+        STATE.constants("ST_"),
+        CHECKS.constants("C_"),
+        INFO.constants("I_"),
+        stats_layout(nu).constants("S_"),
+        out_layout(nu, nr).constants("O_"),
+        scratch_layout(nq, nr, npts).constants("W_"),
+        "# controller kinds\n"
+        + "".join(f"KIND_{name.upper()} = {kind}\n" for kind, name in KIND_NAMES.items()),
+        "# failure codes\n"
+        + "".join(f"FAIL_{k.upper()} = {code}\n" for k, (code, _) in FAILURES.items()),
     ]
-    idx = {"max_u": 0}
-    idx.update({k: nu + i for i, k in enumerate(names)})
-    idx["len"] = nu + len(names)
-    return idx
-
-
-def out_index(nu: int, nr: int) -> dict[str, int]:
-    """Recorded outputs per point: ``u`` (nu), ``ft``, ``fn``, ``sat``,
-    ``height``, ``ahead``, ``y`` (2 nr + 2), ``code``."""
-    idx = {"u": 0, "ft": nu, "fn": nu + 1, "sat": nu + 2, "height": nu + 3, "ahead": nu + 4}
-    idx["y"] = nu + 5
-    idx["code"] = nu + 5 + 2 * nr + 2
-    idx["len"] = idx["code"] + 1
-    return idx
+    return "\n".join(parts)

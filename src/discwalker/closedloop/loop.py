@@ -16,8 +16,7 @@ from string import Template
 import numpy as np
 
 from ..control.blocks import ControllerBlocks
-from ..description.params import PARAM_NAMES
-from ..dynamics.codegen import load_generated, load_kernels, source_fingerprint
+from ..dynamics.codegen import PARAM_LAYOUT, load_generated, load_kernels, source_fingerprint
 from ..dynamics.robot import Robot
 from ..errors import InputError
 from ..impact.plastic import relabel_matrix
@@ -44,8 +43,9 @@ def load_loop(robot: Robot):
             NR=robot.n_shape,
             RS=robot.shape_slice.start,
             HAS_DISC=str(robot.has_disc),
-            NP=len(PARAM_NAMES),
+            NP=len(PARAM_LAYOUT),
             NPTS=kern.NPOINTS,
+            LAYOUT=L.template_constants(robot.n, robot.n_shape, kern.NPOINTS),
         )
 
     return load_generated(name, text, f"the closed loop of {st.key}")
@@ -82,35 +82,38 @@ class Checks:
     def block(self, robot: Robot, saturating: bool) -> np.ndarray:
         """The checks block of the data vector for ``robot``."""
         L_leg = robot.params.leg.length
-        b = np.zeros(L.CHECKS_LEN)
-        b[L.C_FRICTION] = robot.params.environment.friction
-        b[L.C_MIN_AHEAD] = 0.01 * L_leg if self.min_ahead is None else self.min_ahead
-        b[L.C_HIP_MIN] = 0.5 * L_leg if self.hip_min is None else self.hip_min
-        b[L.C_MAX_STEP_TIME] = self.max_step_time
-        b[L.C_CHECK_FRICTION] = float(self.friction)
+        C = L.CHECKS
+        b = np.zeros(len(C))
+        b[C["friction"]] = robot.params.environment.friction
+        b[C["min_ahead"]] = 0.01 * L_leg if self.min_ahead is None else self.min_ahead
+        b[C["hip_min"]] = 0.5 * L_leg if self.hip_min is None else self.hip_min
+        b[C["max_step_time"]] = self.max_step_time
+        b[C["check_friction"]] = float(self.friction)
         has_limits = robot.params.limits is not None
-        b[L.C_CHECK_LIMITS] = float(self.limits and has_limits and not saturating)
-        b[L.C_SCUFF_BAND] = 0.1 * L_leg if self.scuff_band is None else self.scuff_band
-        b[L.C_MIN_DQN] = self.min_dq_N
-        b[L.C_CHECK_NORMAL] = float(self.normal)
-        b[L.C_LIFTOFF_TOL] = self.liftoff_tol
+        b[C["check_limits"]] = float(self.limits and has_limits and not saturating)
+        b[C["scuff_band"]] = 0.1 * L_leg if self.scuff_band is None else self.scuff_band
+        b[C["min_dq_N"]] = self.min_dq_N
+        b[C["check_normal"]] = float(self.normal)
+        b[C["liftoff_tol"]] = self.liftoff_tol
         return b
 
 
 def limits_block(robot: Robot, saturate: bool) -> np.ndarray:
-    """The actuator-limits block of the data vector."""
-    nu = robot.n - 1
-    b = np.full(2 + nu, np.inf)
-    b[0] = float(saturate)
+    """The actuator-limits block of the data vector (:func:`layout.limits_layout`;
+    a limit the description does not give is infinite)."""
+    lay = L.limits_layout(robot.n - 1)
+    b = np.full(len(lay), np.inf)
+    b[lay["saturate"]] = float(saturate)
+    torque = b[lay.slice("torque")]  # a view
     lim = robot.params.limits
     if lim is not None:
         if lim.max_disc_speed is not None:
-            b[1] = lim.max_disc_speed
+            b[lay["max_disc_speed"]] = lim.max_disc_speed
         for i, c in enumerate(robot.coordinates[:-1]):
             if c in lim.torque:
-                b[2 + i] = lim.torque[c]
-    if saturate and not np.all(np.isfinite(b[2:])):
-        missing = [c for i, c in enumerate(robot.coordinates[:-1]) if not np.isfinite(b[2 + i])]
+                torque[i] = lim.torque[c]
+    if saturate and not np.all(np.isfinite(torque)):
+        missing = [c for i, c in enumerate(robot.coordinates[:-1]) if not np.isfinite(torque[i])]
         raise InputError(
             f"saturation needs a torque limit for every actuated coordinate; robot "
             f"{robot.name!r} has none for {', '.join(missing)} (add [limits] torque = {{...}})"
@@ -159,46 +162,48 @@ class ClosedLoop:
         r = self.plant
         n = r.n
         model = self.blocks.model
-        parts: list[tuple[int, np.ndarray]] = [
-            (L.H_PLANT, r.p),
-            (L.H_MODEL, model.p),
-            (L.H_RELABEL, relabel_matrix(r).ravel()),
-            (L.H_DISCROW, r.disc_row() if r.has_disc else np.zeros(n)),
-            (L.H_GAIT, self.blocks.gait),
-            (L.H_CTRL, self.blocks.ctrl),
-            (L.H_STATE, np.zeros(L.STATE_LEN)),
-            (L.H_LIMITS, limits_block(r, self.saturate)),
-            (L.H_CHECKS, self.checks.block(r, self.saturate)),
-            (L.H_SCRATCH, np.zeros(self.loop.SCRATCH_LEN)),
+        H = L.HEADER
+        parts: list[tuple[str, np.ndarray]] = [
+            ("plant", r.p),
+            ("model", model.p),
+            ("relabel", relabel_matrix(r).ravel()),
+            ("disc_row", r.disc_row() if r.has_disc else np.zeros(n)),
+            ("gait", self.blocks.gait),
+            ("ctrl", self.blocks.ctrl),
+            ("state", np.zeros(len(L.STATE))),
+            ("limits", limits_block(r, self.saturate)),
+            ("checks", self.checks.block(r, self.saturate)),
+            ("scratch", np.zeros(self.loop.W_LEN)),
         ]
-        data = [np.zeros(L.HEADER)]
-        pos = L.HEADER
-        header = data[0]
-        header[L.H_KIND] = self.blocks.kind
-        header[L.H_SAME] = float(np.array_equal(model.p, r.p))
+        header = np.zeros(len(H))
+        header[H["kind"]] = self.blocks.kind
+        header[H["same_model"]] = float(np.array_equal(model.p, r.p))
+        data = [header]
+        pos = len(H)
         for slot, arr in parts:
             arr = np.asarray(arr, dtype=np.float64).ravel()
-            header[slot] = pos if arr.size else -1
+            header[H[slot]] = pos if arr.size else -1
             data.append(arr)
             pos += arr.size
         out = np.concatenate(data)
-        out[L.H_LEN] = out.size
-        out[int(out[L.H_STATE]) + L.ST_SIGMA_OFFSET] = self.blocks.sigma_offset
+        out[H["size"]] = out.size
+        out[int(out[H["state"]]) + L.STATE["sigma_offset"]] = self.blocks.sigma_offset
         return out
 
     def data(self, t0: float = 0.0, q0=None, state=None) -> np.ndarray:
         """A fresh copy of the data vector (the reset map mutates it), with the
         step clock and disc-angle reference initialized at ``(t0, q0)``, or
-        with the controller ``state`` (a vector of :data:`layout.STATE_LEN`
-        values, as returned in ``Trajectory.controller_state``) to resume."""
+        with the controller ``state`` (a vector laid out as :data:`layout.STATE`,
+        as returned in ``Trajectory.controller_state``) to resume."""
         d = self._data.copy()
-        ost = int(d[L.H_STATE])
+        S = L.STATE
+        ost = int(d[L.HEADER["state"]])
         if state is not None:
-            d[ost : ost + L.STATE_LEN] = state
+            d[ost : ost + len(S)] = state
             return d
-        d[ost + L.ST_T_START] = t0
+        d[ost + S["t_start"]] = t0
         if q0 is not None and self.plant.has_disc:
-            d[ost + L.ST_DISC_START] = float(self.plant.disc_row() @ np.asarray(q0))
+            d[ost + S["disc_start"]] = float(self.plant.disc_row() @ np.asarray(q0))
         return d
 
     def hybrid_system(self, t0: float = 0.0, q0=None, state=None) -> HybridSystem:
@@ -213,9 +218,9 @@ class ClosedLoop:
             monitor=m.monitor,
             n_state=2 * self.plant.n,
             data=self.data(t0, q0, state),
-            n_out=L.out_index(nu, self.plant.n_shape)["len"],
-            n_info=L.N_INFO,
-            n_stats=L.stats_index(nu)["len"],
+            n_out=len(L.out_layout(nu, self.plant.n_shape)),
+            n_info=len(L.INFO),
+            n_stats=len(L.stats_layout(nu)),
             codes=L.CODES,
         )
 

@@ -52,19 +52,21 @@ def simulate(
         max_step=max_step,
         record=record,
     )
-    ost = int(system.data[L.H_STATE])
-    t_first = t0 if state is None else float(state[L.ST_T_START])
-    first_index = 0 if state is None else int(state[L.ST_STEPS])
+    S = L.STATE
+    ost = int(system.data[L.HEADER["state"]])
+    t_first = t0 if state is None else float(state[S["t_start"]])
+    first_index = 0 if state is None else int(state[S["steps"]])
     return _to_trajectory(
-        loop, res, t_first, first_index, steps, system.data[ost : ost + L.STATE_LEN].copy()
+        loop, res, t_first, first_index, steps, system.data[ost : ost + len(S)].copy()
     )
 
 
 def _to_trajectory(loop, res, t0: float, first_index: int, steps: int, state) -> Trajectory:
     r = loop.plant
     n, nu, nr = r.n, r.n - 1, r.n_shape
-    oi = L.out_index(nu, nr)
-    si = L.stats_index(nu)
+    oi = L.out_layout(nu, nr)
+    si = L.stats_layout(nu)
+    I = L.INFO  # noqa: E741
     ne = len(res.event_t)
     # world position of each stance foot: the next one is where the swing foot struck
     feet = np.zeros((ne + 1, 2))
@@ -82,13 +84,13 @@ def _to_trajectory(loop, res, t0: float, first_index: int, steps: int, state) ->
                 period=float(res.event_t[k] - t_prev),
                 x_minus=res.x_minus[k].copy(),
                 x_plus=res.x_plus[k].copy(),
-                impulse=np.array([info[L.I_FT], info[L.I_FN]]),
-                step_length=float(info[L.I_STEP_LENGTH]),
-                mean_disc_speed=float(info[L.I_MEAN_DISC]) if r.has_disc else float("nan"),
-                max_torque=st[si["max_u"] : si["max_u"] + nu].copy(),
-                required_friction=float(max(st[si["max_mu"]], info[L.I_MU_IMPACT])),
+                impulse=np.array([info[I["ft"]], info[I["fn"]]]),
+                step_length=float(info[I["step_length"]]),
+                mean_disc_speed=float(info[I["mean_disc"]]) if r.has_disc else float("nan"),
+                max_torque=st[si.slice("max_u")].copy(),
+                required_friction=float(max(st[si["max_mu"]], info[I["mu_impact"]])),
                 min_normal_force=float(st[si["min_fn"]]),
-                liftoff_velocity=float(info[L.I_VTRAIL]),
+                liftoff_velocity=float(info[I["v_trail"]]),
                 int_u2=float(st[si["int_u2"]]),
                 positive_work=float(st[si["int_pos_work"]]),
                 abs_work=float(st[si["int_abs_work"]]),
@@ -96,8 +98,8 @@ def _to_trajectory(loop, res, t0: float, first_index: int, steps: int, state) ->
                 max_disc_speed=float(st[si["max_disc_speed"]]),
                 min_clearance=float(st[si["min_clearance"]]),
                 saturated_time=float(st[si["sat_time"]]),
-                sigma_offset=float(info[L.I_SIGMA_OFFSET]),
-                y_minus=res.out_minus[k, oi["y"] : oi["y"] + 2 * nr + 2].copy(),
+                sigma_offset=float(info[I["sigma_offset"]]),
+                y_minus=res.out_minus[k, oi.slice("y")].copy(),
             )
         )
         t_prev = float(res.event_t[k])
@@ -118,7 +120,7 @@ def _to_trajectory(loop, res, t0: float, first_index: int, steps: int, state) ->
         post[1:] = t[1:] == t[:-1]
         step_index = step_index + post
     feet_idx = np.minimum(step_index, ne)
-    u = res.out[:, oi["u"] : oi["u"] + nu]
+    u = res.out[:, oi.slice("u")]
     return Trajectory(
         coordinates=r.coordinates,
         t=t,
@@ -127,7 +129,7 @@ def _to_trajectory(loop, res, t0: float, first_index: int, steps: int, state) ->
         u=u,
         grf=res.out[:, [oi["ft"], oi["fn"]]],
         saturated=res.out[:, oi["sat"]] > 0,
-        y=res.out[:, oi["y"] : oi["y"] + 2 * nr + 2],
+        y=res.out[:, oi.slice("y")],
         swing_height=res.out[:, oi["height"]],
         swing_ahead=res.out[:, oi["ahead"]],
         step_index=step_index,

@@ -10,23 +10,30 @@ decoupling matrix ``LgLf h`` is invertible exactly when the pivot of that last
 row is non-zero (``D_{N,d}`` = the disc inertia for the paper's law), which
 the law checks and reports.
 
-Controller block (offset ``oc``)::
+The blocks these laws read from the closed loop's data vector are named
+here, in the file of the compiled code that reads them (numba freezes the
+offsets at compile time and its cache watches only this file); the Python
+packers (:mod:`discwalker.control.controllers`,
+:mod:`discwalker.closedloop.loop`) fill them through the same layouts:
 
-    [0] n_r  [1] beta0  [2] gamma  [3 : 3+nr^2] Kp  [3+nr^2 : 3+2nr^2] Kv
-    then kp_N, kv_N (time baseline), kp_d, kv_d (HZD disc output),
-    reg_on, reg_gain, reg_target (disc-speed regulation)
-
-State block (offset ``os``)::
-
-    [0] sigma offset  [1] step start time  [2] disc angle at step start
-    [3] steps done    [4] mean disc speed of the last step
+* the controller block (offset ``oc``), :func:`ctrl_layout`: the fixed slots
+  :data:`CTRL_HEAD` (``n_r``, ``beta0``, ``gamma``; ``kp_N``, ``kv_N`` of the
+  time baseline; ``kp_d``, ``kv_d`` of the HZD disc output; ``reg_on``,
+  ``reg_gain``, ``reg_target`` of the disc-speed regulation), then ``Kp`` and
+  ``Kv`` (``n_r x n_r`` each, row-major);
+* the controller state block (offset ``ost``), :data:`STATE`: the momentum
+  offset, the step's start time, the disc angle at the step's start, the
+  steps done and the mean disc speed of the last step;
+* the actuator-limits block (offset ``olim``), :func:`limits_layout`:
+  :data:`LIMITS_HEAD` (``saturate``, ``max_disc_speed``), then ``|u_i|`` max.
 """
 
 from __future__ import annotations
 
 from numba import njit
 
-from ..gait._kernels import chebpw_eval, momentum_ref, shape_eval, speed_at
+from ..dynamics.codegen import Layout
+from ..gait._kernels import disc_ref, momentum_ref, shape_eval, speed_at, time_ref
 
 CODE_OK = 0
 CODE_DECOUPLING = 11  # LgLf h singular
@@ -34,14 +41,66 @@ CODE_ZERO_DYNAMICS = 12  # HZD zero-dynamics inertia vanishes
 
 PIVOT_TOL = 1e-12
 
+#: fixed slots of the controller block; the gain matrices follow (ctrl_layout)
+CTRL_HEAD = Layout(
+    "controller block",
+    [
+        "n_r",
+        "beta0",
+        "gamma",
+        "kp_N",
+        "kv_N",
+        "kp_d",
+        "kv_d",
+        "reg_on",
+        "reg_gain",
+        "reg_target",
+    ],
+)
+K_N_R = CTRL_HEAD["n_r"]
+K_BETA0 = CTRL_HEAD["beta0"]
+K_GAMMA = CTRL_HEAD["gamma"]
+K_KP_N = CTRL_HEAD["kp_N"]
+K_KV_N = CTRL_HEAD["kv_N"]
+K_KP_D = CTRL_HEAD["kp_d"]
+K_KV_D = CTRL_HEAD["kv_d"]
+K_REG_ON = CTRL_HEAD["reg_on"]
+K_REG_GAIN = CTRL_HEAD["reg_gain"]
+K_REG_TARGET = CTRL_HEAD["reg_target"]
+K_KP = len(CTRL_HEAD)  # Kp starts here, Kv n_r^2 slots later
+
+
+def ctrl_layout(nr: int) -> Layout:
+    """The whole controller block for ``n_r`` shape coordinates."""
+    return CTRL_HEAD.extended("controller block", [("Kp", nr * nr), ("Kv", nr * nr)])
+
+
+#: the controller / step state block
+STATE = Layout(
+    "controller state block",
+    ["sigma_offset", "t_start", "disc_start", "steps", "last_mean_disc"],
+)
+ST_SIGMA_OFFSET = STATE["sigma_offset"]
+ST_T_START = STATE["t_start"]
+
+#: fixed slots of the actuator-limits block; the torque limits follow
+LIMITS_HEAD = Layout("limits block", ["saturate", "max_disc_speed"])
+LIM_SATURATE = LIMITS_HEAD["saturate"]
+LIM_MAX_DISC_SPEED = LIMITS_HEAD["max_disc_speed"]
+LIM_TORQUE = len(LIMITS_HEAD)
+
+
+def limits_layout(nu: int) -> Layout:
+    """The whole limits block for ``nu`` actuated coordinates."""
+    return LIMITS_HEAD.extended("limits block", [("torque", nu)])
+
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def gains_offsets(oc, nr):
-    """Offsets of (Kp, Kv, extras) inside the controller block."""
-    okp = oc + 3
+    """Offsets of ``Kp`` and ``Kv`` in the data vector (block at ``oc``)."""
+    okp = oc + K_KP
     okv = okp + nr * nr
-    oex = okv + nr * nr
-    return okp, okv, oex
+    return okp, okv
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -90,10 +149,10 @@ def paper_law(q, dq, D, H, GN, data, og, oc, ost, rs, ddq, u, y, hr_buf):
     ``hr_buf`` is workspace of length ``3 n_r``.
     """
     n = q.shape[0]
-    nr = int(data[oc])
-    beta0 = data[oc + 1]
-    gamma = data[oc + 2]
-    okp, okv, _ = gains_offsets(oc, nr)
+    nr = int(data[oc + K_N_R])
+    beta0 = data[oc + K_BETA0]
+    gamma = data[oc + K_GAMMA]
+    okp, okv = gains_offsets(oc, nr)
     qN = q[n - 1]
     dqN = dq[n - 1]
     href = hr_buf[0:nr]
@@ -101,7 +160,7 @@ def paper_law(q, dq, D, H, GN, data, og, oc, ost, rs, ddq, u, y, hr_buf):
     ddhref = hr_buf[2 * nr : 3 * nr]
     shape_eval(data, og, qN, href, dhref, ddhref)
     V, dV = speed_at(data, og, qN)
-    S, dS, ddS = momentum_ref(data, og, qN, data[ost])
+    S, dS, ddS = momentum_ref(data, og, qN, data[ost + ST_SIGMA_OFFSET])
     sigma = 0.0
     for j in range(n):
         sigma += D[n - 1, j] * dq[j]
@@ -134,17 +193,17 @@ def hzd_law(q, dq, D, H, GN, data, og, oc, ost, rs, ddq, u, y, hr_buf):
     follows the zero dynamics, nothing controls the momentum.  ``y`` gets
     ``(e_r, de_r, e_d, de_d)``."""
     n = q.shape[0]
-    nr = int(data[oc])
-    okp, okv, oex = gains_offsets(oc, nr)
-    kpd = data[oex + 2]
-    kvd = data[oex + 3]
+    nr = int(data[oc + K_N_R])
+    okp, okv = gains_offsets(oc, nr)
+    kpd = data[oc + K_KP_D]
+    kvd = data[oc + K_KV_D]
     qN = q[n - 1]
     dqN = dq[n - 1]
     href = hr_buf[0:nr]
     dhref = hr_buf[nr : 2 * nr]
     ddhref = hr_buf[2 * nr : 3 * nr]
     shape_eval(data, og, qN, href, dhref, ddhref)
-    hd, dhd, ddhd = chebpw_eval(data, og + int(data[og + 8]), qN)
+    hd, dhd, ddhd = disc_ref(data, og, qN)
     # accelerations are affine in ddq_N: ddq_j = a_j + b_j ddq_N
     ed = q[0] - hd
     ded = dq[0] - dhd * dqN
@@ -180,12 +239,12 @@ def time_law(t, q, dq, D, H, GN, data, og, oc, ost, rs, ddq, u, y, hr_buf):
     trajectory, clock reset at each impact (``tau = t - t_step_start``).
     ``y`` gets ``(e_r, de_r, e_N, de_N)``."""
     n = q.shape[0]
-    nr = int(data[oc])
-    okp, okv, oex = gains_offsets(oc, nr)
-    kpN = data[oex]
-    kvN = data[oex + 1]
-    tau = t - data[ost + 1]
-    qs, dqs, ddqs = chebpw_eval(data, og + int(data[og + 9]), tau)
+    nr = int(data[oc + K_N_R])
+    okp, okv = gains_offsets(oc, nr)
+    kpN = data[oc + K_KP_N]
+    kvN = data[oc + K_KV_N]
+    tau = t - data[ost + ST_T_START]
+    qs, dqs, ddqs = time_ref(data, og, tau)
     href = hr_buf[0:nr]
     dhref = hr_buf[nr : 2 * nr]
     ddhref = hr_buf[2 * nr : 3 * nr]
@@ -212,13 +271,13 @@ def time_law(t, q, dq, D, H, GN, data, og, oc, ost, rs, ddq, u, y, hr_buf):
 def saturate(u, data, olim):
     """Clip ``u`` to the torque limits when saturation is on.
 
-    Limits block (offset ``olim``): ``[saturate_on, max_disc_speed, |u_i| max...]``.
-    Returns 1 if any component was clipped."""
-    if data[olim] == 0.0:
+    Limits block at ``olim`` (:func:`limits_layout`).  Returns 1 if any
+    component was clipped."""
+    if data[olim + LIM_SATURATE] == 0.0:
         return 0
     clipped = 0
     for i in range(u.shape[0]):
-        lim = data[olim + 2 + i]
+        lim = data[olim + LIM_TORQUE + i]
         if u[i] > lim:
             u[i] = lim
             clipped = 1
@@ -232,8 +291,8 @@ def saturate(u, data, olim):
 def exceeds_limits(u, dq, data, olim, has_disc):
     """0 if within the actuator limits, 1 torque exceeded, 2 disc speed exceeded."""
     for i in range(u.shape[0]):
-        if abs(u[i]) > data[olim + 2 + i] * (1.0 + 1e-9):
+        if abs(u[i]) > data[olim + LIM_TORQUE + i] * (1.0 + 1e-9):
             return 1
-    if has_disc and abs(dq[0]) > data[olim + 1]:
+    if has_disc and abs(dq[0]) > data[olim + LIM_MAX_DISC_SPEED]:
         return 2
     return 0

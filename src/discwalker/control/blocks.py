@@ -3,8 +3,9 @@ packed blocks (gait and gains).
 
 The closed loop (:mod:`discwalker.closedloop`) packs these blocks into its
 data vector; the compiled laws (:mod:`discwalker.control._kernels`) read
-them.  The controller block layout is :data:`discwalker.control._kernels`'s
-``CTRL_*`` offsets.
+them.  The layout of the gait block is
+:data:`discwalker.gait._kernels.GAIT_HEADER`, that of the gains block
+:func:`discwalker.control._kernels.ctrl_layout`.
 """
 
 from __future__ import annotations

@@ -49,11 +49,24 @@ def _matrix(k, nr: int, name: str) -> np.ndarray:
     return a
 
 
-def _ctrl_block(nr: int, kp, kv, extras, beta0=1.0, gamma=1.0, reg=(0.0, 0.0, 0.0)):
-    """The controller block (layout in ``control/_kernels.py``)."""
+def _ctrl_block(nr: int, kp, kv, **slots) -> np.ndarray:
+    """The controller block (:func:`discwalker.control._kernels.ctrl_layout`):
+    ``Kp``, ``Kv`` and the named ``slots``; the slots not given are 0
+    (``beta0`` and ``gamma`` 1), a law reads only its own."""
+    from ._kernels import ctrl_layout  # here: importing the controllers needs no numba
+
     Kp = _matrix(kp, nr, "kp")
     Kv = _matrix(kv, nr, "kv")
-    return np.concatenate([[nr, beta0, gamma], Kp.ravel(), Kv.ravel(), list(extras), list(reg)])
+    lay = ctrl_layout(nr)
+    b = np.zeros(len(lay))
+    b[lay["n_r"]] = nr
+    b[lay["beta0"]] = 1.0
+    b[lay["gamma"]] = 1.0
+    for name, value in slots.items():
+        b[lay[name]] = value
+    b[lay.slice("Kp")] = Kp.ravel()
+    b[lay.slice("Kv")] = Kv.ravel()
+    return b
 
 
 def _check_pair(model: Robot, gait: Gait) -> None:
@@ -114,10 +127,16 @@ class PaperController:
         )
 
     def gains_block(self) -> np.ndarray:
-        """The controller block of the data vector (layout in ``control/_kernels.py``)."""
-        reg = (float(self.regulate_disc), self.regulation_gain, self.target)
+        """The controller block of the data vector (:func:`_ctrl_block`)."""
         return _ctrl_block(
-            self.model.n_shape, self.kp, self.kv, (0.0, 0.0, 0.0, 0.0), self.beta0, self.gamma, reg
+            self.model.n_shape,
+            self.kp,
+            self.kv,
+            beta0=self.beta0,
+            gamma=self.gamma,
+            reg_on=float(self.regulate_disc),
+            reg_gain=self.regulation_gain,
+            reg_target=self.target,
         )
 
     def blocks(self) -> ControllerBlocks:
@@ -194,7 +213,7 @@ class HZDController:
     def blocks(self) -> ControllerBlocks:
         """Model, packed gait and gains for :class:`~discwalker.closedloop.ClosedLoop`."""
         ctrl = _ctrl_block(
-            self.model.n_shape, self.kp, self.kv, (0.0, 0.0, self.kp_disc, self.kv_disc)
+            self.model.n_shape, self.kp, self.kv, kp_d=self.kp_disc, kv_d=self.kv_disc
         )
         return ControllerBlocks(kind=self.kind, model=self.model, gait=self.gait.pack(), ctrl=ctrl)
 
@@ -221,7 +240,7 @@ class TimeController:
 
     def blocks(self) -> ControllerBlocks:
         """Model, packed gait and gains for :class:`~discwalker.closedloop.ClosedLoop`."""
-        ctrl = _ctrl_block(self.model.n_shape, self.kp, self.kv, (self.kp_N, self.kv_N, 0.0, 0.0))
+        ctrl = _ctrl_block(self.model.n_shape, self.kp, self.kv, kp_N=self.kp_N, kv_N=self.kv_N)
         return ControllerBlocks(kind=self.kind, model=self.model, gait=self.gait.pack(), ctrl=ctrl)
 
 

@@ -27,7 +27,17 @@ the hot path).  Argument layout, for ``n`` coordinates in the paper's order
 ``point_jdot_dq(q, dq, p, out)``  ``out[k, a] = (dJ_k/dt dq)_a``
 ``point_hessians(q, p, out)``     ``out[k, a, i, j] = d2 r_ka / dq_i dq_j``
 ``energy(q, dq, p, out)``         ``out = (kinetic, potential)``
+``total_mass(p)``                 the sum of the body masses [kg]
 ================================  =========================================
+
+The generated module also names every slot it indexes: ``P_<NAME>`` is the
+offset of a parameter in ``p`` (:data:`PARAM_LAYOUT`, from
+:data:`~discwalker.description.params.PARAM_NAMES`) and ``PT_<NAME>`` the row
+of a named point in ``points`` and its derivatives (:data:`POINT_LAYOUT`, from
+:data:`~discwalker.dynamics.structure.POINT_NAMES`); the closed-loop template
+imports them, so no compiled code holds a bare parameter or point index.
+:class:`Layout` is the one object that turns a list of names into offsets,
+for every packed vector the compiled code reads.
 """
 
 from __future__ import annotations
@@ -40,7 +50,8 @@ import tempfile
 from pathlib import Path
 from types import ModuleType
 
-from ..description.params import PARAM_NAMES
+from ..description.params import MASS_PARAMS, PARAM_NAMES
+from .structure import POINT_NAMES
 
 CODEGEN_VERSION = "1"
 
@@ -49,6 +60,102 @@ _FINGERPRINTS: dict[tuple[str, ...], str] = {}
 
 #: the subpackages whose sources the generated dynamics kernels depend on
 KERNEL_SOURCES = ("description", "dynamics")
+
+
+class Layout:
+    """Named slots of a packed float64 vector: the one statement of its layout.
+
+    Built from ``fields`` in order, each a name (one slot) or ``(name,
+    size)``; ``layout["name"]`` is the offset of a field, ``layout.slice(name)``
+    its slice (optionally relative to the block's start), ``len(layout)`` the
+    length of the vector.  Python packers and unpackers index with it; compiled
+    code reads the same offsets as named constants: module globals taken from
+    the layout next to the numba code that reads them (numba freezes them at
+    compile time and its cache watches only that file), or the source lines of
+    :meth:`constants` written into generated code.  MuJoCo's ``mjModel``
+    address fields and Drake's ``BasicVector`` named indices are the models.
+    """
+
+    __slots__ = ("what", "_offsets", "_sizes", "size")
+
+    def __init__(self, what: str, fields):
+        offsets: dict[str, int] = {}
+        sizes: dict[str, int] = {}
+        pos = 0
+        for f in fields:
+            name, size = (f, 1) if isinstance(f, str) else f
+            size = int(size)
+            if name in offsets:
+                raise ValueError(f"{what}: slot {name!r} named twice")
+            if size < 0:
+                raise ValueError(f"{what}: slot {name!r} has size {size} < 0")
+            offsets[name] = pos
+            sizes[name] = size
+            pos += size
+        self.what = what
+        self._offsets = offsets
+        self._sizes = sizes
+        self.size = pos
+
+    def __getitem__(self, name: str) -> int:
+        try:
+            return self._offsets[name]
+        except KeyError:
+            raise KeyError(
+                f"{self.what} has no slot {name!r} (slots: {', '.join(self._offsets)})"
+            ) from None
+
+    def __contains__(self, name: str) -> bool:
+        return name in self._offsets
+
+    def __len__(self) -> int:
+        return self.size
+
+    def __repr__(self) -> str:
+        slots = ", ".join(
+            f"{k}@{o}" + (f"[{self._sizes[k]}]" if self._sizes[k] != 1 else "")
+            for k, o in self._offsets.items()
+        )
+        return f"Layout({self.what!r}: {slots}; length {self.size})"
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(self._offsets)
+
+    def size_of(self, name: str) -> int:
+        """Number of slots of the field ``name``."""
+        self[name]
+        return self._sizes[name]
+
+    def slice(self, name: str, start: int = 0) -> slice:
+        """The slots of ``name`` in a vector whose block starts at ``start``."""
+        o = start + self[name]
+        return slice(o, o + self._sizes[name])
+
+    def extended(self, what: str, fields) -> Layout:
+        """This layout followed by more fields (e.g. the variable-size tail
+        of a block whose head has fixed offsets)."""
+        return Layout(what, [(k, self._sizes[k]) for k in self._offsets] + list(fields))
+
+    def constants(self, prefix: str) -> str:
+        """Source lines ``<PREFIX><NAME> = offset`` for every field and
+        ``<PREFIX>LEN = length``, for generated code."""
+        lines = [f"# {self.what}"]
+        seen = set()
+        for k, o in self._offsets.items():
+            const = f"{prefix}{k.upper()}"
+            if const in seen or k.upper() == "LEN":
+                raise ValueError(f"{self.what}: slot {k!r} clashes with another constant")
+            seen.add(const)
+            lines.append(f"{const} = {o}")
+        lines.append(f"{prefix}LEN = {self.size}")
+        return "\n".join(lines) + "\n"
+
+
+#: the parameter vector ``p`` of every compiled kernel (``P_*`` in generated code)
+PARAM_LAYOUT = Layout("parameter vector p (PARAM_NAMES)", PARAM_NAMES)
+#: rows of the named points in ``points`` and its derivatives (``PT_*``)
+POINT_LAYOUT = Layout("named points (POINT_NAMES)", POINT_NAMES)
 
 
 def cache_root() -> Path:
@@ -109,9 +216,9 @@ def _emit_function(name, args, outputs, model, doc):
         for i, s in enumerate(model.dq):
             if s.name in used:
                 lines.append(f"    {s.name} = dq[{i}]")
-    for i, k in enumerate(PARAM_NAMES):
+    for k in PARAM_NAMES:
         if k in used:
-            lines.append(f"    {k} = p[{i}]")
+            lines.append(f"    {k} = p[P_{k.upper()}]")
     for sym, e in repl:
         lines.append(f"    {sym} = {pr.doprint(e)}")
     for (idx, _), e in zip(outputs, reduced, strict=True):
@@ -125,7 +232,6 @@ def generate_source(structure) -> str:
     """The full text of the kernel module for ``structure``."""
     import sympy as sp
 
-    from .structure import POINT_NAMES
     from .symbolic import derive
 
     model = derive(structure)
@@ -150,6 +256,8 @@ def generate_source(structure) -> str:
         f"COORDINATES = {structure.coordinates!r}",
         f"POINTS = {POINT_NAMES!r}",
         "",
+        PARAM_LAYOUT.constants("P_"),
+        POINT_LAYOUT.constants("PT_"),
     ]
     out = ["\n".join(hdr)]
     out.append(
@@ -270,12 +378,43 @@ def generate_source(structure) -> str:
             "out = (kinetic, potential) energy; potential zero at stance-foot height.",
         )
     )
+    out.append(_total_mass_source(model))
     out.append(BATCH_KERNELS)
     angle_map = [[float(model.angle_map[i, j]) for j in range(n)] for i in range(n)]
     out.append(f"BODIES = {structure.bodies!r}")
     out.append(f"ANGLE_MAP = {angle_map!r}")
     out.append("")
     return "\n".join(out)
+
+
+def _total_mass_source(model) -> str:
+    """``total_mass(p)``: the sum of the body masses of the symbolic model.
+
+    The masses are read off the model's centre of mass, ``sum(m r) /
+    sum(m)``; the sum is written in parameter-vector order (legs, hip,
+    torso, disc), the order in which the hand-written sum it replaces added
+    them, so every result stays bit-identical.
+    """
+    import sympy as sp
+
+    _, mtot = sp.fraction(model.points["com"][0])
+    masses = {}
+    for term in sp.Add.make_args(sp.expand(mtot)):
+        coeff, sym = term.as_coeff_Mul()
+        if not (sym.is_Symbol and sym.name in MASS_PARAMS and coeff.is_Integer and coeff > 0):
+            raise ValueError(f"the total mass {mtot} is not a sum of body masses")
+        masses[sym.name] = term
+    names = [k for k in PARAM_NAMES if k in masses]
+    pr = _printer()
+    lines = [
+        '@njit(cache=True, nogil=True, error_model="numpy")',
+        "def total_mass(p):",
+        f'    """The sum of the body masses [kg]: {mtot}."""',
+    ]
+    lines += [f"    {k} = p[P_{k.upper()}]" for k in names]
+    lines.append(f"    return {' + '.join(pr.doprint(masses[k]) for k in names)}")
+    lines.append("")
+    return "\n".join(lines)
 
 
 #: Hand-written batch kernels appended to every generated module (they call the
@@ -285,12 +424,12 @@ BATCH_KERNELS = '''
 def swing_foot_batch(Q, p, out):
     """out[i] = (height above the ground line, distance ahead) of the swing foot."""
     P = np.empty((NPOINTS, 2))
-    cs = math.cos(p[1])
-    sn = math.sin(p[1])
+    cs = math.cos(p[P_SLOPE])
+    sn = math.sin(p[P_SLOPE])
     for i in range(Q.shape[0]):
         points(Q[i], p, P)
-        out[i, 0] = P[1, 0] * sn + P[1, 1] * cs
-        out[i, 1] = P[1, 0] * cs - P[1, 1] * sn
+        out[i, 0] = P[PT_SWING_FOOT, 0] * sn + P[PT_SWING_FOOT, 1] * cs
+        out[i, 1] = P[PT_SWING_FOOT, 0] * cs - P[PT_SWING_FOOT, 1] * sn
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -305,9 +444,9 @@ def orbit_inverse_dynamics(Q, DQ, DDQ, SIGMA, p, U, GRF):
     H = np.empty(n)
     J = np.empty((NPOINTS, 2, n))
     JD = np.empty((NPOINTS, 2))
-    mtot = 2.0 * p[3] + p[6] + p[7] + p[10]
-    cs = math.cos(p[1])
-    sn = math.sin(p[1])
+    mtot = total_mass(p)
+    cs = math.cos(p[P_SLOPE])
+    sn = math.sin(p[P_SLOPE])
     for i in range(Q.shape[0]):
         q = Q[i]
         dq = DQ[i]
@@ -329,13 +468,13 @@ def orbit_inverse_dynamics(Q, DQ, DDQ, SIGMA, p, U, GRF):
             U[i, k] = acc
         point_jacobians(q, p, J)
         point_jdot_dq(q, dq, p, JD)
-        ax = JD[7, 0]
-        az = JD[7, 1]
+        ax = JD[PT_COM, 0]
+        az = JD[PT_COM, 1]
         for j in range(n):
-            ax += J[7, 0, j] * ddq[j]
-            az += J[7, 1, j] * ddq[j]
+            ax += J[PT_COM, 0, j] * ddq[j]
+            az += J[PT_COM, 1, j] * ddq[j]
         fx = mtot * ax
-        fz = mtot * (az + p[0])
+        fz = mtot * (az + p[P_GRAVITY])
         GRF[i, 0] = fx * cs - fz * sn
         GRF[i, 1] = fx * sn + fz * cs
 '''

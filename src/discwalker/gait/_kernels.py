@@ -1,20 +1,21 @@
 """Compiled evaluation of a packed gait (shape, speed and momentum references).
 
 A gait is packed into a flat float64 block (see :func:`discwalker.gait.gait.Gait.pack`)
-so the compiled closed loop can evaluate it without Python.  Layout, relative
-to the block start ``o``:
+so the compiled closed loop can evaluate it without Python.  The block starts
+with the header :data:`GAIT_HEADER` (offsets relative to the block start
+``o``; the ``*_at`` slots hold offsets of sub-blocks, also relative to ``o``):
 
-====  ==============================================================
-o+0   ``q_plus``;  o+1 ``q_minus`` (nominal step, ``q_plus < q_minus``)
-o+2   ``n_r`` (number of shape coordinates); o+3 ``deg_h``; o+4 ``deg_V``
-o+5   offset of the shape Bezier coefficients (``n_r`` rows of ``deg_h+1``)
-o+6   offset of the speed Bezier coefficients (``deg_V + 1``)
-o+7   offset of the momentum reference ``S`` (piecewise Chebyshev)
-o+8   offset of the HZD disc reference ``h_d`` (piecewise Chebyshev) or -1
-o+9   offset of the nominal ``q_N(tau)`` (piecewise Chebyshev) or -1
-o+10  nominal period ``T``
-o+11  continuation margin ``m`` (in units of ``s``)
-====  ==============================================================
+===============  ==============================================================
+``q_plus``       start of the nominal step; ``q_minus`` its end (``q_plus < q_minus``)
+``n_r``          number of shape coordinates; ``deg_h``, ``deg_V`` the Bezier degrees
+``shape_at``     the shape Bezier coefficients (``n_r`` rows of ``deg_h+1``)
+``speed_at``     the speed Bezier coefficients (``deg_V + 1``)
+``momentum_at``  the momentum reference ``S`` (piecewise Chebyshev)
+``disc_ref_at``  the HZD disc reference ``h_d`` (piecewise Chebyshev) or -1
+``time_ref_at``  the nominal ``q_N(tau)`` (piecewise Chebyshev) or -1
+``period``       nominal period ``T``
+``margin``       continuation margin ``m`` (in units of ``s``)
+===============  ==============================================================
 
 Extensions outside ``[q_plus, q_minus]`` (a perturbed robot leaves the
 nominal interval): for ``s`` in ``[-m, 1 + m]`` the Bezier polynomials are
@@ -25,9 +26,15 @@ margin (C2), the speed by ``V(q) = V_e exp(V'_e / V_e (q - q_e))`` (C1 and
 positive), the piecewise-Chebyshev functions by their own extension pieces
 and then by a second-order Taylor polynomial (C2).
 
-A piecewise-Chebyshev block is ``[npieces, then per piece: a, b, m,
-f (m coefficients), f' (m), f'' (m)]``, with the derivative series already
-scaled to the variable ``x`` on ``[a, b]``.
+A piecewise-Chebyshev block (:meth:`discwalker.gait.functions.PiecewiseCheb.pack`)
+is its head :data:`CHEB_HEAD` (``n_pieces``), then per piece the head
+:data:`PIECE_HEAD` (``a, b, m``) and three series of ``m`` coefficients
+(``f, f', f''``), the derivative series already scaled to the variable ``x``
+on ``[a, b]``.
+
+The offsets are module constants taken from these layouts, in this file,
+because numba freezes globals at compile time and its cache watches only the
+file of the compiled function.
 """
 
 from __future__ import annotations
@@ -35,6 +42,49 @@ from __future__ import annotations
 import math
 
 from numba import njit
+
+from ..dynamics.codegen import Layout
+
+#: header of a packed gait (:meth:`discwalker.gait.gait.Gait.pack`)
+GAIT_HEADER = Layout(
+    "gait header",
+    [
+        "q_plus",
+        "q_minus",
+        "n_r",
+        "deg_h",
+        "deg_V",
+        "shape_at",
+        "speed_at",
+        "momentum_at",
+        "disc_ref_at",
+        "time_ref_at",
+        "period",
+        "margin",
+    ],
+)
+G_Q_PLUS = GAIT_HEADER["q_plus"]
+G_Q_MINUS = GAIT_HEADER["q_minus"]
+G_N_R = GAIT_HEADER["n_r"]
+G_DEG_H = GAIT_HEADER["deg_h"]
+G_DEG_V = GAIT_HEADER["deg_V"]
+G_SHAPE_AT = GAIT_HEADER["shape_at"]
+G_SPEED_AT = GAIT_HEADER["speed_at"]
+G_MOMENTUM_AT = GAIT_HEADER["momentum_at"]
+G_DISC_REF_AT = GAIT_HEADER["disc_ref_at"]
+G_TIME_REF_AT = GAIT_HEADER["time_ref_at"]
+G_MARGIN = GAIT_HEADER["margin"]
+
+#: head of a piecewise-Chebyshev block; the first piece follows it
+CHEB_HEAD = Layout("piecewise-Chebyshev head", ["n_pieces"])
+#: head of one piece; its coefficient series (f, f', f'', m each) follow it
+PIECE_HEAD = Layout("Chebyshev piece head", ["a", "b", "m"])
+CH_N_PIECES = CHEB_HEAD["n_pieces"]
+CH_FIRST_PIECE = len(CHEB_HEAD)
+PC_A = PIECE_HEAD["a"]
+PC_B = PIECE_HEAD["b"]
+PC_M = PIECE_HEAD["m"]
+PC_COEF = len(PIECE_HEAD)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -72,13 +122,13 @@ def bezier(data, off, deg, s):
 @njit(cache=True, nogil=True, error_model="numpy")
 def shape_eval(data, o, qN, h, dh, ddh):
     """``h_r_ref(q_N)`` and its first two q_N-derivatives into ``h, dh, ddh``."""
-    qp = data[o]
-    qm = data[o + 1]
-    nr = int(data[o + 2])
-    deg = int(data[o + 3])
-    oc = o + int(data[o + 5])
+    qp = data[o + G_Q_PLUS]
+    qm = data[o + G_Q_MINUS]
+    nr = int(data[o + G_N_R])
+    deg = int(data[o + G_DEG_H])
+    oc = o + int(data[o + G_SHAPE_AT])
     w = qm - qp
-    mg = data[o + 11]
+    mg = data[o + G_MARGIN]
     s = (qN - qp) / w
     se = s
     if s < -mg:
@@ -99,11 +149,11 @@ def shape_eval(data, o, qN, h, dh, ddh):
 def speed_at(data, o, qN):
     """``(V(q_N), V'(q_N))``: Bezier continued over the margin, then the
     positive exponential extension."""
-    qp = data[o]
-    qm = data[o + 1]
-    deg = int(data[o + 4])
-    oc = o + int(data[o + 6])
-    mg = data[o + 11]
+    qp = data[o + G_Q_PLUS]
+    qm = data[o + G_Q_MINUS]
+    deg = int(data[o + G_DEG_V])
+    oc = o + int(data[o + G_SPEED_AT])
+    mg = data[o + G_MARGIN]
     w = qm - qp
     s = (qN - qp) / w
     if s < -mg or s > 1.0 + mg:
@@ -130,42 +180,45 @@ def _clenshaw(data, off, m, u):
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def chebpw_eval(data, o, x):
-    """Piecewise Chebyshev function at ``x``: returns ``(f, f', f'')``.
+    """Piecewise Chebyshev function (block at ``o``) at ``x``: returns ``(f, f', f'')``.
 
     Pieces are contiguous and sorted; outside them the function continues by
     the second-order Taylor polynomial of the nearest end.
     """
-    npieces = int(data[o])
+    npieces = int(data[o + CH_N_PIECES])
     # locate piece
-    p = o + 1
+    p = o + CH_FIRST_PIECE
     first = p
     last = p
     for _k in range(npieces):
         last = p
-        a = data[p]
-        b = data[p + 1]
-        m = int(data[p + 2])
+        a = data[p + PC_A]
+        b = data[p + PC_B]
+        m = int(data[p + PC_M])
+        c = p + PC_COEF
         if a <= x <= b:
             u = (2.0 * x - a - b) / (b - a)
-            f = _clenshaw(data, p + 3, m, u)
-            df = _clenshaw(data, p + 3 + m, m, u)
-            ddf = _clenshaw(data, p + 3 + 2 * m, m, u)
+            f = _clenshaw(data, c, m, u)
+            df = _clenshaw(data, c + m, m, u)
+            ddf = _clenshaw(data, c + 2 * m, m, u)
             return f, df, ddf
-        p += 3 + 3 * m
+        p = c + 3 * m
     # outside: Taylor from the nearest end
-    a0 = data[first]
+    a0 = data[first + PC_A]
     if x < a0:
-        m = int(data[first + 2])
-        f = _clenshaw(data, first + 3, m, -1.0)
-        df = _clenshaw(data, first + 3 + m, m, -1.0)
-        ddf = _clenshaw(data, first + 3 + 2 * m, m, -1.0)
+        m = int(data[first + PC_M])
+        c = first + PC_COEF
+        f = _clenshaw(data, c, m, -1.0)
+        df = _clenshaw(data, c + m, m, -1.0)
+        ddf = _clenshaw(data, c + 2 * m, m, -1.0)
         d = x - a0
     else:
-        bl = data[last + 1]
-        m = int(data[last + 2])
-        f = _clenshaw(data, last + 3, m, 1.0)
-        df = _clenshaw(data, last + 3 + m, m, 1.0)
-        ddf = _clenshaw(data, last + 3 + 2 * m, m, 1.0)
+        bl = data[last + PC_B]
+        m = int(data[last + PC_M])
+        c = last + PC_COEF
+        f = _clenshaw(data, c, m, 1.0)
+        df = _clenshaw(data, c + m, m, 1.0)
+        ddf = _clenshaw(data, c + 2 * m, m, 1.0)
         d = x - bl
     return f + df * d + 0.5 * ddf * d * d, df + ddf * d, ddf
 
@@ -174,5 +227,18 @@ def chebpw_eval(data, o, x):
 def momentum_ref(data, o, qN, offset):
     """``(S, S', S'')`` at ``q_N``; ``offset`` is added to ``S`` (the
     momentum offset that selects the disc's mean speed)."""
-    f, df, ddf = chebpw_eval(data, o + int(data[o + 7]), qN)
+    f, df, ddf = chebpw_eval(data, o + int(data[o + G_MOMENTUM_AT]), qN)
     return f + offset, df, ddf
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def disc_ref(data, o, qN):
+    """``(h_d, h_d', h_d'')`` at ``q_N``: the HZD disc reference (needs one)."""
+    return chebpw_eval(data, o + int(data[o + G_DISC_REF_AT]), qN)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def time_ref(data, o, tau):
+    """``(q_N, dq_N, ddq_N)`` of the nominal step at ``tau`` after its start
+    (needs a time reference)."""
+    return chebpw_eval(data, o + int(data[o + G_TIME_REF_AT]), tau)

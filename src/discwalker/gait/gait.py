@@ -120,39 +120,37 @@ class Gait:
 
     # ---- packing for the compiled loop -------------------------------------
     def pack(self) -> np.ndarray:
-        """The flat block read by :mod:`discwalker.gait._kernels`."""
+        """The flat block read by :mod:`discwalker.gait._kernels`: the header
+        :data:`~discwalker.gait._kernels.GAIT_HEADER`, then the shape and speed
+        Bezier coefficients, ``S`` and the optional disc and time references."""
+        from ._kernels import GAIT_HEADER as G  # here: importing the gait needs no numba
+
         nr, m1 = self.shape.shape
-        head = np.zeros(12)
-        blocks = [self.shape.ravel(), self.speed, self.momentum.pack()]
-        offs = []
-        pos = head.size
-        for b in blocks:
-            offs.append(pos)
-            pos += b.size
-        extra = []
-        for ref in (self.disc_reference, self.time_reference):
-            if ref is None:
-                offs.append(-1)
-            else:
-                b = ref.pack()
-                offs.append(pos)
-                extra.append(b)
-                pos += b.size
-        head[:] = [
-            self.q_plus,
-            self.q_minus,
-            nr,
-            m1 - 1,
-            self.speed.size - 1,
-            offs[0],
-            offs[1],
-            offs[2],
-            offs[3],
-            offs[4],
-            self.period,
-            self.margin,
+        head = np.zeros(len(G))
+        parts = [
+            ("shape_at", self.shape.ravel()),
+            ("speed_at", self.speed),
+            ("momentum_at", self.momentum.pack()),
+            ("disc_ref_at", None if self.disc_reference is None else self.disc_reference.pack()),
+            ("time_ref_at", None if self.time_reference is None else self.time_reference.pack()),
         ]
-        return np.concatenate([head, *blocks, *extra])
+        blocks = []
+        pos = head.size
+        for slot, b in parts:
+            if b is None:  # an optional reference this gait lacks
+                head[G[slot]] = -1
+                continue
+            head[G[slot]] = pos
+            blocks.append(b)
+            pos += b.size
+        head[G["q_plus"]] = self.q_plus
+        head[G["q_minus"]] = self.q_minus
+        head[G["n_r"]] = nr
+        head[G["deg_h"]] = m1 - 1
+        head[G["deg_V"]] = self.speed.size - 1
+        head[G["period"]] = self.period
+        head[G["margin"]] = self.margin
+        return np.concatenate([head, *blocks])
 
     # ---- persistence -----------------------------------------------------------
     def to_dict(self) -> dict:

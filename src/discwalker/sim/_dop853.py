@@ -1,10 +1,11 @@
 """Compiled Dormand-Prince 8(5,3) with its 7th-order dense output.
 
 A numba port of scipy's ``DOP853`` (``scipy/integrate/_ivp/rk.py``): the same
-Butcher tableau (imported from scipy, not retyped), the same error norm
-(Hairer's combined 5th/3rd order estimate), the same step-size controller
-and initial-step selection, so that, for the same right-hand side, our steps
-coincide with scipy's (checked in ``tests/test_integrator.py``).
+Butcher tableau (:mod:`._dop853_coefficients`, copied from scipy with its
+source and license), the same error norm (Hairer's combined 5th/3rd order
+estimate), the same step-size controller and initial-step selection, so
+that, for the same right-hand side, our steps coincide with scipy's
+(checked in ``tests/test_hybrid_core.py``).
 
 The right-hand side is a *first-class function* (a ``numba.cfunc``) of the
 signature ``void(t, x*, dx*, data*)``, so this module is compiled once and
@@ -15,7 +16,8 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
-from scipy.integrate._ivp import dop853_coefficients as _c
+
+from . import _dop853_coefficients as _c
 
 N_STAGES = _c.N_STAGES  # 12
 N_STAGES_EXT = _c.N_STAGES_EXTENDED  # 16
@@ -31,14 +33,6 @@ SAFETY = 0.9
 MIN_FACTOR = 0.2
 MAX_FACTOR = 10.0
 ERROR_EXPONENT = -1.0 / 8.0  # -1 / (error_estimator_order + 1)
-
-
-@njit(cache=True, nogil=True, error_model="numpy")
-def rms_norm(v):
-    s = 0.0
-    for i in range(v.shape[0]):
-        s += v[i] * v[i]
-    return np.sqrt(s / v.shape[0])
 
 
 @njit(cache=True, nogil=True, error_model="numpy")

@@ -209,8 +209,10 @@ def run_hybrid(
     re-initialized by the monitor's ``first`` flag).  ``first0`` is 1 for a
     fresh start and 0 when resuming a run (the statistics then carry on).
 
-    Returns ``(status, code, n_points, n_events, t, h)``; ``x_final`` holds the
-    state at ``t`` and ``h`` the step size to resume with.
+    At most ``max_solver_steps`` accepted steps are taken (then
+    ``ST_MAX_STEPS``).  Returns ``(status, code, n_points, n_events, t, h,
+    steps)``; ``x_final`` holds the state at ``t``, ``h`` the step size to
+    resume with and ``steps`` the number of accepted steps taken.
     """
     n = x0.shape[0]
     cap = T.shape[0]
@@ -235,7 +237,7 @@ def run_hybrid(
     code, npts = _record(monitor, t, y, data, out_row, stats, first0, T, X, OUT, npts, record)
     if code != 0:
         x_final[:] = y
-        return ST_MONITOR, code, npts, nev, t, h_init
+        return ST_MONITOR, code, npts, nev, t, h_init, 0
     g_old = guard(t, y.ctypes, data.ctypes)
     if h_init > 0:
         h_abs = h_init
@@ -319,7 +321,7 @@ def run_hybrid(
             status = ST_MAX_EVENTS
             break
     x_final[:] = y
-    return status, code, npts, nev, t, h_abs
+    return status, code, npts, nev, t, h_abs, steps
 
 
 @njit(cache=True, nogil=True, error_model="numpy")

@@ -14,20 +14,28 @@ from numba import carray, cfunc
 from . import signatures as sig
 from .hybrid import HybridSystem
 
-# data = [length, g, e]
+# named slots of the ball's packed vectors
+D_SIZE = 0  # data: its own length (the core's convention)
+D_G = 1  # data: gravity [m/s^2]
+D_E = 2  # data: restitution [-]
+D_LEN = 3
+O_ENERGY = 0  # out: energy per unit mass [m^2/s^2]
+I_V_MINUS = 0  # info: impact velocity [m/s]
+S_APEX = 0  # stats: apex height of the current flight [m]
+X_Z, X_V = 0, 1  # state: height [m], velocity [m/s]
 
 
 @cfunc(sig.FLOW, cache=True, error_model="numpy")
 def _ball_flow(t, x_, dx_, data_):
     x = carray(x_, (2,))
     dx = carray(dx_, (2,))
-    dx[0] = x[1]
-    dx[1] = -data_[1]
+    dx[X_Z] = x[X_V]
+    dx[X_V] = -data_[D_G]
 
 
 @cfunc(sig.GUARD, cache=True, error_model="numpy")
 def _ball_guard(t, x_, data_):
-    return x_[0]
+    return x_[X_Z]
 
 
 @cfunc(sig.ARMED, cache=True, error_model="numpy")
@@ -37,20 +45,28 @@ def _ball_armed(t, x_, data_):
 
 @cfunc(sig.RESET, cache=True, error_model="numpy")
 def _ball_reset(t, xm_, xp_, data_, info_):
-    xp_[0] = 0.0
-    xp_[1] = -data_[2] * xm_[1]
-    info_[0] = xm_[1]
+    xp_[X_Z] = 0.0
+    xp_[X_V] = -data_[D_E] * xm_[X_V]
+    info_[I_V_MINUS] = xm_[X_V]
     return 0
 
 
 @cfunc(sig.MONITOR, cache=True, error_model="numpy")
 def _ball_monitor(t, x_, data_, out_, stats_, first):
-    out_[0] = 0.5 * x_[1] ** 2 + data_[1] * x_[0]  # energy per unit mass
+    out_[O_ENERGY] = 0.5 * x_[X_V] ** 2 + data_[D_G] * x_[X_Z]
     if first:
-        stats_[0] = x_[0]
-    elif x_[0] > stats_[0]:
-        stats_[0] = x_[0]  # apex height of the current flight
+        stats_[S_APEX] = x_[X_Z]
+    elif x_[X_Z] > stats_[S_APEX]:
+        stats_[S_APEX] = x_[X_Z]
     return 0
+
+
+def _ball_data(g: float, e: float) -> np.ndarray:
+    data = np.zeros(D_LEN)
+    data[D_SIZE] = D_LEN
+    data[D_G] = g
+    data[D_E] = e
+    return data
 
 
 def bouncing_ball(g: float = 9.81, e: float = 0.8) -> HybridSystem:
@@ -62,7 +78,7 @@ def bouncing_ball(g: float = 9.81, e: float = 0.8) -> HybridSystem:
         reset=_ball_reset,
         monitor=_ball_monitor,
         n_state=2,
-        data=np.array([3.0, g, e]),
+        data=_ball_data(g, e),
     )
 
 

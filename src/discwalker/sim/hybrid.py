@@ -73,7 +73,8 @@ class HybridResult:
     post-event points both included, at the same time), and events
     ``event_t (E,)``, ``x_minus``/``x_plus (E, n)``, ``info (E, n_info)``,
     ``stats (E, n_stats)``, ``out_minus (E, n_out)`` (outputs at the pre-event
-    point); ``x_final`` is the state at ``status.t``."""
+    point); ``x_final`` is the state at ``status.t``; ``solver_steps`` the
+    number of accepted solver steps of the whole run."""
 
     t: np.ndarray
     x: np.ndarray
@@ -105,6 +106,9 @@ def simulate(
 ) -> HybridResult:
     """Integrate ``system`` from ``(t0, x0)`` until ``t_end`` or ``max_events``.
 
+    ``capacity``: initial number of recorded points per call of the compiled
+    loop (the buffer doubles when full and the run resumes where it stopped);
+    ``max_solver_steps``: the most accepted solver steps of the whole run.
     Returns a :class:`HybridResult`; the run never raises for a failure of
     the modelled system (it is reported in ``status``), only for bad arguments.
     """
@@ -128,7 +132,8 @@ def simulate(
     t = float(t0)
     h = 0.0
     first = 1
-    steps_left = max_solver_steps
+    steps_left = int(max_solver_steps)
+    total_steps = 0
     total_events = 0
     while True:
         ev_cap = int(min(max_events - total_events, 4096))
@@ -142,10 +147,10 @@ def simulate(
         ES = np.empty((ev_cap, system.n_stats))
         EO = np.empty((ev_cap, system.n_out))
         xf = np.empty(n)
-        status, code, npts, nev, t, h = H.run_hybrid(
+        status, code, npts, nev, t, h, steps = H.run_hybrid(
             system.flow, system.guard, system.armed, system.reset, system.monitor,
             x, t, float(t_end), ev_cap, system.data, float(rtol), float(atol),
-            float(max_step), float(h), bool(record), int(steps_left),
+            float(max_step), float(h), bool(record), steps_left,
             T, X, O, ET, EXM, EXP, EI, ES, EO, stats, xf, first,
         )  # fmt: skip
         s0 = 0 if first else 1  # a resumed call repeats its starting point
@@ -156,6 +161,8 @@ def simulate(
         for k, arr in zip(ev, (ET, EXM, EXP, EI, ES, EO), strict=True):
             ev[k].append(arr[:nev])
         total_events += nev
+        total_steps += steps
+        steps_left -= steps
         x = xf
         first = 0
         if status == H.ST_POINTS_FULL:
@@ -193,4 +200,5 @@ def simulate(
         out_minus=cat(ev["out"]),
         x_final=x,
         status=st,
+        solver_steps=total_steps,
     )
