@@ -35,7 +35,8 @@ def spectral_radius(ctrl) -> float:
 
 def psi_T(ctrl) -> float:
     """``psi_T = int S'^2 dt`` over the nominal step [(kg m^2/s)^2 s]."""
-    return CF.flow_transition(ctrl)[2]
+    _, _, psi = CF.flow_transition(ctrl)
+    return psi
 
 
 def with_gain(ctrl, name: str, value: float):
