@@ -66,7 +66,7 @@ def _to_trajectory(loop, res, t0: float, first_index: int, steps: int, state) ->
     n, nu, nr = r.n, r.n - 1, r.n_shape
     oi = L.out_layout(nu, nr)
     si = L.stats_layout(nu)
-    I = L.INFO  # noqa: E741
+    ev = L.INFO
     ne = len(res.event_t)
     # world position of each stance foot: the next one is where the swing foot struck
     feet = np.zeros((ne + 1, 2))
@@ -84,13 +84,13 @@ def _to_trajectory(loop, res, t0: float, first_index: int, steps: int, state) ->
                 period=float(res.event_t[k] - t_prev),
                 x_minus=res.x_minus[k].copy(),
                 x_plus=res.x_plus[k].copy(),
-                impulse=np.array([info[I["ft"]], info[I["fn"]]]),
-                step_length=float(info[I["step_length"]]),
-                mean_disc_speed=float(info[I["mean_disc"]]) if r.has_disc else float("nan"),
+                impulse=np.array([info[ev["ft"]], info[ev["fn"]]]),
+                step_length=float(info[ev["step_length"]]),
+                mean_disc_speed=float(info[ev["mean_disc"]]) if r.has_disc else float("nan"),
                 max_torque=st[si.slice("max_u")].copy(),
-                required_friction=float(max(st[si["max_mu"]], info[I["mu_impact"]])),
+                required_friction=float(max(st[si["max_mu"]], info[ev["mu_impact"]])),
                 min_normal_force=float(st[si["min_fn"]]),
-                liftoff_velocity=float(info[I["v_trail"]]),
+                liftoff_velocity=float(info[ev["v_trail"]]),
                 int_u2=float(st[si["int_u2"]]),
                 positive_work=float(st[si["int_pos_work"]]),
                 abs_work=float(st[si["int_abs_work"]]),
@@ -98,7 +98,7 @@ def _to_trajectory(loop, res, t0: float, first_index: int, steps: int, state) ->
                 max_disc_speed=float(st[si["max_disc_speed"]]),
                 min_clearance=float(st[si["min_clearance"]]),
                 saturated_time=float(st[si["sat_time"]]),
-                sigma_offset=float(info[I["sigma_offset"]]),
+                sigma_offset=float(info[ev["sigma_offset"]]),
                 y_minus=res.out_minus[k, oi.slice("y")].copy(),
             )
         )

@@ -391,9 +391,10 @@ def _total_mass_source(model) -> str:
     """``total_mass(p)``: the sum of the body masses of the symbolic model.
 
     The masses are read off the model's centre of mass, ``sum(m r) /
-    sum(m)``; the sum is written in parameter-vector order (legs, hip,
-    torso, disc), the order in which the hand-written sum it replaces added
-    them, so every result stays bit-identical.
+    sum(m)``, and added in parameter-vector order (legs, hip, torso, disc),
+    an order that does not depend on how sympy sorts the terms (floating-point
+    addition is not associative: the ground reaction and the impact must not
+    change in the last bit when sympy does).
     """
     import sympy as sp
 
