@@ -65,8 +65,9 @@ def _to_trajectory(loop, res, t0: float, first_index: int, steps: int, state) ->
     r = loop.plant
     n, nu, nr = r.n, r.n - 1, r.n_shape
     oi = L.out_layout(nu, nr)
-    si = L.stats_layout(nu)
-    ev = L.INFO
+    stats = L.stats_layout(nu)
+    si, ev = stats.offsets, L.INFO.offsets  # plain lookups in the loop over steps
+    max_u, y_cols = stats.slice("max_u"), oi.slice("y")
     ne = len(res.event_t)
     # world position of each stance foot: the next one is where the swing foot struck
     feet = np.zeros((ne + 1, 2))
@@ -87,7 +88,7 @@ def _to_trajectory(loop, res, t0: float, first_index: int, steps: int, state) ->
                 impulse=np.array([info[ev["ft"]], info[ev["fn"]]]),
                 step_length=float(info[ev["step_length"]]),
                 mean_disc_speed=float(info[ev["mean_disc"]]) if r.has_disc else float("nan"),
-                max_torque=st[si.slice("max_u")].copy(),
+                max_torque=st[max_u].copy(),
                 required_friction=float(max(st[si["max_mu"]], info[ev["mu_impact"]])),
                 min_normal_force=float(st[si["min_fn"]]),
                 liftoff_velocity=float(info[ev["v_trail"]]),
@@ -99,7 +100,7 @@ def _to_trajectory(loop, res, t0: float, first_index: int, steps: int, state) ->
                 min_clearance=float(st[si["min_clearance"]]),
                 saturated_time=float(st[si["sat_time"]]),
                 sigma_offset=float(info[ev["sigma_offset"]]),
-                y_minus=res.out_minus[k, oi.slice("y")].copy(),
+                y_minus=res.out_minus[k, y_cols].copy(),
             )
         )
         t_prev = float(res.event_t[k])
@@ -129,7 +130,7 @@ def _to_trajectory(loop, res, t0: float, first_index: int, steps: int, state) ->
         u=u,
         grf=res.out[:, [oi["ft"], oi["fn"]]],
         saturated=res.out[:, oi["sat"]] > 0,
-        y=res.out[:, oi.slice("y")],
+        y=res.out[:, y_cols],
         swing_height=res.out[:, oi["height"]],
         swing_ahead=res.out[:, oi["ahead"]],
         step_index=step_index,

@@ -47,8 +47,9 @@ import importlib.util
 import os
 import sys
 import tempfile
+from collections.abc import Mapping
 from pathlib import Path
-from types import ModuleType
+from types import MappingProxyType, ModuleType
 
 from ..description.params import MASS_PARAMS, PARAM_NAMES
 from .structure import POINT_NAMES
@@ -121,6 +122,11 @@ class Layout:
     @property
     def names(self) -> tuple[str, ...]:
         return tuple(self._offsets)
+
+    @property
+    def offsets(self) -> Mapping[str, int]:
+        """``name -> offset`` as a read-only mapping (a plain lookup, for loops)."""
+        return MappingProxyType(self._offsets)
 
     def size_of(self, name: str) -> int:
         """Number of slots of the field ``name``."""
