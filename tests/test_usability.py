@@ -174,3 +174,30 @@ def test_the_readme_tour_works_as_written(tmp_path):
     )
     assert res.returncode == 0, res.stderr
     assert "compass_disc" in res.stdout and dw.__version__ in res.stdout
+
+
+def test_ctrl_c_during_a_long_simulate_writes_the_walk_so_far(tmp_path):
+    """SIGINT while the solver runs: the walk so far is written (trajectory,
+    steps, manifest: ``animate`` accepts the directory) and the exit code is 130."""
+    import signal
+    import time
+
+    out = tmp_path / "long"
+    assert cli("simulate", "--steps", "1").returncode == 0  # compile and cache first
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "discwalker.cli", "simulate", "--steps", "200000"]
+        + ["--no-figures", "--out", str(out)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    time.sleep(8)  # past the start-up (imports, cached kernels and gait): in the solver
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=300)
+    assert proc.returncode == 130, err
+    assert "kept" in err and "Traceback" not in err
+    steps = json.loads((out / "steps.json").read_text())
+    assert 0 < len(steps) < 200000
+    assert (out / "manifest.json").exists() and (out / "trajectory.npz").exists()
+    res = cli("animate", out, "--max-frames", "20")
+    assert res.returncode == 0, res.stderr

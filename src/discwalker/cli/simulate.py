@@ -19,12 +19,14 @@ def register(sub) -> None:
 
 def run(args) -> int:
     """Carry out ``simulate``; exit code 1 when the robot failed."""
+    import sys
     import time
     from pathlib import Path
 
     from ..app.manifest import write_manifest
     from ..app.runs import run_walk, write_walk
     from ..app.summary import gait_summary, walk_lines, walk_summary
+    from ..sim.hybrid import INTERRUPTED
 
     t0 = time.time()
     exp = experiment(args)
@@ -60,4 +62,8 @@ def run(args) -> int:
         print("\n".join(walk_lines(run.metrics)))
         if files:
             print(f"wrote {len(files)} files in {args.out}")
+    if tr.status.code == INTERRUPTED:
+        where = f" (written to {args.out})" if args.out else ""
+        print(f"discwalker: interrupted; the walk computed so far is kept{where}", file=sys.stderr)
+        return 130
     return 0 if tr.status.ok else 1

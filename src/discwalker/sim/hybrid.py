@@ -16,7 +16,16 @@ import numpy as np
 from ..errors import InputError
 from . import _hybrid as H
 
+#: status of a run stopped by Ctrl-C (SIGINT) between two calls of the compiled loop
+ST_INTERRUPTED = 100
+#: ``Status.code`` of an interrupted run
+INTERRUPTED = -2
+#: accepted solver steps per call of the compiled loop: a Ctrl-C is seen (and
+#: the results so far kept) within one such chunk; resuming is exact
+CHUNK_STEPS = 20_000
+
 STATUS_TEXT = {
+    ST_INTERRUPTED: "interrupted (Ctrl-C)",
     H.ST_T_END: "reached the time limit",
     H.ST_MAX_EVENTS: "completed the requested number of events",
     H.ST_MONITOR: "stopped by a validity check",
@@ -135,42 +144,99 @@ def simulate(
     steps_left = int(max_solver_steps)
     total_steps = 0
     total_events = 0
-    while True:
-        ev_cap = int(min(max_events - total_events, 4096))
-        T = np.empty(cap)
-        X = np.empty((cap, n))
-        O = np.empty((cap, system.n_out))
-        ET = np.empty(ev_cap)
-        EXM = np.empty((ev_cap, n))
-        EXP = np.empty((ev_cap, n))
-        EI = np.empty((ev_cap, system.n_info))
-        ES = np.empty((ev_cap, system.n_stats))
-        EO = np.empty((ev_cap, system.n_out))
-        xf = np.empty(n)
-        status, code, npts, nev, t, h, steps = H.run_hybrid(
-            system.flow, system.guard, system.armed, system.reset, system.monitor,
-            x, t, float(t_end), ev_cap, system.data, float(rtol), float(atol),
-            float(max_step), float(h), bool(record), steps_left,
-            T, X, O, ET, EXM, EXP, EI, ES, EO, stats, xf, first,
-        )  # fmt: skip
-        s0 = 0 if first else 1  # a resumed call repeats its starting point
-        if record:
-            chunks_t.append(T[s0:npts])
-            chunks_x.append(X[s0:npts])
-            chunks_o.append(O[s0:npts])
-        for k, arr in zip(ev, (ET, EXM, EXP, EI, ES, EO), strict=True):
-            ev[k].append(arr[:nev])
-        total_events += nev
-        total_steps += steps
-        steps_left -= steps
-        x = xf
-        first = 0
-        if status == H.ST_POINTS_FULL:
-            cap = min(cap * 2, 1 << 22)
-            continue
-        if status == H.ST_MAX_EVENTS and total_events < max_events:
-            continue
-        break
+    interrupted = _InterruptFlag()
+    with interrupted:
+        while True:
+            status, code, t, h, x, nev, steps = _chunk(
+                system, x, t, t_end, max_events, total_events, rtol, atol, max_step, h,
+                record, steps_left, cap, stats, first, chunks_t, chunks_x, chunks_o, ev,
+            )  # fmt: skip
+            total_events += nev
+            total_steps += steps
+            steps_left -= steps
+            first = 0
+            if status == H.ST_POINTS_FULL:
+                cap = min(cap * 2, 1 << 22)
+            elif status == H.ST_MAX_EVENTS and total_events < max_events:
+                pass
+            elif status == H.ST_MAX_STEPS and steps_left > 0:
+                pass  # the end of a chunk, not of the budget
+            else:
+                break
+            if interrupted:
+                status, code = ST_INTERRUPTED, INTERRUPTED
+                break
+    return _result(system, n, status, code, t, x, total_events, total_steps, record,
+                   chunks_t, chunks_x, chunks_o, ev)  # fmt: skip
+
+
+class _InterruptFlag:
+    """While active (``with``), SIGINT sets the flag instead of raising
+    ``KeyboardInterrupt`` inside the solver loop (main thread only; elsewhere
+    it does nothing and Ctrl-C behaves as usual)."""
+
+    def __init__(self):
+        self.set = False
+        self._old = None
+
+    def __bool__(self) -> bool:
+        return self.set
+
+    def __enter__(self):
+        import signal
+        import threading
+
+        if threading.current_thread() is threading.main_thread():
+
+            def handler(signum, frame):
+                self.set = True
+
+            self._old = signal.signal(signal.SIGINT, handler)
+        return self
+
+    def __exit__(self, *exc):
+        if self._old is not None:
+            import signal
+
+            signal.signal(signal.SIGINT, self._old)
+        return False
+
+
+def _chunk(system, x, t, t_end, max_events, total_events, rtol, atol, max_step, h,
+           record, steps_left, cap, stats, first, chunks_t, chunks_x, chunks_o, ev):  # fmt: skip
+    """One call of the compiled loop (at most :data:`CHUNK_STEPS` solver
+    steps); appends its points and events.  Returns ``(status, code, t, h,
+    x_final, events, steps)``."""
+    n = system.n_state
+    ev_cap = int(min(max_events - total_events, 4096))
+    T = np.empty(cap)
+    X = np.empty((cap, n))
+    O = np.empty((cap, system.n_out))
+    ET = np.empty(ev_cap)
+    EXM = np.empty((ev_cap, n))
+    EXP = np.empty((ev_cap, n))
+    EI = np.empty((ev_cap, system.n_info))
+    ES = np.empty((ev_cap, system.n_stats))
+    EO = np.empty((ev_cap, system.n_out))
+    xf = np.empty(n)
+    status, code, npts, nev, t, h, steps = H.run_hybrid(
+        system.flow, system.guard, system.armed, system.reset, system.monitor,
+        x, t, float(t_end), ev_cap, system.data, float(rtol), float(atol),
+        float(max_step), float(h), bool(record), int(min(steps_left, CHUNK_STEPS)),
+        T, X, O, ET, EXM, EXP, EI, ES, EO, stats, xf, first,
+    )  # fmt: skip
+    s0 = 0 if first else 1  # a resumed call repeats its starting point
+    if record:
+        chunks_t.append(T[s0:npts])
+        chunks_x.append(X[s0:npts])
+        chunks_o.append(O[s0:npts])
+    for k, arr in zip(ev, (ET, EXM, EXP, EI, ES, EO), strict=True):
+        ev[k].append(arr[:nev])
+    return status, code, t, h, xf, nev, steps
+
+
+def _result(system, n, status, code, t, x, total_events, total_steps, record,
+            chunks_t, chunks_x, chunks_o, ev) -> HybridResult:  # fmt: skip
     cat = np.concatenate
     result_t = cat(chunks_t) if record else np.empty(0)
     result_x = cat(chunks_x) if record else np.empty((0, n))
