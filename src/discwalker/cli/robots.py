@@ -1,4 +1,4 @@
-"""``discwalker robots``: list the presets, show a robot's parameters, print its URDF."""
+"""``discwalker robots``: list the presets, show a robot's parameters, print its URDF or MJCF."""
 
 from __future__ import annotations
 
@@ -10,16 +10,23 @@ from ._common import print_json
 
 def register(sub) -> None:
     """Add ``robots`` to the subcommand parsers ``sub``."""
-    r = sub.add_parser("robots", help="list presets; show a robot's parameters; print its URDF")
-    r.add_argument("action", nargs="?", choices=["show", "urdf"], help="what to do")
+    r = sub.add_parser(
+        "robots", help="list presets; show a robot's parameters; print its URDF or MJCF"
+    )
+    r.add_argument("action", nargs="?", choices=["show", "urdf", "mjcf"], help="what to do")
     r.add_argument("target", nargs="?", help="preset name or robot TOML file")
     r.add_argument("--json", action="store_true", help="machine-readable output")
+    r.add_argument(
+        "--pinned",
+        action="store_true",
+        help="mjcf: pin the foot of leg_a (no x, z slides; the hinges are exactly q)",
+    )
     r.set_defaults(func=run)
 
 
 def run(args) -> int:
     """Carry out ``robots``."""
-    from ..description import PARAM_INFO, load_params, preset_names, to_urdf
+    from ..description import PARAM_INFO, load_params, preset_names, to_mjcf, to_urdf
 
     if args.action is None:
         for name in preset_names():
@@ -31,6 +38,9 @@ def run(args) -> int:
     params = load_params(args.target)
     if args.action == "urdf":
         sys.stdout.write(to_urdf(params))
+        return 0
+    if args.action == "mjcf":
+        sys.stdout.write(to_mjcf(params, pinned=args.pinned))
         return 0
     flat = params.flat()
     rows = {
