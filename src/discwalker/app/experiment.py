@@ -93,6 +93,16 @@ OPTIONS: tuple[Option, ...] = (
     Option("push", float, None, "horizontal impulse on the hip at mid-step 2 [N s]", "run"),
     Option("steps", int, 50, "number of steps", "run"),
     Option("rtol", float, 1e-9, "integrator relative (and absolute) tolerance", "run"),
+    Option(
+        "engine",
+        str,
+        "rigid",
+        "simulation engine: rigid (the paper's hybrid model: exact impacts, pinned stance "
+        "foot) or mujoco (MuJoCo's soft contact, controller sampled at 1 kHz; see "
+        "docs/mujoco.md)",
+        "run",
+        ("rigid", "mujoco"),
+    ),
 )
 
 OPTION_BY_NAME = {o.name: o for o in OPTIONS}
@@ -151,6 +161,10 @@ class Experiment:
         v.update(check_values(values, origin))
         if v["from_rest"] is not None and v["from_orbit"]:
             raise InputError(f"{origin}: give either from_rest or from_orbit, not both")
+        if v["engine"] == "mujoco":
+            from ..closedloop.mujoco_engine import require_mujoco
+
+            require_mujoco(f"{origin}: option 'engine' = 'mujoco'")
         if v["gait"] is not None:
             design = [
                 o.name
@@ -250,6 +264,25 @@ class Experiment:
         from ..closedloop.loop import ClosedLoop
 
         return ClosedLoop(plant, ctrl.blocks(), saturate=self["saturate"], checks=self.checks())
+
+    def simulate(self, loop, x0, steps: int | None = None, record: bool = True):
+        """Walk ``loop`` from ``x0`` on this run's ``engine`` (with its ``push``)."""
+        steps = self["steps"] if steps is None else steps
+        if self["engine"] == "mujoco":
+            from ..closedloop.mujoco_engine import MujocoEngine, simulate_mujoco
+
+            rate = self.values.get("control_rate") or MujocoEngine.control_rate
+            return simulate_mujoco(
+                loop,
+                x0,
+                steps=steps,
+                record=record,
+                engine=MujocoEngine(control_rate=rate),
+                push=self["push"],
+            )
+        from ..analysis.scenarios import run_with_push
+
+        return run_with_push(loop, x0, steps, self["push"], rtol=self["rtol"], record=record)
 
     def initial_state(self, model, gait) -> np.ndarray:
         """``x0 = (q, dq)``: at rest at ``from_rest`` (default: the paper's

@@ -18,7 +18,6 @@ from pathlib import Path
 import numpy as np
 
 from ..analysis.metrics import paper_converged_at, walk_metrics
-from ..analysis.scenarios import run_with_push
 from .manifest import json_default
 
 
@@ -41,7 +40,7 @@ def run_walk(exp, gait=None, model=None, record: bool = True) -> WalkRun:
     ctrl = exp.controller(model, gait)
     x0 = exp.initial_state(model, gait)
     loop = exp.closed_loop(plant, ctrl)
-    tr = run_with_push(loop, x0, exp["steps"], exp["push"], rtol=exp["rtol"], record=record)
+    tr = exp.simulate(loop, x0, record=record)
     m = walk_metrics(tr, plant, gait.period)
     if exp["controller"] == "paper":
         m["paper_converged_at"] = paper_converged_at(tr, plant, gait.s_range)
@@ -128,6 +127,7 @@ def write_walk(
                 "metrics": run.metrics,
                 "robot": run.plant.params.to_dict(),
                 "controller": run.experiment["controller"],
+                "engine": run.experiment["engine"],
             },
             indent=1,
             default=json_default,

@@ -47,6 +47,7 @@ def walk_summary(run) -> dict:
     return {
         "status": run.trajectory.status.to_dict(),
         "controller": run.experiment["controller"],
+        "engine": run.experiment["engine"],
         "metrics": run.metrics,
         "steps": step_rows(run.trajectory),
     }

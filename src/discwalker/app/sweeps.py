@@ -148,9 +148,7 @@ def run_one(spec: dict, idx: int) -> dict:
         row.update(status="invalid", steps=0, converged_at=None, code=None)
         return row
     exp = ctx["exp"]
-    tr = loop.simulate(
-        x0, steps=int(spec["steps"]), rtol=exp["rtol"], atol=exp["rtol"], record=False
-    )
+    tr = exp.simulate(loop, x0, steps=int(spec["steps"]), record=False)
     model = ctx["model"]
     if exp["controller"] == "paper" and spec["kind"] == "basin":
         conv = paper_converged_at(tr, model, ctx["gait"].s_range)

@@ -100,7 +100,7 @@ class MujocoSettings:
     0.5 % of the leg length).
     """
 
-    timestep: float = 2.5e-4
+    timestep: float = 5e-4
     integrator: str = "implicitfast"
     solref: tuple[float, float] = (0.002, 1.0)
     solimp: tuple[float, float, float, float, float] = (0.95, 0.99, 0.001, 0.5, 2.0)

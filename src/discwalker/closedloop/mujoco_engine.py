@@ -1,0 +1,428 @@
+"""A second engine: the same controller in MuJoCo's loop, with soft contact.
+
+:func:`simulate_mujoco` runs a :class:`~discwalker.closedloop.loop.ClosedLoop`
+(plant + controller blocks + checks) on the MJCF model of its plant
+(:func:`discwalker.description.to_mjcf`: planar floating base, sphere feet,
+motors) and returns the same :class:`~.trajectory.Trajectory` and
+:class:`~.trajectory.StepRecord` s as the rigid engine, so analysis, figures,
+the animation, the claims table and the sweeps take its walks unchanged.
+There is no impact map and no guard: touchdown, slipping and lift-off are
+whatever MuJoCo's contact computes.  State layout as everywhere:
+``q = (q_d, q_r..., q_N)``, ``x = (q, dq)``.
+
+**The loop.**  The controller runs at a fixed ``control_rate`` (default
+1 kHz) with zero-order hold: at each sample the compiled kernel
+(``_mujoco.tmpl``, generated per structure and cached like the rigid closed
+loop)
+
+1. decodes the ground reaction on each foot from MuJoCo's contacts (the
+   decoding of ``mj_contactForce``, elliptic or pyramidal cone) in the slope
+   frame ``(F_t, F_n)``; MuJoCo computes them at the start of its last time
+   step, so they lag the state by one MuJoCo step;
+2. maps MuJoCo's hinges to our labels: ``q = q_mj`` while ``leg_a`` stands,
+   ``q = Delta_q q_mj`` while ``leg_b`` does (``Delta_q`` =
+   :func:`discwalker.impact.relabel_matrix`), the same for ``dq``;
+3. **label switch**: at the first sample at which the swing foot has contact
+   with a positive normal force while it is more than ``Checks.min_ahead``
+   ahead of the stance foot (the rigid guard's arming rule) the step ends: the
+   step bookkeeping of the rigid reset (:func:`step_bookkeeping` in the
+   kernel: mean disc speed of the step, disc-speed regulation of the momentum
+   offset, new step clock and disc reference, step count) is applied, the
+   labels swap and the controller is evaluated in the new labels at this same
+   sample.  The controller therefore sees velocities in the middle of the
+   soft impact: expect a one-sample torque spike at each touchdown (in
+   ``StepRecord.max_torque``) and a nonzero mean disc speed (a slow drift of
+   the disc angle), which disc-speed regulation removes;
+4. **midstance band**: the rigid model ignores the swing foot near the stance
+   foot (``Checks.scuff_band``, 10 % of the leg: the gait's clearance is zero
+   where the legs cross).  The same convention here: once the swing foot has
+   left the ground after a touchdown, its contact is switched off
+   (``geom_contype = 0``) while it is within ``scuff_band`` of the stance foot
+   along the ground, and on again outside.  Before lift-off (the trailing
+   foot still on the ground) it is never switched off.  ``band_filter=False``
+   drops the rule (the walker then "steps" at midstance and fails);
+5. evaluates the closed loop's own controller (``accel`` of the generated
+   closed-loop module: the same compiled law, saturation and model as the
+   rigid engine) and sends ``tau = Delta_q^T (u, 0)`` to the motors (MuJoCo's
+   clamping is off: limits are checked, or saturated, on ``u`` as in the rigid
+   engine);
+6. accumulates the step statistics and checks the walk.
+
+**Records.**  ``x_minus``: the last sample before the touchdown sample (old
+labels); ``x_plus``: the touchdown sample in the new labels; ``impulse``:
+the striking foot's ``int (F_t, F_n) dt`` over double support (touchdown to
+the trailing foot's lift-off); ``liftoff_velocity``: the trailing foot's
+normal velocity at the first sample without its contact; ``step_length``:
+the distance between the feet along the ground at touchdown;
+``required_friction``: the largest ``|F_t| / F_n`` of the stance foot over
+the step, counted where ``F_n`` exceeds 2 % of the weight (MuJoCo's contact
+never leaves its cone: a foot that would need more slides, and
+``slip`` reports it).  Touchdown times are quantized to the control period.
+The dense series has one point per control sample (two at a touchdown, in
+the old and the new labels); ``stance_x``/``stance_z`` follow the stance
+foot's actual position, sliding included.
+
+**Failures** (``WalkStatus.code``): the rigid engine's 33 (hip too low),
+34 (q_N runs backwards), 35 (no touchdown in the maximum step time), 36/37
+(limits), the controller's 11/12, and this engine's :data:`CODES`: the stance
+foot slides more than ``slip`` [m] from where it landed, the stance foot is
+off the ground longer than ``liftoff_time`` [s], a non-finite state.
+
+**Layout surface.**  The kernel reads the closed loop's data vector only
+through :mod:`.layout` names (``H_PLANT``, ``H_MODEL``, ``H_KIND``,
+``H_CTRL``, ``H_STATE``, ``H_CHECKS``, ``H_LIMITS``, ``H_SCRATCH``,
+``H_DISCROW``, ``ST_*``, ``C_MIN_AHEAD``, ``C_SCUFF_BAND``, ``C_HIP_MIN``,
+``C_MIN_DQN``, ``C_MAX_STEP_TIME``, ``C_CHECK_LIMITS``), the controller's
+outputs through the closed-loop module's ``W_U``, ``W_Y`` and ``accel``, and
+the regulation gains through :func:`discwalker.control._kernels.gains_offsets`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from string import Template
+
+import numpy as np
+
+from ..description.mjcf import MujocoSettings, to_mjcf
+from ..description.params import PARAM_NAMES, check_number
+from ..dynamics.codegen import load_generated, load_kernels, source_fingerprint
+from ..dynamics.structure import POINT_NAMES
+from ..errors import InputError
+from ..impact.plastic import relabel_matrix
+from . import layout as L
+from .loop import LOOP_SOURCES, load_loop
+from .trajectory import StepRecord, Trajectory, WalkStatus
+
+_TEMPLATE = Path(__file__).with_name("_mujoco.tmpl")
+
+#: failure codes of this engine (the kernel's ``C_*``) and their messages
+CODES = {
+    41: "the stance foot slipped along the ground (MuJoCo)",
+    42: "the stance foot left the ground (MuJoCo)",
+    43: "MuJoCo's state became non-finite",
+}
+
+MUJOCO_REQUIREMENT = "mujoco>=4.0.1"
+
+
+def require_mujoco(what: str = "option 'engine' = 'mujoco'"):
+    """Import and return ``mujoco``, or raise a one-line :class:`InputError`."""
+    try:
+        import mujoco
+    except Exception as exc:  # noqa: BLE001 - any import failure means "not usable"
+        raise InputError(
+            f"{what}: the mujoco package cannot be imported ({exc}); allowed: engine = "
+            f"rigid, or install {MUJOCO_REQUIREMENT}"
+        ) from None
+    return mujoco
+
+
+def load_sample_kernels(robot):
+    """The generated per-sample kernel module of ``robot``'s structure."""
+    st = robot.structure
+    loop = load_loop(robot)
+    kern = load_kernels(st)
+    name = f"dwmj_{st.key}_{source_fingerprint(LOOP_SOURCES)}"
+
+    def text():
+        return Template(_TEMPLATE.read_text()).substitute(
+            KEY=st.key,
+            COORDS=str(st.coordinates),
+            LOOP=loop.__name__,
+            KERNELS=kern.__name__,
+            NQ=robot.n,
+            NR=robot.n_shape,
+            HAS_DISC=str(robot.has_disc),
+            NPTS=kern.NPOINTS,
+            NP=len(PARAM_NAMES),
+            I_SWING=POINT_NAMES.index("swing_foot"),
+            I_HIP=POINT_NAMES.index("hip"),
+            P_DISC_INERTIA=PARAM_NAMES.index("disc_inertia"),
+        )
+
+    return load_generated(name, text, f"the MuJoCo control sample of {st.key}")
+
+
+@dataclass(frozen=True)
+class MujocoEngine:
+    """How the closed loop runs in MuJoCo (see the module docstring).
+
+    ``settings``: MuJoCo's time step, integrator and contact parameters
+    (:class:`~discwalker.description.mjcf.MujocoSettings`); ``control_rate``
+    [Hz]: the controller's sample rate, a whole number of MuJoCo steps per
+    sample; ``slip`` [m]: the stance foot may slide this far from where it
+    landed; ``liftoff_time`` [s]: the stance foot may be off the ground this
+    long; ``band_filter``: the midstance rule (module docstring, item 4).
+    """
+
+    settings: MujocoSettings = field(default_factory=MujocoSettings)
+    control_rate: float = 1000.0
+    slip: float = 0.005
+    liftoff_time: float = 0.02
+    band_filter: bool = True
+
+    def __post_init__(self) -> None:
+        rate = check_number("control_rate", self.control_rate, "Hz", gt=0)
+        n = 1.0 / (rate * self.settings.timestep)
+        if round(n) < 1 or abs(n - round(n)) > 1e-6 * n:
+            raise InputError(
+                f"control_rate = {rate:g} Hz: the control period must be a whole number (>= 1) "
+                f"of MuJoCo time steps of {self.settings.timestep:g} s"
+            )
+        check_number("mujoco slip", self.slip, "m", gt=0)
+        check_number("mujoco liftoff_time", self.liftoff_time, "s", ge=0)
+
+    @property
+    def substeps(self) -> int:
+        """MuJoCo steps per control sample."""
+        return int(round(1.0 / (self.control_rate * self.settings.timestep)))
+
+    def as_dict(self, params=None) -> dict:
+        """Plain dict (trajectory meta, manifests)."""
+        return {
+            "engine": "mujoco",
+            "control_rate": self.control_rate,
+            "slip": self.slip,
+            "liftoff_time": self.liftoff_time,
+            "band_filter": self.band_filter,
+            "mujoco": self.settings.as_dict(params),
+        }
+
+
+@dataclass
+class MujocoSamples:
+    """Per-sample series of the engine that a :class:`Trajectory` does not hold
+    (same rows as its series): ground reaction on the swing foot
+    ``swing_grf (N, 2)`` [N] and ``filtered (N,)``, whether the swing foot's
+    contact was off (midstance band) after that sample."""
+
+    swing_grf: np.ndarray
+    filtered: np.ndarray
+
+
+class MujocoLoop:
+    """A :class:`~discwalker.closedloop.loop.ClosedLoop` on MuJoCo: the
+    compiled MuJoCo model of its plant, the sample kernel and the engine's
+    parameters.  :meth:`simulate` runs a walk; ``samples`` then holds the
+    engine's extra series of the last run."""
+
+    def __init__(self, loop, engine: MujocoEngine | None = None):
+        mujoco = require_mujoco("the MuJoCo engine")
+        self.mujoco = mujoco
+        self.loop = loop
+        self.engine = engine or MujocoEngine()
+        r = loop.plant
+        self.kernels = load_sample_kernels(r)
+        xml = to_mjcf(r.params, settings=self.engine.settings)
+        self.model = mujoco.MjModel.from_xml_string(xml)
+        # limits are checked or saturated on u in our coordinates (module docstring)
+        self.model.actuator_ctrllimited[:] = 0
+        m = self.model
+        self.qadr = np.array([m.joint(c).qposadr[0] for c in r.coordinates], dtype=np.int64)
+        dofs = [m.joint(c).dofadr[0] for c in r.coordinates]
+        if list(self.qadr) != dofs or [m.actuator(i).name for i in range(m.nu)] != list(
+            r.coordinates[:-1]
+        ):
+            raise AssertionError("MJCF layout: hinges or motors out of the expected order")
+        self.R = np.ascontiguousarray(np.stack([np.eye(r.n), relabel_matrix(r)]))
+        self.samples: MujocoSamples | None = None
+
+    def _engine_parameters(self) -> np.ndarray:
+        K, m, r = self.kernels, self.model, self.loop.plant
+        ep = np.zeros(K.EP_LEN)
+        ep[K.P_H] = 1.0 / self.engine.control_rate
+        ep[K.P_SLIP] = self.engine.slip
+        ep[K.P_LIFTOFF_TIME] = self.engine.liftoff_time
+        ep[K.P_FN_MIN] = 0.02 * r.total_mass * r.params.environment.gravity
+        ep[K.P_FOOT_A] = m.geom("foot_a").id
+        ep[K.P_FOOT_B] = m.geom("foot_b").id
+        ep[K.P_ELLIPTIC] = float(m.opt.cone == self.mujoco.mjtCone.mjCONE_ELLIPTIC)
+        ep[K.P_SX] = m.joint("x").qposadr[0]
+        ep[K.P_SZ] = m.joint("z").qposadr[0]
+        return ep
+
+    def simulate(
+        self,
+        x0,
+        *,
+        steps: int = 10,
+        t_end: float | None = None,
+        t0: float = 0.0,
+        record: bool = True,
+        push: float | None = None,
+        push_step: int = 2,
+    ) -> Trajectory:
+        """Walk ``steps`` steps (or until ``t_end``) from ``x0 = (q, dq)`` with
+        ``leg_a`` as the stance leg and its foot at the origin.
+
+        ``push`` [N s]: a horizontal impulse on the hip half-way (in time, by
+        the previous step's period) through step ``push_step`` (0-based),
+        applied as a force over one MuJoCo step.  Never raises for a failure
+        of the robot: the status says why and when it ended.
+        """
+        mujoco = self.mujoco
+        K, m, r = self.kernels, self.model, self.loop.plant
+        n = r.n
+        x0 = np.asarray(x0, dtype=float)
+        if x0.shape != (2 * n,):
+            raise InputError(
+                f"initial state x0 = (q, dq) must have shape ({2 * n},) for coordinates "
+                f"{r.coordinates}, got {x0.shape}"
+            )
+        if steps < 1:
+            raise InputError(f"steps = {steps}: must be >= 1")
+        d = mujoco.MjData(m)
+        d.qpos[self.qadr] = x0[:n]
+        d.qvel[self.qadr] = x0[n:]
+        mujoco.mj_forward(m, d)
+        data = self.loop.data(t0, x0[:n])
+        if not self.engine.band_filter:
+            data[int(data[L.H_CHECKS]) + L.C_SCUFF_BAND] = 0.0
+        s = r.slope
+        tn = np.array([np.cos(s), -np.sin(s), np.sin(s), np.cos(s)])
+        ep = self._engine_parameters()
+        es = np.zeros(K.E_LEN)
+        es[K.E_FIRST] = 1.0
+        es[K.E_OFF_SINCE] = -1.0
+        x = np.zeros(2 * n)
+        F = np.zeros((2, 3))
+        P = np.zeros((len(POINT_NAMES), 2))
+        J = np.zeros((len(POINT_NAMES), 2, n))
+        feet = np.zeros(8)
+        rec = np.zeros((8192 if record else 4, K.R_LEN))
+        nsub = self.engine.substeps
+        t_stop = np.inf if t_end is None else float(t_end)
+        push_force = np.zeros(3)
+        qfrc = np.zeros(m.nv)
+        hip_body = m.body("leg_b").id  # its frame origin is the hip
+        leg_a = m.body("leg_a").id
+        pending: list[dict] = []
+        t_prev = t0
+        code = 0
+        step, sample, contype, qadr, R = mujoco.mj_step, K.sample, m.geom_contype, self.qadr, self.R
+        while True:
+            t = t0 + d.time
+            if es[K.E_ROWS] + 3 > len(rec):
+                if record:
+                    rec = np.concatenate([rec, np.zeros_like(rec)])
+                else:
+                    es[K.E_ROWS] = 0
+            c = d.contact
+            ev, code = sample(
+                t, d.qpos, d.qvel, d.ctrl, contype, d.ncon, c.geom, c.frame, c.efc_address,
+                c.friction, d.efc_force, qadr, R, tn, data, ep, es, x, F, P, J, feet, rec, record,
+            )  # fmt: skip
+            if ev == K.EV_TOUCHDOWN:
+                pending.append(_step_fields(K, es, len(pending), t_prev, t, n))
+                t_prev = t
+            elif ev == K.EV_LIFTOFF and pending:
+                pending[-1]["impulse"] = np.array([es[K.E_IMP_T], es[K.E_IMP_N]])
+                pending[-1]["liftoff_velocity"] = float(es[K.E_VTRAIL])
+            if code != 0 or len(pending) >= steps or t >= t_stop:
+                break
+            if (
+                push is not None
+                and len(pending) == push_step
+                and push_step >= 1
+                and t - t_prev >= 0.5 * pending[-1]["period"]
+            ):
+                push_force[0] = push / m.opt.timestep
+                qfrc[:] = 0.0
+                mujoco.mj_applyFT(
+                    m, d, push_force, np.zeros(3), d.xpos[hip_body].copy(), leg_a, qfrc
+                )
+                d.qfrc_applied[:] = qfrc
+                step(m, d)
+                d.qfrc_applied[:] = 0.0
+                if nsub > 1:
+                    step(m, d, nsub - 1)
+                push = None
+                continue
+            step(m, d, nsub)
+        ne = len(pending)
+        if code == 0:
+            reason = f"walked {ne} step(s)" if ne >= steps else f"reached t_end after {ne} step(s)"
+        else:
+            reason = CODES.get(code) or L.CODES.get(code, f"failure code {code}")
+        status = WalkStatus(
+            ok=code == 0, reason=reason, t=float(t), step=ne if code else ne - 1, code=int(code)
+        )
+        k = int(es[K.E_ROWS]) if record else 0
+        rr = rec[:k]
+        self.samples = MujocoSamples(
+            swing_grf=rr[:, [K.R_SW_FT, K.R_SW_FN]].copy(), filtered=rr[:, K.R_FILTERED] > 0
+        )
+        ost = int(data[L.H_STATE])
+        return Trajectory(
+            coordinates=r.coordinates,
+            t=rr[:, K.R_T].copy(),
+            q=rr[:, K.R_X : K.R_X + n].copy(),
+            dq=rr[:, K.R_X + n : K.R_X + 2 * n].copy(),
+            u=rr[:, K.R_U : K.R_U + n - 1].copy(),
+            grf=rr[:, [K.R_FT, K.R_FN]].copy(),
+            saturated=rr[:, K.R_SAT] > 0,
+            y=rr[:, K.R_Y : K.R_Y + K.NY].copy(),
+            swing_height=rr[:, K.R_HEIGHT].copy(),
+            swing_ahead=rr[:, K.R_AHEAD].copy(),
+            step_index=rr[:, K.R_STEP].astype(int),
+            stance_x=rr[:, K.R_SX].copy(),
+            stance_z=rr[:, K.R_SZ].copy(),
+            steps=[StepRecord(**p) for p in pending],
+            status=status,
+            x_final=x.copy(),
+            controller=self.loop.kind,
+            meta={"robot": r.name, **self.engine.as_dict(r.params)},
+            controller_state=data[ost : ost + L.STATE_LEN].copy(),
+        )
+
+
+def _step_fields(K, es, index: int, t_start: float, t: float, n: int) -> dict:
+    """The fields of the :class:`StepRecord` of the step that ended at ``t``
+    (impulse and lift-off velocity follow at the trailing foot's lift-off)."""
+    S = es[K.E_STATS_DONE : K.E_STATS_DONE + K.S_LEN]
+    nu = n - 1
+    return dict(
+        index=index,
+        t_start=float(t_start),
+        t_impact=float(t),
+        period=float(t - t_start),
+        x_minus=es[K.E_X_MINUS : K.E_X_MINUS + 2 * n].copy(),
+        x_plus=es[K.E_X_PLUS : K.E_X_PLUS + 2 * n].copy(),
+        impulse=np.full(2, np.nan),
+        step_length=float(es[K.E_STEP_LENGTH]),
+        mean_disc_speed=float(es[K.E_INFO]) if K.HAS_DISC else float("nan"),
+        max_torque=S[K.S_MAX_U : K.S_MAX_U + nu].copy(),
+        required_friction=float(S[K.S_MAX_MU]),
+        min_normal_force=float(S[K.S_MIN_FN]),
+        liftoff_velocity=float("nan"),
+        int_u2=float(S[K.S_INT_U2]),
+        positive_work=float(S[K.S_POS_WORK]),
+        abs_work=float(S[K.S_ABS_WORK]),
+        max_dq_d=float(S[K.S_MAX_DQD]),
+        max_disc_speed=float(S[K.S_MAX_DISC]),
+        min_clearance=float(S[K.S_MIN_CLEAR]),
+        saturated_time=float(S[K.S_SAT_TIME]),
+        sigma_offset=float(es[K.E_INFO + 1]),
+        y_minus=es[K.E_Y_MINUS : K.E_Y_MINUS + K.NY].copy(),
+    )
+
+
+def simulate_mujoco(
+    loop,
+    x0,
+    *,
+    steps: int = 10,
+    t_end: float | None = None,
+    t0: float = 0.0,
+    record: bool = True,
+    engine: MujocoEngine | None = None,
+    push: float | None = None,
+    push_step: int = 2,
+) -> Trajectory:
+    """Walk ``loop`` (a :class:`~discwalker.closedloop.loop.ClosedLoop`) in
+    MuJoCo from ``x0 = (q, dq)``; see :meth:`MujocoLoop.simulate`."""
+    return MujocoLoop(loop, engine).simulate(
+        x0, steps=steps, t_end=t_end, t0=t0, record=record, push=push, push_step=push_step
+    )
