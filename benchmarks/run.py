@@ -12,7 +12,13 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
 
-BENCHMARKS = ["bench_dynamics", "bench_passive", "bench_closed_loop", "bench_sweep"]
+BENCHMARKS = [
+    "bench_dynamics",
+    "bench_passive",
+    "bench_closed_loop",
+    "bench_mujoco",
+    "bench_sweep",
+]
 
 if __name__ == "__main__":
     names = sys.argv[1:] or BENCHMARKS

@@ -219,6 +219,9 @@ class MujocoLoop:
         self.model = mujoco.MjModel.from_xml_string(xml)
         # limits are checked or saturated on u in our coordinates (module docstring)
         self.model.actuator_ctrllimited[:] = 0
+        # an unstable step leaves a non-finite state (failure 43) instead of
+        # MuJoCo silently resetting the robot to its reference pose
+        self.model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_AUTORESET)
         m = self.model
         self.qadr = np.array([m.joint(c).qposadr[0] for c in r.coordinates], dtype=np.int64)
         dofs = [m.joint(c).dofadr[0] for c in r.coordinates]
@@ -242,6 +245,20 @@ class MujocoLoop:
         ep[K.P_SX] = m.joint("x").qposadr[0]
         ep[K.P_SZ] = m.joint("z").qposadr[0]
         return ep
+
+    def _push(self, d, impulse: float, nsub: int) -> None:
+        """A horizontal impulse [N s] on the hip as a force over one MuJoCo step,
+        then the rest of the control period."""
+        mujoco, m = self.mujoco, self.model
+        qfrc = np.zeros(m.nv)
+        force = np.array([impulse / m.opt.timestep, 0.0, 0.0])
+        hip = d.xpos[m.body("leg_b").id].copy()  # leg_b's frame origin is the hip
+        mujoco.mj_applyFT(m, d, force, np.zeros(3), hip, m.body("leg_a").id, qfrc)
+        d.qfrc_applied[:] = qfrc
+        mujoco.mj_step(m, d)
+        d.qfrc_applied[:] = 0.0
+        if nsub > 1:
+            mujoco.mj_step(m, d, nsub - 1)
 
     def simulate(
         self,
@@ -273,6 +290,8 @@ class MujocoLoop:
             )
         if steps < 1:
             raise InputError(f"steps = {steps}: must be >= 1")
+        for foot in ("foot_a", "foot_b"):
+            m.geom_contype[m.geom(foot).id] = 1  # the band rule switches them per run
         d = mujoco.MjData(m)
         d.qpos[self.qadr] = x0[:n]
         d.qvel[self.qadr] = x0[n:]
@@ -280,66 +299,47 @@ class MujocoLoop:
         data = self.loop.data(t0, x0[:n])
         if not self.engine.band_filter:
             data[int(data[L.H_CHECKS]) + L.C_SCUFF_BAND] = 0.0
+        ws = np.zeros(K.WS_LEN)
+        ws[K.WS_EP : K.WS_EP + K.EP_LEN] = self._engine_parameters()
         s = r.slope
-        tn = np.array([np.cos(s), -np.sin(s), np.sin(s), np.cos(s)])
-        ep = self._engine_parameters()
-        es = np.zeros(K.E_LEN)
+        ws[K.WS_TN : K.WS_TN + 4] = (np.cos(s), -np.sin(s), np.sin(s), np.cos(s))
+        es = ws[K.WS_ES : K.WS_ES + K.E_LEN]  # a view: the kernel updates it
         es[K.E_FIRST] = 1.0
         es[K.E_OFF_SINCE] = -1.0
-        x = np.zeros(2 * n)
-        F = np.zeros((2, 3))
-        P = np.zeros((len(POINT_NAMES), 2))
-        J = np.zeros((len(POINT_NAMES), 2, n))
-        feet = np.zeros(8)
         rec = np.zeros((8192 if record else 4, K.R_LEN))
         nsub = self.engine.substeps
         t_stop = np.inf if t_end is None else float(t_end)
-        push_force = np.zeros(3)
-        qfrc = np.zeros(m.nv)
-        hip_body = m.body("leg_b").id  # its frame origin is the hip
-        leg_a = m.body("leg_a").id
         pending: list[dict] = []
         t_prev = t0
         code = 0
         step, sample, contype, qadr, R = mujoco.mj_step, K.sample, m.geom_contype, self.qadr, self.R
+        E_ROWS, TOUCHDOWN, LIFTOFF = K.E_ROWS, K.EV_TOUCHDOWN, K.EV_LIFTOFF
+        qpos, qvel, ctrl = d.qpos, d.qvel, d.ctrl  # fixed arrays of mjData (views)
         while True:
             t = t0 + d.time
-            if es[K.E_ROWS] + 3 > len(rec):
-                if record:
-                    rec = np.concatenate([rec, np.zeros_like(rec)])
-                else:
-                    es[K.E_ROWS] = 0
+            if record and es[E_ROWS] + 3 > len(rec):
+                rec = np.concatenate([rec, np.zeros_like(rec)])
             c = d.contact
             ev, code = sample(
-                t, d.qpos, d.qvel, d.ctrl, contype, d.ncon, c.geom, c.frame, c.efc_address,
-                c.friction, d.efc_force, qadr, R, tn, data, ep, es, x, F, P, J, feet, rec, record,
+                t, qpos, qvel, ctrl, contype, d.ncon, c.geom, c.frame, c.efc_address,
+                c.friction, d.efc_force, qadr, R, data, ws, rec, record,
             )  # fmt: skip
-            if ev == K.EV_TOUCHDOWN:
-                pending.append(_step_fields(K, es, len(pending), t_prev, t, n))
-                t_prev = t
-            elif ev == K.EV_LIFTOFF and pending:
-                pending[-1]["impulse"] = np.array([es[K.E_IMP_T], es[K.E_IMP_N]])
-                pending[-1]["liftoff_velocity"] = float(es[K.E_VTRAIL])
-            if code != 0 or len(pending) >= steps or t >= t_stop:
+            if ev:
+                if ev == TOUCHDOWN:
+                    pending.append(_step_fields(K, es, len(pending), t_prev, t, n))
+                    t_prev = t
+                elif ev == LIFTOFF and pending:
+                    pending[-1]["impulse"] = np.array([es[K.E_IMP_T], es[K.E_IMP_N]])
+                    pending[-1]["liftoff_velocity"] = float(es[K.E_VTRAIL])
+                if len(pending) >= steps:
+                    break
+            if code or t >= t_stop:
                 break
-            if (
-                push is not None
-                and len(pending) == push_step
-                and push_step >= 1
-                and t - t_prev >= 0.5 * pending[-1]["period"]
-            ):
-                push_force[0] = push / m.opt.timestep
-                qfrc[:] = 0.0
-                mujoco.mj_applyFT(
-                    m, d, push_force, np.zeros(3), d.xpos[hip_body].copy(), leg_a, qfrc
-                )
-                d.qfrc_applied[:] = qfrc
-                step(m, d)
-                d.qfrc_applied[:] = 0.0
-                if nsub > 1:
-                    step(m, d, nsub - 1)
-                push = None
-                continue
+            if push is not None and len(pending) == push_step >= 1:
+                if t - t_prev >= 0.5 * pending[-1]["period"]:
+                    self._push(d, push, nsub)
+                    push = None
+                    continue
             step(m, d, nsub)
         ne = len(pending)
         if code == 0:
@@ -371,7 +371,7 @@ class MujocoLoop:
             stance_z=rr[:, K.R_SZ].copy(),
             steps=[StepRecord(**p) for p in pending],
             status=status,
-            x_final=x.copy(),
+            x_final=ws[K.WS_X : K.WS_X + 2 * n].copy(),
             controller=self.loop.kind,
             meta={"robot": r.name, **self.engine.as_dict(r.params)},
             controller_state=data[ost : ost + L.STATE_LEN].copy(),
