@@ -32,7 +32,7 @@ from discwalker.closedloop import layout as L
 from discwalker.closedloop.loop import ClosedLoop
 from discwalker.closedloop.mujoco_engine import MujocoEngine, MujocoLoop, load_sample_kernels
 from discwalker.control.controllers import PaperController
-from discwalker.description import MujocoSettings
+from discwalker.description import MujocoSettings, to_mjcf
 from discwalker.gait.design import design_gait
 from discwalker.impact import relabel_matrix
 
@@ -217,3 +217,37 @@ def test_engine_mujoco_without_mujoco_exits_2_with_one_line(tmp_path):
     # the MJCF export needs no mujoco
     res = cli("robots", "mjcf", "compass_disc", env=env)
     assert res.returncode == 0 and res.stdout.startswith("<mujoco")
+
+
+@pytest.mark.parametrize("cone", ["elliptic", "pyramidal"])
+@pytest.mark.parametrize("slope", [0.0, 0.1, -0.08])
+def test_ground_reaction_of_a_robot_standing_still_on_a_slope(cone, slope):
+    """The kernel's decoding of MuJoCo's contacts: a robot made stiff (heavy
+    joint damping) settles in double support; the feet carry its weight,
+    normal ``m g cos(slope)`` and tangential ``-m g sin(slope)`` (friction
+    holds it uphill), in the slope frame."""
+    import mujoco
+
+    r = robot("compass_disc").with_params(slope=slope)
+    K = load_sample_kernels(r)
+    m = mujoco.MjModel.from_xml_string(to_mjcf(r.params, settings=MujocoSettings(cone=cone)))
+    hinges = [m.joint(c).dofadr[0] for c in r.coordinates]
+    m.dof_damping[hinges] = 1e4
+    d = mujoco.MjData(m)
+    q = np.zeros(r.n)
+    q[r.index("q_N")] = slope - 0.2
+    q[r.index("q_r")] = -0.4  # both feet on the ground line
+    d.qpos[hinges] = q
+    mujoco.mj_step(m, d, 2000)
+    ep = np.zeros(K.EP_LEN)
+    ep[K.P_FOOT_A] = m.geom("foot_a").id
+    ep[K.P_FOOT_B] = m.geom("foot_b").id
+    ep[K.P_ELLIPTIC] = float(cone == "elliptic")
+    tn = np.array([np.cos(slope), -np.sin(slope), np.sin(slope), np.cos(slope)])
+    F = np.zeros((2, 3))
+    c = d.contact
+    K.foot_forces(d.ncon, c.geom, c.frame, c.efc_address, c.friction, d.efc_force, ep, tn, F)
+    W = r.total_mass * r.params.environment.gravity
+    assert np.all(F[:, 2] == 1) and np.all(F[:, 1] > 0)
+    assert np.isclose(F[:, 1].sum(), W * np.cos(slope), rtol=1e-6)
+    assert np.isclose(F[:, 0].sum(), -W * np.sin(slope), rtol=1e-6, atol=1e-6)
