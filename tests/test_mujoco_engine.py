@@ -73,6 +73,9 @@ def test_cli_walks_30_steps_from_rest_within_3_percent_of_the_rigid_model(tmp_pa
         assert res.returncode == 0, res.stderr
         out[engine] = json.loads(res.stdout)
         assert out[engine]["engine"] == engine
+        if engine == "mujoco":
+            settings = out[engine]["engine_settings"]
+            assert settings["control_rate"] == 1000.0 and settings["mujoco"]["cone"] == "elliptic"
         assert out[engine]["status"]["ok"] and len(out[engine]["steps"]) == STEPS
     for key in ("period", "step_length"):
         rigid = np.array([s[key] for s in out["rigid"]["steps"][-10:]])

@@ -128,6 +128,7 @@ def write_walk(
                 "robot": run.plant.params.to_dict(),
                 "controller": run.experiment["controller"],
                 "engine": run.experiment["engine"],
+                "engine_settings": {k: v for k, v in tr.meta.items() if k != "robot"},
             },
             indent=1,
             default=json_default,

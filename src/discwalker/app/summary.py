@@ -48,6 +48,7 @@ def walk_summary(run) -> dict:
         "status": run.trajectory.status.to_dict(),
         "controller": run.experiment["controller"],
         "engine": run.experiment["engine"],
+        "engine_settings": {k: v for k, v in run.trajectory.meta.items() if k != "robot"},
         "metrics": run.metrics,
         "steps": step_rows(run.trajectory),
     }

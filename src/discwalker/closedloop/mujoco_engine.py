@@ -66,7 +66,10 @@ foot's actual position, sliding included.
 34 (q_N runs backwards), 35 (no touchdown in the maximum step time), 36/37
 (limits), the controller's 11/12, and this engine's :data:`CODES`: the stance
 foot slides more than ``slip`` [m] from where it landed, the stance foot is
-off the ground longer than ``liftoff_time`` [s], a non-finite state.
+off the ground longer than ``liftoff_time`` [s], a non-finite state.  The
+foot position is the sphere's centre, which also moves by rolling (about
+``foot_radius`` x the leg's swing angle, 1.3 mm per step for
+``compass_disc``, well inside the default 5 mm).
 
 **Layout surface.**  The kernel reads the closed loop's data vector only
 through :mod:`.layout` names (``H_PLANT``, ``H_MODEL``, ``H_KIND``,
