@@ -18,6 +18,7 @@ BENCHMARKS = [
     "bench_closed_loop",
     "bench_mujoco",
     "bench_sweep",
+    "bench_cli",
 ]
 
 if __name__ == "__main__":

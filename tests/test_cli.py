@@ -184,7 +184,7 @@ def test_reproduce_runs_and_reports(tmp_path):
     assert res.returncode == 0, res.stderr
     s = json.loads((out / "summary.json").read_text())
     a = s["runs"]["a_exact_model"]
-    assert a["ok"] and a["steps"] == 50 and a["paper_converged_at_step"] <= 4
+    assert a["ok"] and a["steps"] == 50 and a["converged_at_step"] <= 4
     assert all(r["ok"] for r in s["runs"].values())
     assert abs(s["runs"]["c_errors_with_disc_regulation"]["final_mean_disc_speed"]) < 1e-6
     assert s["poincare"]["spectral_radius"] < 1
@@ -250,5 +250,6 @@ def test_binary_or_unreadable_input_files_are_named(tmp_path, args, what):
     binary.write_bytes(b"\xff\xfe\x00\x81")
     res = cli(*args, binary)
     assert one_line_error(res) and f"{binary}: {what}" in res.stderr
-    res = cli(*args, tmp_path)  # a directory cannot be read as a file
-    assert one_line_error(res) and ("cannot read" in res.stderr or "no such file" in res.stderr)
+    res = cli(*args, tmp_path)  # a directory cannot be read as a file: said so
+    assert one_line_error(res)
+    assert any(s in res.stderr for s in ("cannot read", "no such file", "is a directory"))

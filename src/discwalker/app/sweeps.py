@@ -29,6 +29,8 @@ from __future__ import annotations
 import json
 import logging
 import os
+import signal
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -36,6 +38,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
+from ..gait.gait import content_digest
 from .store import SweepStore
 
 Y_NAMES = ("h_r", "dh_r", "b", "c")
@@ -139,7 +142,7 @@ def _y_index(name: str, nr: int) -> int:
 
 def run_one(spec: dict, idx: int) -> dict:
     """Simulate run ``idx`` of the sweep and classify it (a JSON-able row)."""
-    from ..analysis.metrics import paper_converged_at, steps_to_converge
+    from ..analysis.metrics import converged_at
 
     ctx = _context(spec)
     loop, x0, extra = _initial_state(ctx, spec, idx)
@@ -149,11 +152,7 @@ def run_one(spec: dict, idx: int) -> dict:
         return row
     exp = ctx["exp"]
     tr = exp.simulate(loop, x0, steps=int(spec["steps"]), record=False)
-    model = ctx["model"]
-    if exp["controller"] == "paper" and spec["kind"] == "basin":
-        conv = paper_converged_at(tr, model, ctx["gait"].s_range)
-    else:
-        conv = steps_to_converge(tr, loop.plant)
+    conv = converged_at(tr, loop.plant)
     if not tr.status.ok:
         status = "failed"
         conv = None
@@ -207,13 +206,22 @@ def _client(workers: int | None, scheduler: str | None):
                 f"there ({exc}); give an address like tcp://host:8786"
             ) from None
     n = workers or max(os.cpu_count() or 1, 1)
-    cluster = LocalCluster(
-        n_workers=n,
-        threads_per_worker=1,
-        processes=True,
-        dashboard_address=None,
-        silence_logs=logging.ERROR,
-    )
+    # the worker processes ignore SIGINT (inherited across their start): a
+    # Ctrl-C in a terminal reaches the whole process group, and only this
+    # process should react (close the cluster, keep the store, exit 130)
+    main = threading.current_thread() is threading.main_thread()
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+    try:
+        cluster = LocalCluster(
+            n_workers=n,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=logging.ERROR,
+        )
+    finally:
+        if old is not None:
+            signal.signal(signal.SIGINT, old)
     return Client(cluster), cluster
 
 
@@ -226,12 +234,17 @@ def run_sweep(
     resume: bool = False,
     chunk: int | None = None,
     progress: bool = True,
+    overwrite: bool = False,
 ) -> SweepResult:
-    """Run (or resume) the sweep ``spec`` into ``out/sweep.sqlite``."""
+    """Run (or resume) the sweep ``spec`` into ``out/sweep.sqlite``;
+    ``overwrite`` starts over, deleting a store already there."""
     from dask.distributed import as_completed
 
     t0 = time.time()
     out = Path(out)
+    if overwrite and not resume:
+        for f in out.glob("sweep.sqlite*"):
+            f.unlink()
     store = SweepStore(out / "sweep.sqlite", spec, resume)
     total = task_count(spec)
     todo = [i for i in range(total) if i not in store.done()]
@@ -509,4 +522,5 @@ def _base_spec(exp, gait, kind: str) -> dict:
         "steps": int(exp["steps"]),
     }
     spec["gait"]["info"] = {"S_range": gait.s_range, "period": gait.period}
+    spec["gait"]["content_digest"] = content_digest(spec["gait"])  # after trimming the info
     return spec

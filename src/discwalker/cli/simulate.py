@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ._common import add_options, experiment, print_json
+from ._common import add_force, add_options, check_out_dir, experiment, print_json
 
 
 def register(sub) -> None:
@@ -13,6 +13,7 @@ def register(sub) -> None:
     s.add_argument("--animate", action="store_true", help="also write the animation")
     s.add_argument("--no-figures", action="store_true", help="skip the figures")
     s.add_argument("--json", action="store_true", help="machine-readable output")
+    add_force(s)
     s.set_defaults(func=run)
 
 
@@ -23,10 +24,12 @@ def run(args) -> int:
 
     from ..app.manifest import write_manifest
     from ..app.runs import run_walk, write_walk
-    from ..app.summary import gait_summary, walk_summary
+    from ..app.summary import gait_summary, walk_lines, walk_summary
 
     t0 = time.time()
     exp = experiment(args)
+    if args.out:
+        check_out_dir(args.out, args.force)
     run = run_walk(exp)
     tr = run.trajectory
     files = []
@@ -53,21 +56,8 @@ def run(args) -> int:
     if args.json:
         print_json(walk_summary(run))
     else:
-        m = run.metrics
         print(f"{run.plant.name}, {exp['controller']} controller: {tr.status.message}")
-        for k in (
-            "steps",
-            "steps_to_converge",
-            "paper_converged_at",
-            "final_period",
-            "peak_torque",
-            "required_friction",
-            "final_mean_disc_speed",
-            "disc_speed_drift_per_step",
-            "cost_of_transport",
-        ):
-            if k in m:
-                print(f"  {k:27s} {m[k]}")
+        print("\n".join(walk_lines(run.metrics)))
         if files:
             print(f"wrote {len(files)} files in {args.out}")
     return 0 if tr.status.ok else 1
