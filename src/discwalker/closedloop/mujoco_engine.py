@@ -36,11 +36,13 @@ loop)
 4. **midstance band**: the rigid model ignores the swing foot near the stance
    foot (``Checks.scuff_band``, 10 % of the leg: the gait's clearance is zero
    where the legs cross).  The same convention here: once the swing foot has
-   left the ground after a touchdown, its contact is switched off
-   (``geom_contype = 0``) while it is within ``scuff_band`` of the stance foot
-   along the ground, and on again outside.  Before lift-off (the trailing
-   foot still on the ground) it is never switched off.  ``band_filter=False``
-   drops the rule (the walker then "steps" at midstance and fails);
+   left the ground after a touchdown (no contact, above the ground line), its
+   contact is switched off (``geom_contype = 0``) while it is within
+   ``scuff_band`` of the stance foot along the ground, and on again outside.
+   Before lift-off (the trailing foot still on the ground, or resting on the
+   ground line at a start from rest) it is never switched off.
+   ``band_filter=False`` drops the rule (the walker then "steps" at midstance
+   and fails);
 5. evaluates the closed loop's own controller (``accel`` of the generated
    closed-loop module: the same compiled law, saturation and model as the
    rigid engine) and sends ``tau = Delta_q^T (u, 0)`` to the motors (MuJoCo's
@@ -233,6 +235,10 @@ class MujocoLoop:
         ):
             raise AssertionError("MJCF layout: hinges or motors out of the expected order")
         self.R = np.ascontiguousarray(np.stack([np.eye(r.n), relabel_matrix(r)]))
+        # tau = Delta_q^T (u, 0) puts no torque on the unactuated q_N hinge:
+        # the relative coordinates do not depend on q_N in either labelling
+        if np.any(self.R[:, : r.n - 1, r.n - 1] != 0.0):
+            raise AssertionError("relabeling mixes q_N into an actuated coordinate")
         self.samples: MujocoSamples | None = None
 
     def _engine_parameters(self) -> np.ndarray:
@@ -247,6 +253,7 @@ class MujocoLoop:
         ep[K.P_ELLIPTIC] = float(m.opt.cone == self.mujoco.mjtCone.mjCONE_ELLIPTIC)
         ep[K.P_SX] = m.joint("x").qposadr[0]
         ep[K.P_SZ] = m.joint("z").qposadr[0]
+        ep[K.P_BAND_RULE] = float(self.engine.band_filter)
         return ep
 
     def _push(self, d, impulse: float, nsub: int) -> None:
@@ -300,8 +307,6 @@ class MujocoLoop:
         d.qvel[self.qadr] = x0[n:]
         mujoco.mj_forward(m, d)
         data = self.loop.data(t0, x0[:n])
-        if not self.engine.band_filter:
-            data[int(data[L.H_CHECKS]) + L.C_SCUFF_BAND] = 0.0
         ws = np.zeros(K.WS_LEN)
         ws[K.WS_EP : K.WS_EP + K.EP_LEN] = self._engine_parameters()
         s = r.slope
