@@ -74,12 +74,16 @@ foot position is the sphere's centre, which also moves by rolling (about
 ``compass_disc``, well inside the default 5 mm).
 
 **Layout surface.**  The kernel reads the closed loop's data vector only
-through :mod:`.layout` names (``H_PLANT``, ``H_MODEL``, ``H_KIND``,
-``H_CTRL``, ``H_STATE``, ``H_CHECKS``, ``H_LIMITS``, ``H_SCRATCH``,
-``H_DISCROW``, ``ST_*``, ``C_MIN_AHEAD``, ``C_SCUFF_BAND``, ``C_HIP_MIN``,
-``C_MIN_DQN``, ``C_MAX_STEP_TIME``, ``C_CHECK_LIMITS``), the controller's
-outputs through the closed-loop module's ``W_U``, ``W_Y`` and ``accel``, and
-the regulation gains through :func:`discwalker.control._kernels.gains_offsets`.
+through names, bound once in one block at the top of ``_mujoco.tmpl``: the
+header slots ``H_PLANT``, ``H_MODEL``, ``H_KIND``, ``H_CTRL``, ``H_STATE``,
+``H_CHECKS``, ``H_LIMITS``, ``H_SCRATCH``, ``H_DISCROW``, the controller
+state ``ST_*``, the checks ``C_MIN_AHEAD``, ``C_SCUFF_BAND``, ``C_HIP_MIN``,
+``C_MIN_DQN``, ``C_MAX_STEP_TIME``, ``C_CHECK_LIMITS``, the rigid failure
+codes ``FAIL_*`` (33-37) and the regulation entries of the controller block
+(via :func:`discwalker.control._kernels.gains_offsets`); the controller's
+outputs come from the closed-loop module's ``W_U``, ``W_Y`` and ``accel``.
+On the Python side only :func:`_state_block` and the messages of
+:data:`discwalker.closedloop.layout.CODES` touch the layout.
 """
 
 from __future__ import annotations
@@ -102,7 +106,7 @@ from .trajectory import StepRecord, Trajectory, WalkStatus
 
 _TEMPLATE = Path(__file__).with_name("_mujoco.tmpl")
 
-#: failure codes of this engine (the kernel's ``C_*``) and their messages
+#: failure codes of this engine (the kernel's ``FAIL_*``) and their messages
 CODES = {
     41: "the stance foot slipped along the ground (MuJoCo)",
     42: "the stance foot left the ground (MuJoCo)",
@@ -362,7 +366,6 @@ class MujocoLoop:
         self.samples = MujocoSamples(
             swing_grf=rr[:, [K.R_SW_FT, K.R_SW_FN]].copy(), filtered=rr[:, K.R_FILTERED] > 0
         )
-        ost = int(data[L.H_STATE])
         return Trajectory(
             coordinates=r.coordinates,
             t=rr[:, K.R_T].copy(),
@@ -382,8 +385,14 @@ class MujocoLoop:
             x_final=ws[K.WS_X : K.WS_X + 2 * n].copy(),
             controller=self.loop.kind,
             meta={"robot": r.name, **self.engine.as_dict(r.params)},
-            controller_state=data[ost : ost + L.STATE_LEN].copy(),
+            controller_state=_state_block(data).copy(),
         )
+
+
+def _state_block(data: np.ndarray) -> np.ndarray:
+    """The controller's step state in the data vector (a view)."""
+    o = int(data[L.H_STATE])
+    return data[o : o + L.STATE_LEN]
 
 
 def _step_fields(K, es, index: int, t_start: float, t: float, n: int) -> dict:
