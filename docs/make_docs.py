@@ -1,4 +1,6 @@
-"""Regenerate the numbers of README.md, docs/paper-errata.md and docs/gains.md.
+"""Regenerate the numbers of README.md, docs/paper-errata.md and docs/gains.md
+(and the README's figures, docs/images/gait.png, states.png, motion.png, copied
+from the reproduction).
 
     python docs/make_docs.py              # a few minutes; rewrites the three files
     python docs/make_docs.py --out DIR    # writes DIR/README.md, DIR/docs/... instead
@@ -417,6 +419,11 @@ def compute(reproduction=None, log=print) -> dict:
     out, summary = reproduction
     log("README numbers ...")
     values = readme_values(out, summary)
+    values["_images"] = {
+        "docs/images/gait.png": out / "gait.png",
+        "docs/images/states.png": out / "a_exact_model" / "states.png",
+        "docs/images/motion.png": out / "a_exact_model" / "motion.png",
+    }
     log("errata (Poincare analysis, closed form) ...")
     values |= errata_values(out)
     log("gains (scaled robots, sweeps, robustness map) ...")
@@ -427,11 +434,18 @@ def compute(reproduction=None, log=print) -> dict:
 def write(root: Path, values: dict) -> list[Path]:
     """Fill every template with ``values`` and write it under ``root``
     (``root/README.md``, ``root/docs/...``); returns the files written."""
+    import shutil
+
     files = []
     for name, template in TEMPLATES.items():
         path = Path(root) / name
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(fill(template.read_text(), values, name))
+        files.append(path)
+    for name, src in values.get("_images", {}).items():  # the README's figures, from the run
+        path = Path(root) / name
+        path.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(src, path)
         files.append(path)
     return files
 

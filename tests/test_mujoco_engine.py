@@ -173,13 +173,15 @@ def test_step_bookkeeping_equals_the_rigid_reset():
         a = loop.data(0.05, q0)
         b = a.copy()
         xp = np.zeros(2 * r.n)
-        info = np.zeros(L.N_INFO)
+        info = np.zeros(len(L.INFO))
         loop.loop.reset.ctypes(t, *(v.ctypes.data_as(ptr) for v in (xm, xp, a, info)))
         mean, duration = K.step_bookkeeping(t, xm[: r.n].copy(), b)
-        o = int(a[L.H_STATE])
-        assert np.allclose(a[o : o + L.STATE_LEN], b[o : o + L.STATE_LEN], rtol=1e-13, atol=1e-13)
-        assert np.isclose(mean, info[L.I_MEAN_DISC]) and np.isclose(duration, info[L.I_DURATION])
-        assert a[o + L.ST_SIGMA_OFFSET] != 0.0  # the regulation acted
+        o = int(a[L.HEADER["state"]])
+        assert np.allclose(a[o : o + len(L.STATE)], b[o : o + len(L.STATE)], rtol=1e-13, atol=1e-13)
+        assert np.isclose(mean, info[L.INFO["mean_disc"]]) and np.isclose(
+            duration, info[L.INFO["duration"]]
+        )
+        assert a[o + L.STATE["sigma_offset"]] != 0.0  # the regulation acted
 
 
 def test_soft_impacts_drift_the_disc_and_regulation_removes_it():

@@ -391,8 +391,8 @@ class MujocoLoop:
 
 def _state_block(data: np.ndarray) -> np.ndarray:
     """The controller's step state in the data vector (a view)."""
-    o = int(data[L.H_STATE])
-    return data[o : o + L.STATE_LEN]
+    o = int(data[L.HEADER["state"]])
+    return data[o : o + len(L.STATE)]
 
 
 def _step_fields(K, es, index: int, t_start: float, t: float, n: int) -> dict:
