@@ -53,7 +53,9 @@ def cached_gait(model, settings, *, use_cache: bool = True) -> Gait:
         except InputError:
             pass  # a damaged or foreign entry: design anew and overwrite it
     from ..gait.design import design_gait  # scipy.optimize: only when designing
+    from ..progress import notice
 
+    notice(f"designing the gait of {model.name} (SLSQP; cached afterwards) ...")
     gait = design_gait(model, settings)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")

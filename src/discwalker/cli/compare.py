@@ -30,7 +30,13 @@ def run(args) -> int:
     exp = experiment(args)
     if args.out:
         check_out_dir(args.out, args.force)
-    table = claims_table(exp, steps=exp["steps"])
+    from ..progress import notice
+
+    table = claims_table(
+        exp,
+        steps=exp["steps"],
+        progress=lambda row: notice(f"  {row['scenario']}, {row['controller']}: {row['status']}"),
+    )
     print(table.markdown())
     if args.out:
         files = table.write(Path(args.out))

@@ -33,6 +33,9 @@ def run(args) -> int:
                 "robots; the baselines' return maps are not in the paper's coordinates"
             )
         ctrl = exp.controller(model, exp.gait(model))
+    from ..progress import notice
+
+    notice("Newton on the return map and its Jacobian (one-step simulations) ...")
     rep = poincare_report(plant, ctrl)
     if args.json:
         print_json(rep)
