@@ -34,7 +34,11 @@ def main() -> None:
         (ROOT / "examples" / "my_walker.toml").read_text().replace("com = 0.3", "com = 0.9")
     )
     exp = (ROOT / "examples" / "paper_from_rest.toml").read_text()
-    exp = exp.replace('out = "../results/paper_from_rest"', 'out = "paper_from_rest"')
+    exp = exp.replace(
+        'out = "results/paper_from_rest"  # relative to this file\'s folder',
+        'out = "paper_from_rest"  # relative to this file\'s folder',
+    )
+    assert 'out = "paper_from_rest"' in exp, "examples/paper_from_rest.toml changed its out line"
     exp = exp.replace("animate = true", "animate = false")
     (tmp / "exp.toml").write_text(exp)
     R = "discwalker"
