@@ -12,9 +12,12 @@ CLI's start) stays light.
 
 from __future__ import annotations
 
+from .dynamics.codegen import configure_numba_cache
 from .errors import DesignError, DiscwalkerError, InputError
 
 __version__ = "0.1.0"
+
+configure_numba_cache()  # one numba cache per version of the compiled sources
 
 _LAZY = {
     "Robot": ("dynamics.robot", "Robot"),

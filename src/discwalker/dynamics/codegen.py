@@ -173,23 +173,52 @@ def cache_root() -> Path:
     return Path(base) / "discwalker"
 
 
-def source_fingerprint(subpackages: tuple[str, ...] = KERNEL_SOURCES) -> str:
+#: the subpackages with package-level compiled (``numba.njit(cache=True)``) code
+NUMBA_SOURCES = ("dynamics", "impact", "gait", "control", "sim", "closedloop")
+
+
+def configure_numba_cache() -> None:
+    """Point numba's on-disk cache at ``<cache>/numba/<fingerprint>`` of the
+    package's compiled sources, unless ``NUMBA_CACHE_DIR`` is set already.
+
+    numba invalidates a cached function only when *its own* file changes; a
+    kernel that calls (and inlines) one from another module would keep the
+    old callee after an edit or an upgrade of that module.  One cache
+    directory per fingerprint of all the compiled sources rules that out.
+    Called by ``import discwalker`` (before numba compiles anything of ours);
+    a process that imported numba first gets ``numba.config.CACHE_DIR`` set.
+    """
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        return
+    d = str(cache_root() / "numba" / source_fingerprint(NUMBA_SOURCES, with_numba=False))
+    if "numba" in sys.modules:
+        from numba.core import config
+
+        if not config.CACHE_DIR:
+            config.CACHE_DIR = d
+    os.environ["NUMBA_CACHE_DIR"] = d
+
+
+def source_fingerprint(
+    subpackages: tuple[str, ...] = KERNEL_SOURCES, with_numba: bool = True
+) -> str:
     """Hash of the sources (``*.py``, ``*.tmpl``) of the named discwalker
     subpackages and of numba's version: a generated module named with it is
     never reused after an edit of the code it was generated from or calls.
     The caller names what its generated code depends on."""
-    key = tuple(subpackages)
+    key = (*subpackages, with_numba)
     if key in _FINGERPRINTS:
         return _FINGERPRINTS[key]
     root = Path(__file__).resolve().parent.parent
     h = hashlib.sha256(CODEGEN_VERSION.encode())
-    for sub in key:
+    for sub in subpackages:
         for f in sorted((root / sub).glob("*.py")) + sorted((root / sub).glob("*.tmpl")):
             h.update(f"{sub}/{f.name}".encode())
             h.update(f.read_bytes())
-    import numba
+    if with_numba:
+        import numba
 
-    h.update(numba.__version__.encode())
+        h.update(numba.__version__.encode())
     _FINGERPRINTS[key] = h.hexdigest()[:16]
     return _FINGERPRINTS[key]
 
