@@ -98,6 +98,14 @@ OPTIONS: tuple[Option, ...] = (
     ),
     Option("from_orbit", bool, False, "start on the nominal orbit just after impact", "run"),
     Option("push", float, None, "horizontal impulse on the hip at mid-step 2 [N s]", "run"),
+    Option(
+        "terrain",
+        str,
+        None,
+        "uneven ground, one foothold height per step relative to the previous one [m]: "
+        "'std=0.005,seed=N' (normal law) or 'file=PATH' (one height per line)",
+        "run",
+    ),
     Option("steps", int, 50, "number of steps", "run"),
     Option("rtol", float, 1e-9, "integrator relative (and absolute) tolerance", "run"),
 )
@@ -163,6 +171,8 @@ class Experiment:
         v.update(check_values(values, origin))
         if v["from_rest"] is not None and v["from_orbit"]:
             raise InputError(f"{origin}: give either from_rest or from_orbit, not both")
+        if v["terrain"] is not None:
+            parse_terrain(v["terrain"], v["steps"])  # bad specs and files fail before any work
         if v["gait"] is not None:
             design = [
                 o.name
@@ -258,11 +268,23 @@ class Experiment:
         ideal = bool(self["ideal_ground"])
         return Checks(friction=not ideal, normal=not ideal)
 
+    def terrain(self):
+        """The ground of this run (:func:`parse_terrain` of ``terrain``; ``None``: flat)."""
+        if self["terrain"] is None:
+            return None
+        return parse_terrain(self["terrain"], self["steps"])
+
     def closed_loop(self, plant, ctrl):
-        """The compiled closed loop of ``ctrl`` on ``plant`` with this run's checks."""
+        """The compiled closed loop of ``ctrl`` on ``plant`` with this run's checks and ground."""
         from ..closedloop.loop import ClosedLoop
 
-        return ClosedLoop(plant, ctrl.blocks(), saturate=self["saturate"], checks=self.checks())
+        return ClosedLoop(
+            plant,
+            ctrl.blocks(),
+            saturate=self["saturate"],
+            checks=self.checks(),
+            terrain=self.terrain(),
+        )
 
     def initial_state(self, model, gait) -> np.ndarray:
         """``x0 = (q, dq)``: at rest at ``from_rest`` (default: the symmetric
@@ -335,3 +357,64 @@ class Experiment:
     def replace(self, **changes) -> Experiment:
         """A copy with some option values changed."""
         return dataclasses.replace(self, values={**self.values, **changes})
+
+
+def parse_terrain(spec: str, steps: int):
+    """A :class:`~discwalker.closedloop.terrain.Terrain` from ``spec``:
+    ``std=S,seed=N`` (``steps`` heights from N(0, S^2) [m], seed default 0) or
+    ``file=PATH`` (one height [m] per line, ``#`` comments; at least ``steps``
+    rows).  Bad specs and files raise :class:`InputError` with one line."""
+    from pathlib import Path
+
+    from ..closedloop.terrain import Terrain
+
+    items = {}
+    for part in spec.replace(" ", "").split(","):
+        key, sep, val = part.partition("=")
+        if not sep or key not in ("std", "seed", "file") or key in items:
+            raise InputError(f"terrain = {spec!r}: expected 'std=METRES,seed=N' or 'file=PATH'")
+        items[key] = val
+    if "file" in items:
+        if len(items) > 1:
+            raise InputError(f"terrain = {spec!r}: 'file=' takes no other keys")
+        path = Path(items["file"])
+        try:
+            lines = path.read_text().splitlines()
+        except OSError as exc:
+            raise InputError(
+                f"terrain file {str(path)!r}: cannot read it ({exc.strerror})"
+            ) from None
+        rows = []
+        for i, line in enumerate(lines, 1):
+            text = line.split("#", 1)[0].strip()
+            if not text:
+                continue
+            try:
+                h = float(text)
+            except ValueError:
+                raise InputError(
+                    f"terrain file {str(path)!r} line {i}: {text!r} is not a number [m]"
+                ) from None
+            if not np.isfinite(h):
+                raise InputError(f"terrain file {str(path)!r} line {i}: {text!r} is not finite")
+            rows.append(h)
+        if len(rows) < steps:
+            raise InputError(
+                f"terrain file {str(path)!r}: {len(rows)} height(s) for {steps} steps "
+                "(one height per step)"
+            )
+        return Terrain(np.array(rows))
+    if "std" not in items:
+        raise InputError(f"terrain = {spec!r}: give std=METRES (and seed=N) or file=PATH")
+    try:
+        std = float(items["std"])
+        seed = int(items.get("seed", "0"))
+    except ValueError:
+        raise InputError(
+            f"terrain = {spec!r}: std must be a number [m] and seed an integer"
+        ) from None
+    if not (np.isfinite(std) and std >= 0):
+        raise InputError(f"terrain = {spec!r}: std must be a finite number >= 0 [m]")
+    if seed < 0:
+        raise InputError(f"terrain = {spec!r}: seed must be >= 0")
+    return Terrain.normal(std, seed, steps)

@@ -56,6 +56,7 @@ CSV_KEYS = (
     "positive_work",
     "int_u2",
     "sigma_offset",
+    "terrain_height",
 )
 
 
@@ -79,6 +80,7 @@ def step_rows(tr) -> list[dict]:
                 "sigma_offset": s.sigma_offset,
                 "min_clearance": s.min_clearance,
                 "saturated_time": s.saturated_time,
+                "terrain_height": s.terrain_height,
             }
         )
     return rows

@@ -9,12 +9,14 @@ reset and monitor of the robot's structure (``_glue.tmpl``) and runs them on
 
 from .loop import Checks, ClosedLoop
 from .simulate import concatenate, simulate
+from .terrain import Terrain
 from .trajectory import StepRecord, Trajectory, WalkStatus
 
 __all__ = [
     "Checks",
     "ClosedLoop",
     "StepRecord",
+    "Terrain",
     "Trajectory",
     "WalkStatus",
     "concatenate",

@@ -17,7 +17,8 @@ named constants (:func:`template_constants`, substituted for ``$LAYOUT``).
   ``ctrl`` (:func:`~discwalker.control._kernels.ctrl_layout`), ``state``
   (:data:`STATE`), ``limits`` (:func:`~discwalker.control._kernels.limits_layout`),
   ``checks`` (:data:`CHECKS`), ``scratch`` (:func:`scratch_layout`),
-  ``disc_row`` (absolute disc angle = row . q; zeros without a disc).
+  ``disc_row`` (absolute disc angle = row . q; zeros without a disc),
+  ``terrain`` (:func:`terrain_layout`; -1 on flat ground).
 * :data:`INFO`: what the reset writes at each impact;
   :func:`stats_layout`: the per-step statistics the monitor accumulates;
   :func:`out_layout`: what the monitor records at every point.
@@ -63,6 +64,7 @@ __all__ = [
     "scratch_layout",
     "stats_layout",
     "template_constants",
+    "terrain_layout",
 ]
 
 #: the header of the data vector (offsets of the blocks; see module docstring)
@@ -82,7 +84,8 @@ HEADER = Layout(
         "checks",
         "scratch",
         "disc_row",
-        ("spare", 3),
+        "terrain",
+        ("spare", 2),
     ],
 )
 assert HEADER["size"] == 0  # discwalker.sim: data[0] holds the length of data
@@ -117,6 +120,7 @@ INFO = Layout(
         "sigma_offset",  # momentum offset after the step [kg m^2/s]
         "duration",  # [s]
         "pivot",  # smallest relative pivot of the impact solve
+        "terrain",  # [m] height of the foothold struck, above the previous one
     ],
 )
 
@@ -144,6 +148,16 @@ FAILURES = {
 }
 #: failure code -> message
 CODES = {code: message for code, message in FAILURES.values()}
+
+
+def terrain_layout(n: int) -> Layout:
+    """The terrain block (at ``data[HEADER["terrain"]]``): ``count`` footholds,
+    ``height[k]`` [m] the height of the foothold that ends step ``k`` above the
+    stance foot of step ``k``, along the normal of the ground line (the slope);
+    past the last one the ground is flat.  Its length is the one thing the
+    compiled code reads from a fixed place: ``TR_HEIGHT`` is the offset of
+    ``height[0]`` whatever ``n``."""
+    return Layout("terrain block", ["count", ("height", n)])
 
 
 def stats_layout(nu: int) -> Layout:
@@ -215,6 +229,7 @@ def template_constants(nq: int, nr: int, npts: int) -> str:
         STATE.constants("ST_"),
         CHECKS.constants("C_"),
         INFO.constants("I_"),
+        terrain_layout(0).constants("TR_"),
         stats_layout(nu).constants("S_"),
         out_layout(nu, nr).constants("O_"),
         scratch_layout(nq, nr, npts).constants("W_"),

@@ -22,6 +22,7 @@ from ..errors import InputError
 from ..impact.plastic import relabel_matrix
 from ..sim.hybrid import HybridSystem
 from . import layout as L
+from .terrain import Terrain
 
 _TEMPLATE = Path(__file__).with_name("_glue.tmpl")
 #: what the generated closed loop is made of (its fingerprint hashes these)
@@ -135,6 +136,7 @@ class ClosedLoop:
         *,
         checks: Checks | None = None,
         saturate: bool = False,
+        terrain: Terrain | None = None,
     ):
         self.plant = plant
         self.blocks = blocks or ControllerBlocks(kind=L.KIND_PASSIVE, model=plant)
@@ -145,6 +147,7 @@ class ClosedLoop:
             )
         self.checks = checks or Checks()
         self.saturate = saturate
+        self.terrain = terrain or Terrain.flat()
         self.loop = load_loop(plant)
         self._data = self._pack()
 
@@ -155,8 +158,20 @@ class ClosedLoop:
     def with_checks(self, **changes) -> ClosedLoop:
         """The same closed loop with some checks changed."""
         return ClosedLoop(
-            self.plant, self.blocks, checks=replace(self.checks, **changes), saturate=self.saturate
+            self.plant,
+            self.blocks,
+            checks=replace(self.checks, **changes),
+            saturate=self.saturate,
+            terrain=self.terrain,
         )
+
+    def with_terrain(self, terrain: Terrain | None) -> ClosedLoop:
+        """The same closed loop on other ground (``None``: flat); compiles nothing."""
+        new = object.__new__(ClosedLoop)
+        new.__dict__.update(self.__dict__)
+        new.terrain = terrain or Terrain.flat()
+        new._data = new._pack()
+        return new
 
     def _pack(self) -> np.ndarray:
         r = self.plant
@@ -174,6 +189,7 @@ class ClosedLoop:
             ("limits", limits_block(r, self.saturate)),
             ("checks", self.checks.block(r, self.saturate)),
             ("scratch", np.zeros(self.loop.W_LEN)),
+            ("terrain", self.terrain.block()),  # last: flat ground keeps every offset
         ]
         header = np.zeros(len(H))
         header[H["kind"]] = self.blocks.kind

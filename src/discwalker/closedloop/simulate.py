@@ -101,6 +101,7 @@ def _to_trajectory(loop, res, t0: float, first_index: int, steps: int, state) ->
                 saturated_time=float(st[si["sat_time"]]),
                 sigma_offset=float(info[ev["sigma_offset"]]),
                 y_minus=res.out_minus[k, y_cols].copy(),
+                terrain_height=float(info[ev["terrain"]]),
             )
         )
         t_prev = float(res.event_t[k])

@@ -57,7 +57,9 @@ class StepRecord:
     actuators; ``max_dq_d`` [rad/s]; ``min_clearance`` [m] of the swing foot
     outside the midstance band; ``saturated_time`` [s]; ``sigma_offset``
     [kg m^2/s] of the controller after this step; ``y_minus``: the controller's
-    coordinates just before impact (for the paper's law ``(h_r, dh_r, b, c)``).
+    coordinates just before impact (for the paper's law ``(h_r, dh_r, b, c)``);
+    ``terrain_height`` [m]: height of the foothold this step struck above its
+    stance foot (0 on flat ground; :mod:`discwalker.closedloop.terrain`).
     """
 
     index: int
@@ -82,6 +84,7 @@ class StepRecord:
     saturated_time: float
     sigma_offset: float
     y_minus: np.ndarray
+    terrain_height: float = 0.0
 
     def __repr__(self) -> str:
         return (
@@ -165,6 +168,7 @@ class Trajectory:
             "positive_work",
             "int_u2",
             "sigma_offset",
+            "terrain_height",
         )
         return {k: np.array([getattr(s, k) for s in self.steps]) for k in keys}
 

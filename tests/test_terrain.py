@@ -1,0 +1,97 @@
+"""Uneven ground: foothold heights per step (closedloop/terrain.py, the guard
+``height - h[k]`` of ``_glue.tmpl``), the ``terrain`` option and its errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from discwalker.app.experiment import Experiment, parse_terrain
+from discwalker.closedloop import Terrain
+from discwalker.errors import InputError
+
+
+@pytest.fixture(scope="module")
+def walk():
+    exp = Experiment.from_values({"from_orbit": True})
+    m = exp.model()
+    g = exp.gait(m)
+    loop = exp.closed_loop(exp.plant(m), exp.controller(m, g))
+    return m, loop, exp.initial_state(m, g)
+
+
+def test_zero_heights_are_bit_identical_to_flat_ground(walk):
+    _, loop, x0 = walk
+    flat = loop.simulate(x0, steps=3, record=False)
+    zero = loop.with_terrain(Terrain(np.zeros(3))).simulate(x0, steps=3, record=False)
+    assert [s.t_impact for s in flat.steps] == [s.t_impact for s in zero.steps]
+    for a, b in zip(flat.steps, zero.steps, strict=True):
+        assert np.array_equal(a.x_minus, b.x_minus) and np.array_equal(a.x_plus, b.x_plus)
+        assert b.terrain_height == 0.0
+
+
+def test_a_step_up_lands_on_the_higher_foothold(walk):
+    m, loop, x0 = walk
+    dh = 0.003
+    tr = loop.with_terrain(Terrain.single(dh, 1)).simulate(x0, steps=4)
+    assert tr.status.ok, tr.status
+    assert [s.terrain_height for s in tr.steps] == [0.0, dh, 0.0, 0.0]
+    # the swing foot struck the foothold: its height above the stance ground line
+    s = m.slope
+    foot = m.point("swing_foot", tr.steps[1].x_minus[: m.n])
+    assert foot[0] * np.sin(s) + foot[1] * np.cos(s) == pytest.approx(dh, abs=1e-9)
+    assert tr.steps[1].period < tr.steps[0].period  # lands early
+
+
+def test_terrain_spec_normal_law_is_seeded():
+    a = parse_terrain("std=0.005,seed=3", 100)
+    b = parse_terrain("std=0.005, seed=3", 100)
+    assert np.array_equal(a.heights, b.heights) and a.heights.size == 100
+    assert 0.003 < a.heights.std() < 0.007
+    assert not np.any(parse_terrain("std=0,seed=1", 5).heights)
+
+
+@pytest.mark.parametrize(
+    "spec, match",
+    [
+        ("std=-0.001", ">= 0"),
+        ("std=abc", "number"),
+        ("height=3", "expected"),
+        ("seed=2", "std="),
+    ],
+)
+def test_bad_terrain_specs(spec, match):
+    with pytest.raises(InputError, match=match):
+        parse_terrain(spec, 10)
+
+
+def test_bad_terrain_files(tmp_path):
+    bad = tmp_path / "bad.txt"
+    bad.write_text("0.001\nnope\n")
+    with pytest.raises(InputError, match="line 2.*not a number"):
+        parse_terrain(f"file={bad}", 2)
+    short = tmp_path / "short.txt"
+    short.write_text("# heights [m]\n0.001\n-0.002\n")
+    assert parse_terrain(f"file={short}", 2).heights.tolist() == [0.001, -0.002]
+    with pytest.raises(InputError, match="2 height"):
+        parse_terrain(f"file={short}", 5)
+    with pytest.raises(InputError, match="cannot read"):
+        parse_terrain(f"file={tmp_path / 'missing.txt'}", 5)
+    with pytest.raises(InputError, match="terrain"):
+        Experiment.from_values({"terrain": f"file={bad}", "steps": 2})
+
+
+def test_simulate_bad_terrain_exits_2_with_one_line(tmp_path):
+    import subprocess
+    import sys
+
+    bad = tmp_path / "bad.txt"
+    bad.write_text("0.001\n0.0x\n")
+    for spec in (f"file={bad}", "std=-1"):
+        res = subprocess.run(
+            [sys.executable, "-m", "discwalker.cli", "simulate", "--terrain", spec],
+            capture_output=True,
+            text=True,
+        )
+        lines = [ln for ln in res.stderr.splitlines() if ln.startswith("discwalker: error")]
+        assert res.returncode == 2 and len(lines) == 1, res.stderr
