@@ -95,3 +95,48 @@ def test_simulate_bad_terrain_exits_2_with_one_line(tmp_path):
         )
         lines = [ln for ln in res.stderr.splitlines() if ln.startswith("discwalker: error")]
         assert res.returncode == 2 and len(lines) == 1, res.stderr
+
+
+def test_reference_extension_keeps_the_swing_foot_descending(walk):
+    """The landing rule (docs/gait-design.md): past q_N^- the shape continues
+    along its tangent, so the foot keeps going down; inside the step and over
+    the tangent margin the references are the design's."""
+    m, loop, _ = walk
+    exp = Experiment.from_values({})
+    g = exp.gait(m)
+    qs = np.linspace(g.q_minus, g.q_minus + np.radians(8), 81)
+    h = g.shape_ref(qs)[0][:, 0]
+    heights = []
+    for qN, hr in zip(qs, h, strict=True):
+        q = np.zeros(m.n)
+        q[m.index("q_N")] = qN
+        q[m.shape_slice] = hr
+        heights.append(m.swing_foot_height(q))
+    assert np.all(np.diff(heights) < 0)
+    inside = np.r_[
+        np.linspace(g.q_plus - g.tangent_margin * g.width, g.q_plus, 7),
+        np.linspace(g.q_plus, g.q_minus, 31),
+        np.linspace(g.q_minus, g.q_minus + g.tangent_margin * g.width, 7),
+    ]
+    for a, b in zip(g.shape_ref(inside), g.shape_ref(inside, analytic=True), strict=True):
+        assert np.array_equal(a, b)
+    for a, b in zip(g.V(inside), g.V(inside, analytic=True), strict=True):
+        assert np.array_equal(a, b)
+
+
+def test_paper_controller_recovers_from_a_step_down_of_one_percent_of_the_leg():
+    """A step down of 1% of the leg (6 mm), then flat ground: the paper's
+    controller lands, re-converges to the orbit and walks 30 more steps (with
+    the paper's pinned stance foot; with mu = 0.8 the landing step slips)."""
+    exp = Experiment.from_values({"from_orbit": True, "ideal_ground": True})
+    m = exp.model()
+    g = exp.gait(m)
+    loop = exp.closed_loop(exp.plant(m), exp.controller(m, g))
+    x0 = exp.initial_state(m, g)
+    dh = -0.01 * m.params.leg.length
+    tr = loop.with_terrain(Terrain.single(dh, 1)).simulate(x0, steps=32, record=False)
+    assert tr.status.ok, tr.status
+    assert tr.steps[1].terrain_height == dh
+    assert tr.steps[1].period > tr.steps[0].period  # it landed late, below
+    ref = tr.steps[0].x_minus[1:]  # q_d drifts with the disc; the rest is periodic
+    assert np.linalg.norm(tr.steps[-1].x_minus[1:] - ref) < 1e-6

@@ -29,6 +29,7 @@ from . import (
     run,
     simulate,
     sweeps,
+    terrain_limits,
 )
 from ._common import Parser
 
@@ -45,6 +46,7 @@ SUBCOMMANDS = (
     compare,
     reproduce,
     passive,
+    terrain_limits,
 )
 
 

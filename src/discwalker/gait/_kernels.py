@@ -17,14 +17,20 @@ with the header :data:`GAIT_HEADER` (offsets relative to the block start
 ``margin``       continuation margin ``m`` (in units of ``s``)
 ===============  ==============================================================
 
+and last ``tangent_margin``: the analytic margin ``m_t <= m`` of the tracked
+shape and speed (:attr:`discwalker.gait.gait.Gait.tangent_margin`).
+
 Extensions outside ``[q_plus, q_minus]`` (a perturbed robot leaves the
-nominal interval): for ``s`` in ``[-m, 1 + m]`` the Bezier polynomials are
-simply continued (analytic, so the return map stays smooth across the
-nominal impact points and finite differences converge at second order);
-beyond, the shape continues by its second-order Taylor polynomial at the
-margin (C2), the speed by ``V(q) = V_e exp(V'_e / V_e (q - q_e))`` (C1 and
-positive), the piecewise-Chebyshev functions by their own extension pieces
-and then by a second-order Taylor polynomial (C2).
+nominal interval; the landing rule of ``docs/gait-design.md``): for ``s`` in
+``[-m_t, 1 + m_t]`` the Bezier polynomials are simply continued (analytic,
+so the return map stays smooth across the nominal impact points and finite
+differences converge at second order); beyond, the shape continues along its
+tangent there (C1, ``h'' = 0``: the swing foot keeps descending at its
+nominal landing rate, so a step down lands) and the speed by ``V(q) = V_e
+exp(V'_e / V_e (q - q_e))`` (C1 and positive); the piecewise-Chebyshev
+functions continue by their own extension pieces and then by a second-order
+Taylor polynomial (C2).  The design margin ``m`` only says where those
+pieces were integrated along the analytic continuation.
 
 A piecewise-Chebyshev block (:meth:`discwalker.gait.functions.PiecewiseCheb.pack`)
 is its head :data:`CHEB_HEAD` (``n_pieces``), then per piece the head
@@ -61,6 +67,7 @@ GAIT_HEADER = Layout(
         "time_ref_at",
         "period",
         "margin",
+        "tangent_margin",
     ],
 )
 G_Q_PLUS = GAIT_HEADER["q_plus"]
@@ -74,6 +81,7 @@ G_MOMENTUM_AT = GAIT_HEADER["momentum_at"]
 G_DISC_REF_AT = GAIT_HEADER["disc_ref_at"]
 G_TIME_REF_AT = GAIT_HEADER["time_ref_at"]
 G_MARGIN = GAIT_HEADER["margin"]
+G_TANGENT_MARGIN = GAIT_HEADER["tangent_margin"]
 
 #: head of a piecewise-Chebyshev block; the first piece follows it
 CHEB_HEAD = Layout("piecewise-Chebyshev head", ["n_pieces"])
@@ -128,7 +136,7 @@ def shape_eval(data, o, qN, h, dh, ddh):
     deg = int(data[o + G_DEG_H])
     oc = o + int(data[o + G_SHAPE_AT])
     w = qm - qp
-    mg = data[o + G_MARGIN]
+    mg = data[o + G_TANGENT_MARGIN]
     s = (qN - qp) / w
     se = s
     if s < -mg:
@@ -140,20 +148,25 @@ def shape_eval(data, o, qN, h, dh, ddh):
         v, d1, d2 = bezier(data, oc + i * (deg + 1), deg, se)
         d1 /= w
         d2 /= w * w
-        h[i] = v + d1 * ds + 0.5 * d2 * ds * ds
-        dh[i] = d1 + d2 * ds
-        ddh[i] = d2
+        if ds == 0.0:
+            h[i] = v
+            dh[i] = d1
+            ddh[i] = d2
+        else:  # the tangent extension (landing rule)
+            h[i] = v + d1 * ds
+            dh[i] = d1
+            ddh[i] = 0.0
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def speed_at(data, o, qN):
-    """``(V(q_N), V'(q_N))``: Bezier continued over the margin, then the
-    positive exponential extension."""
+    """``(V(q_N), V'(q_N))``: Bezier continued over the tangent margin, then
+    the positive exponential extension (C1; the landing rule)."""
     qp = data[o + G_Q_PLUS]
     qm = data[o + G_Q_MINUS]
     deg = int(data[o + G_DEG_V])
     oc = o + int(data[o + G_SPEED_AT])
-    mg = data[o + G_MARGIN]
+    mg = data[o + G_TANGENT_MARGIN]
     w = qm - qp
     s = (qN - qp) / w
     if s < -mg or s > 1.0 + mg:

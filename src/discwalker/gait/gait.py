@@ -13,9 +13,14 @@ Paper, section 3.  Along the nominal step ``q_N`` runs from ``q_plus`` to
 
 Outside ``[q_plus, q_minus]`` the references continue smoothly (see
 :mod:`discwalker.gait._kernels`): over a margin the Bezier polynomials are
-simply continued (analytic), further out the shape by its C2 Taylor
-polynomial and ``V`` by a positive exponential (C1); ``S`` keeps its
-definition ``dS/dq_N = k_2 / V`` on extension pieces, then C2 Taylor.
+simply continued (analytic), further out ``V`` by a positive exponential
+(C1); ``S`` keeps its definition ``dS/dq_N = k_2 / V`` on extension pieces,
+then C2 Taylor.  The shape is continued analytically only over the short
+:attr:`Gait.tangent_margin`, then along its tangent (the landing rule,
+``docs/gait-design.md``): past ``q_minus`` the swing foot keeps descending
+at its nominal landing rate, so a step down lands.  ``S`` and ``h_d`` are
+integrals along the analytic continuation (``shape_ref(..., analytic=True)``,
+the design's definition).
 """
 
 from __future__ import annotations
@@ -31,6 +36,12 @@ from ..errors import InputError, read_input_file
 from .functions import PiecewiseCheb, bezier_eval
 
 GAIT_FORMAT = "discwalker-gait-1"
+#: the shape's analytic continuation past each end of the step, in units of
+#: ``s`` (0.02: half a degree of q_N on a 24 deg step), before its tangent
+#: extension; wide enough for the Poincare maps' finite differences (1e-6 rad)
+#: and the closed form (values at the ends), narrow enough that the swing foot
+#: is still descending (compass_disc: h' = 1.2 < 2 there, the guard's slope)
+TANGENT_MARGIN = 0.02
 
 
 def params_digest(params_dict: dict) -> str:
@@ -98,28 +109,41 @@ class Gait:
         """Continuation margin (units of ``s``) of the Bezier polynomials."""
         return float(self.settings.get("margin", 0.0))
 
-    def shape_ref(self, qN):
+    @property
+    def tangent_margin(self) -> float:
+        """Analytic margin of the shape (units of ``s``): ``min(margin, TANGENT_MARGIN)``."""
+        return min(self.margin, TANGENT_MARGIN)
+
+    def shape_ref(self, qN, analytic: bool = False):
         """``(h, dh/dq_N, d2h/dq_N2)``, each ``(len(qN), n_r)``: the Bezier
-        polynomial continued over the margin, then its C2 Taylor extension."""
+        polynomial continued over :attr:`tangent_margin`, then along its
+        tangent (the landing rule; the compiled ``shape_eval``).  ``analytic``:
+        the design's continuation instead (Bezier over :attr:`margin`, then
+        C2 Taylor), along which ``S`` and ``h_d`` are integrated."""
         s = self._s(qN)
-        se = np.clip(s, -self.margin, 1.0 + self.margin)
+        m = self.margin if analytic else self.tangent_margin
+        se = np.clip(s, -m, 1.0 + m)
         d = (s - se) * self.width
         w = self.width
+        c2 = 1.0 if analytic else 0.0
         h, dh, ddh = [], [], []
         for row in self.shape:
             v = bezier_eval(row, se)
             d1 = bezier_eval(row, se, 1) / w
             d2 = bezier_eval(row, se, 2) / w**2
-            h.append(v + d1 * d + 0.5 * d2 * d**2)
-            dh.append(d1 + d2 * d)
-            ddh.append(d2)
+            h.append(v + d1 * d + c2 * 0.5 * d2 * d**2)
+            dh.append(d1 + c2 * d2 * d)
+            ddh.append(np.where(d == 0.0, d2, c2 * d2))
         return np.array(h).T, np.array(dh).T, np.array(ddh).T
 
-    def V(self, qN):
-        """``(V, dV/dq_N)``: Bezier over the margin, then a positive exponential."""
+    def V(self, qN, analytic: bool = False):
+        """``(V, dV/dq_N)``: Bezier over :attr:`tangent_margin` (``analytic``:
+        over :attr:`margin`, the design's continuation), then a positive
+        exponential (C1)."""
         s = self._s(qN)
         w = self.width
-        se = np.clip(s, -self.margin, 1.0 + self.margin)
+        m = self.margin if analytic else self.tangent_margin
+        se = np.clip(s, -m, 1.0 + m)
         v = bezier_eval(self.speed, se)
         dv = bezier_eval(self.speed, se, 1) / w
         qe = self.q_plus + se * w
@@ -164,6 +188,7 @@ class Gait:
         head[G["deg_V"]] = self.speed.size - 1
         head[G["period"]] = self.period
         head[G["margin"]] = self.margin
+        head[G["tangent_margin"]] = self.tangent_margin
         return np.concatenate([head, *blocks])
 
     # ---- persistence -----------------------------------------------------------

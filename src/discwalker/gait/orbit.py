@@ -160,15 +160,21 @@ def _complete_per_point(robot: Robot, Q, dq, ddq, S):
 
 
 def gait_orbit(
-    robot: Robot, gait, qN, disc_reference: bool = True, compiled: bool = False
+    robot: Robot,
+    gait,
+    qN,
+    disc_reference: bool = True,
+    compiled: bool = False,
+    analytic: bool = False,
 ) -> Orbit:
     """The orbit of a :class:`~discwalker.gait.gait.Gait` at ``qN`` (its
     references with their continuations outside the step); ``q_d =
     h_d(q_N)`` if the gait has a disc reference and ``disc_reference``,
-    else 0.  ``compiled``: see :func:`evaluate_orbit`."""
+    else 0.  ``compiled``: see :func:`evaluate_orbit`; ``analytic``: the
+    shape's design continuation (:meth:`Gait.shape_ref`)."""
     qN = np.atleast_1d(np.asarray(qN, dtype=float))
-    h, dh, ddh = gait.shape_ref(qN)
-    V, dV = gait.V(qN)
+    h, dh, ddh = gait.shape_ref(qN, analytic=analytic)
+    V, dV = gait.V(qN, analytic=analytic)
     S = gait.momentum(qN)
     hd = gait.disc_reference(qN) if disc_reference and gait.disc_reference is not None else None
     return evaluate_orbit(robot, qN, h, dh, ddh, V, dV, S, q_d=hd, compiled=compiled)

@@ -84,8 +84,8 @@ def build_gait(robot: Robot, prob, z) -> Gait:
         )
 
     def sdot(g, x):  # dS/dq_N = k_2 / V along the references of g
-        Q = orbit_configurations(robot, x, g.shape_ref(x)[0])
-        return gravity_k2(robot, Q) / g.V(x)[0]
+        Q = orbit_configurations(robot, x, g.shape_ref(x, analytic=True)[0])
+        return gravity_k2(robot, Q) / g.V(x, analytic=True)[0]
 
     def momentum_pieces(g):
         f = lambda x: sdot(g, x)  # noqa: E731
@@ -153,7 +153,7 @@ def disc_reference(robot: Robot, gait: Gait, breaks) -> PiecewiseCheb:
     a, b, c, d = breaks
 
     def rate(x):  # dq_d / dq_N along the orbit
-        o = gait_orbit(robot, gait, x, disc_reference=False)
+        o = gait_orbit(robot, gait, x, disc_reference=False, analytic=True)
         return o.dq[:, 0] / o.V
 
     mid = cheb_antiderivative(cheb_fit(rate, b, c), gait.q_plus, 0.0)
@@ -191,7 +191,7 @@ def time_reference(gait: Gait, E: float) -> PiecewiseCheb:
     q_margin = qm + gait.margin * gait.width
 
     def f(t, y):
-        return [float(gait.V(y[0])[0][0])]
+        return [float(gait.V(y[0], analytic=True)[0][0])]
 
     def beyond(t, y):
         return y[0] - (qm + E)
