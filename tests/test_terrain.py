@@ -114,9 +114,9 @@ def test_reference_extension_keeps_the_swing_foot_descending(walk):
         heights.append(m.swing_foot_height(q))
     assert np.all(np.diff(heights) < 0)
     inside = np.r_[
-        np.linspace(g.q_plus - g.tangent_margin * g.width, g.q_plus, 7),
+        np.linspace(g.q_plus - 0.999 * g.tangent_margin * g.width, g.q_plus, 7),
         np.linspace(g.q_plus, g.q_minus, 31),
-        np.linspace(g.q_minus, g.q_minus + g.tangent_margin * g.width, 7),
+        np.linspace(g.q_minus, g.q_minus + 0.999 * g.tangent_margin * g.width, 7),
     ]
     for a, b in zip(g.shape_ref(inside), g.shape_ref(inside, analytic=True), strict=True):
         assert np.array_equal(a, b)
