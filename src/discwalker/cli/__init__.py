@@ -22,6 +22,7 @@ from . import (
     compare,
     design,
     gains,
+    mfpt,
     passive,
     poincare,
     reproduce,
@@ -47,6 +48,7 @@ SUBCOMMANDS = (
     reproduce,
     passive,
     terrain_limits,
+    mfpt,
 )
 
 

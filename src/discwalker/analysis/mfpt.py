@@ -1,0 +1,259 @@
+"""Mean first-passage time (MFPT) on rough ground: Byl and Tedrake (2009),
+"Metastable walking machines", and a direct Monte Carlo check.
+
+Ground: foothold heights i.i.d. N(0, std^2) per step (:mod:`discwalker.closedloop.terrain`).
+A *failure* is whatever ends a ``simulate`` walk (every check of the closed loop).
+
+**The chain.**  The step-to-step state is the pre-impact state, written in
+the paper's chart ``y = (h_r, dh_r, b, c)``
+(:class:`~discwalker.analysis.poincare.ControlledSection`; for every
+controller: the chart is the paper's, not its law) plus the height ``dh``
+of the foothold it is about to strike (the guard is ``height = dh``, so
+``(y, dh)`` fixes the pre-impact state).  The mesh keeps
+``(b, c, dh)`` and puts the shape on its reference (``h_r = dh_r = 0``): with
+the paper's gains (``Kp = 300``, ``Kv = 40``) the shape error of a step has
+decayed by its end, and the momentum ``b`` and speed ``c`` carry what the
+ground did (this is the approximation the Monte Carlo check tests).
+Cells: ``n`` per axis on boxes that hold the Monte Carlo walks' states;
+``dh`` cells are the ``n`` equal-probability bins of N(0, std^2).  From each
+cell centre ``samples`` next heights (:meth:`Mesh.dh_samples`, with their
+probabilities) give one-step simulations; each lands in the cell of its
+``(b', c', dh')`` (clamped to the box) or in the absorbing failure state.
+``lambda_2`` is the largest eigenvalue of the transient block (the
+absorbing state holds eigenvalue 1), ``MFPT = 1 / (1 - lambda_2)``; no reachable failure: unbounded.
+
+**Monte Carlo.**  ``trials`` walks from the orbit on seeded terrain
+(``seed = base + trial``) until a failure or ``cap`` steps; the mean of the
+steps walked and its 95% interval (normal approximation of the mean; capped
+walks count as their cap, so the mean is a lower bound when any is capped).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq
+from scipy.stats import norm
+
+from ..closedloop.terrain import Terrain
+from ..impact.plastic import impact_map
+from .poincare import ControlledSection
+
+
+@dataclass(frozen=True)
+class Mesh:
+    """Cells of the ``(b, c, dh)`` chart: ``n`` per axis; ``b_edges``,
+    ``c_edges`` (``n + 1`` each) and the terrain law ``std`` [m]."""
+
+    n: int
+    b_edges: np.ndarray
+    c_edges: np.ndarray
+    std: float
+
+    @property
+    def cells(self) -> int:
+        return self.n**3 if self.std > 0 else self.n**2
+
+    @property
+    def n_dh(self) -> int:
+        return self.n if self.std > 0 else 1
+
+    def dh_bins(self) -> np.ndarray:
+        """Centres (median of each equal-probability bin) of the ``dh`` cells [m]."""
+        if self.std == 0:
+            return np.zeros(1)
+        return self.std * norm.ppf((np.arange(self.n) + 0.5) / self.n)
+
+    def dh_samples(self, samples: int) -> tuple[np.ndarray, np.ndarray]:
+        """Next heights and their probabilities: ``samples`` equal-width bins
+        of ``[-4 std, 4 std]`` (the outer ones take the tails), each its
+        conditional median with its probability (a resolution in height of
+        ``8 std / samples``, the same everywhere, so the failure threshold is
+        resolved in the tails too)."""
+        if self.std == 0:
+            return np.zeros(1), np.ones(1)
+        z = np.linspace(-4.0, 4.0, samples + 1)
+        z[0], z[-1] = -np.inf, np.inf
+        P = norm.cdf(z)
+        w = np.diff(P)
+        return self.std * norm.ppf(0.5 * (P[:-1] + P[1:])), w / w.sum()
+
+    def centre(self, i: int) -> tuple[float, float, float]:
+        """``(b, c, dh)`` of cell ``i``."""
+        nd = self.n_dh
+        ib, rest = divmod(i, self.n * nd)
+        ic, idh = divmod(rest, nd)
+        b = 0.5 * (self.b_edges[ib] + self.b_edges[ib + 1])
+        c = 0.5 * (self.c_edges[ic] + self.c_edges[ic + 1])
+        return b, c, float(self.dh_bins()[idh])
+
+    def index(self, b: float, c: float, dh: float) -> int:
+        """Cell of ``(b, c, dh)`` (clamped to the box)."""
+        ib = int(np.clip(np.searchsorted(self.b_edges, b) - 1, 0, self.n - 1))
+        ic = int(np.clip(np.searchsorted(self.c_edges, c) - 1, 0, self.n - 1))
+        if self.std == 0:
+            idh = 0
+        else:
+            u = norm.cdf(dh / self.std)
+            idh = int(np.clip(np.floor(u * self.n), 0, self.n - 1))
+        return (ib * self.n + ic) * self.n_dh + idh
+
+
+def pre_impact_state(section: ControlledSection, b: float, c: float, dh: float) -> np.ndarray:
+    """The pre-impact state with the shape on its reference, momentum error
+    ``b``, speed error ``c``, the swing foot at height ``dh`` above the stance
+    foot's ground line (where the reference shape puts it)."""
+    r, g, ctrl = section.plant, section.gait, section.ctrl
+    nr = r.n_shape
+
+    def foot(qN):
+        q = np.zeros(r.n)
+        q[-1] = qN
+        q[r.shape_slice] = g.shape_ref(qN)[0][0]
+        return r.swing_foot_height(q) - dh
+
+    w = g.width
+    grid = np.linspace(g.q_minus - 0.2 * w, g.q_minus + 0.5 * w, 141)
+    vals = np.array([foot(x) for x in grid])
+    k = np.nonzero((vals[:-1] > 0) & (vals[1:] <= 0))[0]
+    if k.size == 0:
+        raise ValueError(f"no landing at height {dh:.4g} m along the reference shape")
+    k = k[-1] if dh >= 0 else k[0]
+    qN = brentq(foot, grid[k], grid[k + 1], xtol=1e-14)
+    y = np.zeros(2 * nr + 2)
+    y[2 * nr] = b
+    y[2 * nr + 1] = c
+    q, dq = ctrl.state_from_y(y, qN)
+    return np.r_[q, dq]
+
+
+def one_step(loop, section, x_minus, dh_next: float):
+    """Impact at ``x_minus``, then one step onto a foothold ``dh_next`` [m]:
+    the next pre-impact ``(b, c)`` or ``None`` on a failure."""
+    r = loop.plant
+    try:
+        imp = impact_map(r, x_minus[: r.n], x_minus[r.n :])
+    except (ValueError, ArithmeticError, np.linalg.LinAlgError):
+        return None
+    tr = loop.with_terrain(Terrain.single(dh_next, 0)).simulate(
+        np.r_[imp.q, imp.dq], steps=1, record=False
+    )
+    if not tr.status.ok or not tr.steps:
+        return None
+    y = section.y_from_x(tr.steps[0].x_minus)
+    return float(y[-2]), float(y[-1])
+
+
+def transition_rows(loop, section, mesh: Mesh, cells, samples: int):
+    """Transitions of ``cells``: a list of ``(cell, [next cell or -1, ...],
+    [probability, ...])``."""
+    rows = []
+    nxt, wts = mesh.dh_samples(samples)
+    for i in cells:
+        b, c, dh = mesh.centre(i)
+        try:
+            x = pre_impact_state(section, b, c, dh)
+        except ValueError:
+            rows.append((i, [-1] * len(nxt), list(wts)))
+            continue
+        out = []
+        for d in nxt:
+            s = one_step(loop, section, x, float(d))
+            out.append(-1 if s is None else mesh.index(s[0], s[1], float(d)))
+        rows.append((i, out, list(wts)))
+    return rows
+
+
+@dataclass(frozen=True)
+class ChainResult:
+    """``mfpt_steps`` (``inf``: no reachable failure), ``lambda2``, ``cells``,
+    ``failure_fraction`` (of all sampled transitions)."""
+
+    mfpt_steps: float
+    lambda2: float
+    cells: int
+    failure_fraction: float
+
+
+def chain_mfpt(rows, n_cells: int, start: int) -> ChainResult:
+    """The Byl-Tedrake estimate from transition ``rows`` (see module docstring)."""
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import breadth_first_order
+    from scipy.sparse.linalg import eigs
+
+    I, J, V = [], [], []
+    fail = np.zeros(n_cells)
+    total = 0
+    nfail = 0
+    for i, outs, wts in rows:
+        for j, w in zip(outs, wts, strict=True):
+            total += 1
+            if j < 0:
+                fail[i] += w
+                nfail += 1
+            else:
+                I.append(i)
+                J.append(j)
+                V.append(w)
+    Q = sp.csr_matrix((V, (I, J)), shape=(n_cells, n_cells))
+    Q.sum_duplicates()
+    reach = breadth_first_order(Q, start, directed=True, return_predecessors=False)
+    if fail[reach].sum() == 0.0:
+        return ChainResult(float("inf"), 1.0, n_cells, nfail / max(total, 1))
+    sub = Q[reach][:, reach]
+    if sub.shape[0] <= 2:
+        lam = float(np.max(np.abs(np.linalg.eigvals(sub.toarray()))))
+    else:
+        vals = eigs(sub.T.tocsc(), k=1, which="LM", return_eigenvectors=False, tol=1e-12)
+        lam = float(np.abs(vals[0]))
+    lam = min(lam, 1.0)
+    mfpt = float("inf") if lam >= 1.0 else 1.0 / (1.0 - lam)
+    return ChainResult(mfpt, lam, n_cells, nfail / max(total, 1))
+
+
+@dataclass(frozen=True)
+class MonteCarloResult:
+    """``steps`` walked by each trial (capped trials at ``cap``), and the summary."""
+
+    steps: np.ndarray
+    cap: int
+    capped: int
+
+    @property
+    def mean(self) -> float:
+        return float(np.mean(self.steps))
+
+    @property
+    def ci95(self) -> tuple[float, float]:
+        n = self.steps.size
+        if n < 2:
+            return -np.inf, np.inf
+        half = 1.959963984540054 * float(np.std(self.steps, ddof=1)) / np.sqrt(n)
+        return self.mean - half, self.mean + half
+
+    def to_dict(self) -> dict:
+        lo, hi = self.ci95
+        return {
+            "mean": self.mean,
+            "ci95": [lo, hi],
+            "trials": int(self.steps.size),
+            "capped": int(self.capped),
+        }
+
+
+def monte_carlo(loop, section, x0, std: float, trials: int, cap: int, seed: int = 0):
+    """``trials`` walks from ``x0`` on N(0, std^2) footholds (seed ``seed +
+    trial``) until a failure or ``cap`` steps.  Returns the result and the
+    pre-impact ``(b, c)`` of every completed step (for the mesh box)."""
+    steps = np.zeros(trials)
+    capped = 0
+    states = []
+    for k in range(trials):
+        tr = loop.with_terrain(Terrain.normal(std, seed + k, cap)).simulate(
+            x0, steps=cap, record=False
+        )
+        steps[k] = len(tr.steps) if tr.status.ok else tr.status.step
+        capped += int(tr.status.ok)
+        states.extend(section.y_from_x(s.x_minus)[-2:] for s in tr.steps)
+    return MonteCarloResult(steps, cap, capped), np.array(states).reshape(-1, 2)

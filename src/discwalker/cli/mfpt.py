@@ -1,0 +1,58 @@
+"""``discwalker mfpt``: mean first-passage time on rough ground (Byl and Tedrake 2009)."""
+
+from __future__ import annotations
+
+from ._common import add_options, experiment, print_json
+
+
+def register(sub) -> None:
+    """Add ``mfpt`` to the subcommand parsers ``sub``."""
+    p = sub.add_parser(
+        "mfpt", help="mean first-passage time on rough ground: Markov chain and Monte Carlo"
+    )
+    add_options(p, ("robot", "gait", "controller", "plant"))
+    p.add_argument("--terrain-std", type=float, required=True, help="foothold height std [m]")
+    p.add_argument("--mesh", type=int, default=6, help="cells per axis of (b, c, dh)")
+    p.add_argument("--samples", type=int, default=8, help="terrain samples per cell")
+    p.add_argument("--trials", type=int, default=100, help="Monte Carlo walks")
+    p.add_argument("--cap", type=int, default=500, help="steps after which a walk stops")
+    p.add_argument("--seed", type=int, default=0, help="first terrain seed of the walks")
+    p.add_argument("--workers", type=int, default=1, help="Dask workers of the transitions")
+    p.add_argument("--json", action="store_true", help="machine-readable output")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    """Carry out ``mfpt``."""
+    from ..app.mfpt import mfpt_study
+
+    d = mfpt_study(
+        experiment(args),
+        args.terrain_std,
+        mesh=args.mesh,
+        samples=args.samples,
+        trials=args.trials,
+        cap=args.cap,
+        seed=args.seed,
+        workers=args.workers,
+    )
+    if args.json:
+        print_json(d)
+        return 0
+    m = d["mfpt_steps"]
+    print(
+        f"{d['controller']} controller on {d['robot']}, footholds N(0, "
+        f"{d['terrain_std'] * 1000:.3g} mm^2)"
+    )
+    print(
+        f"  Markov chain ({d['mesh_cells']} cells): MFPT = "
+        f"{'unbounded' if m is None else f'{m:.4g} steps'} (lambda_2 = {d['lambda2']:.6f})"
+    )
+    mc = d["monte_carlo"]
+    if mc is not None:
+        lo, hi = mc["ci95"]
+        print(
+            f"  Monte Carlo ({mc['trials']} walks, {mc['capped']} capped): mean "
+            f"{mc['mean']:.4g} steps, 95% interval [{lo:.4g}, {hi:.4g}]"
+        )
+    return 0
