@@ -233,6 +233,7 @@ class MonteCarloResult:
         return self.mean - half, self.mean + half
 
     def to_dict(self) -> dict:
+        """JSON-ready ``mean``, ``ci95`` (two numbers), ``trials``, ``capped``."""
         lo, hi = self.ci95
         return {
             "mean": self.mean,

@@ -37,6 +37,7 @@ class StepLimit:
     recovery_steps: int | None
 
     def to_dict(self) -> dict:
+        """JSON-ready dict of the fields."""
         return asdict(self)
 
 
