@@ -140,3 +140,16 @@ def test_paper_controller_recovers_from_a_step_down_of_one_percent_of_the_leg():
     assert tr.steps[1].period > tr.steps[0].period  # it landed late, below
     ref = tr.steps[0].x_minus[1:]  # q_d drifts with the disc; the rest is periodic
     assert np.linalg.norm(tr.steps[-1].x_minus[1:] - ref) < 1e-6
+
+
+def test_step_limit_brackets_the_largest_surviving_step(walk):
+    """Bisection of analysis/terrain.py: the surviving height walks, the failing one fails."""
+    from discwalker.analysis.terrain import step_limit
+
+    _, loop, x0 = walk
+    lim = step_limit(loop, x0, "down", steps=8, h_max=0.016, resolution=1e-3)
+    assert lim.height < 0 and lim.failing is not None
+    assert abs(lim.failing - lim.height) <= 1e-3 + 1e-12
+    ok = loop.with_terrain(Terrain.single(lim.height, 1)).simulate(x0, steps=8, record=False)
+    bad = loop.with_terrain(Terrain.single(lim.failing, 1)).simulate(x0, steps=8, record=False)
+    assert ok.status.ok and not bad.status.ok and lim.reason == bad.status.reason
