@@ -7,6 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import discwalker as dw
@@ -28,15 +29,23 @@ def test_negative_values_without_equals_sign(tmp_path):
 
 
 @pytest.mark.parametrize("slope_deg", [2.8648, -2.8648])
-def test_default_start_is_accepted_on_slopes_of_both_signs(slope_deg):
-    """The default start (both feet down, 10 deg behind the slope normal) is
-    valid on any slope: never refused as a bad input."""
-    res = cli("simulate", "--slope", slope_deg, "--steps", "2", "--json")
-    assert res.returncode in (0, 1), res.stderr  # 1: walked and failed (uphill may slip)
-    d = json.loads(res.stdout)
-    assert "feet must be on the ground" not in res.stderr and "status" in d
-    if slope_deg > 0:
-        assert res.returncode == 0 and d["status"]["ok"]
+def test_default_start_is_on_the_ground_on_slopes_of_both_signs(slope_deg):
+    """The default start (both feet down, 10 deg behind the slope normal) is a
+    valid posture on any slope (it was refused by rounding before)."""
+    from discwalker.app.experiment import Experiment
+
+    exp = Experiment.from_values({"slope": slope_deg})
+    model = exp.model()
+    x0 = exp.initial_state(model, None)
+    q = x0[: model.n]
+    assert abs(model.swing_foot_height(q)) < 1e-12 and not x0[model.n :].any()
+    assert abs(q[model.index("q_N")] - (model.slope - np.radians(10))) < 1e-15
+
+
+def test_default_start_walks_down_a_slope():
+    res = cli("simulate", "--slope", "2.8648", "--steps", "2", "--json")
+    assert res.returncode == 0, res.stderr
+    assert json.loads(res.stdout)["status"]["ok"]
 
 
 def test_slope_is_in_degrees_on_the_command_line(tmp_path):
