@@ -131,3 +131,26 @@ def test_dop853_port_takes_the_same_steps_as_scipy():
     assert n == sol.t.size
     np.testing.assert_allclose(T[:n], sol.t, rtol=1e-6)
     np.testing.assert_allclose(X[:n], sol.y.T, rtol=1e-8, atol=1e-8)
+
+
+def test_time_event_samples_exactly_and_holds_the_input_between():
+    from discwalker.sim.examples import Z_COUNT, sampled_integrator
+
+    k, T = 2.0, 0.1
+    system = sampled_integrator(k, T)
+    res = simulate(system, [1.0], t_end=1.0, max_events=10, capacity=8)  # buffer regrows
+    grid = np.arange(11) * T
+    # every sample instant is an accepted point (hit exactly, to rounding of j T)
+    for tj in grid:
+        assert np.min(np.abs(res.t - tj)) < 1e-14
+    for j, tj in enumerate(grid):
+        i = int(np.argmin(np.abs(res.t - tj)))
+        assert res.x[i, 0] == pytest.approx((1 - k * T) ** j, rel=1e-12, abs=1e-14)
+    # zero-order hold: the input is constant between samples
+    assert np.all(
+        np.isin(np.round(res.out[:, 0], 12), np.round(-k * (1 - k * T) ** np.arange(11), 12))
+    )
+    assert system.data[Z_COUNT] == 11  # t = 0, 0.1, ..., 1.0
+    # no sample: the core runs the continuous loop unchanged
+    ball = simulate(bouncing_ball(), [1.0, 0.0], max_events=3)
+    assert ball.status.ok

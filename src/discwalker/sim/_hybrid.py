@@ -16,7 +16,19 @@ monitor     ``int64(t, x*, data*, out*, stats*, first)``: called at every
             accepted point; writes the recorded outputs ``out`` and updates the
             per-event statistics ``stats`` (``first`` = 1 at the first point
             after a reset); returns 0 or a failure code that stops the run
+sample      ``float64(t, x*, data*)``: the *time event* (optional): called
+            when the integration reaches the sample time ``t_next`` exactly
+            (no step crosses it); may update ``data`` (e.g. the torques a
+            sampled controller holds until its next sample) and returns the
+            next sample time (``inf``: no more samples)
 ==========  ===============================================================
+
+With no sample time (``t_next = inf``) the loop takes exactly the steps it
+takes without the time event.  After a sample the flow may have changed
+discontinuously, so the derivative at the sample point is re-evaluated (the
+step size is kept; the error control rejects it if the new flow needs less).
+A sample time that coincides with the end of a step that also crosses the
+guard is taken after the guard event (the state event is located first).
 
 Events are located on the DOP853 dense output by Brent's method to
 ``4 eps |t|``, so the event time is as accurate as the solution itself, not
@@ -197,6 +209,8 @@ def run_hybrid(
     stats,
     x_final,
     first0,
+    sample,
+    t_next,
 ):
     """Integrate from ``(t0, x0)`` until ``t_end``, ``max_events`` events or a stop.
 
@@ -213,6 +227,9 @@ def run_hybrid(
     ``ST_MAX_STEPS``).  Returns ``(status, code, n_points, n_events, t, h,
     steps)``; ``x_final`` holds the state at ``t``, ``h`` the step size to
     resume with and ``steps`` the number of accepted steps taken.
+
+    ``sample`` and ``t_next``: the time event (module docstring); the next
+    sample time after the call is returned last, to resume with.
     """
     n = x0.shape[0]
     cap = T.shape[0]
@@ -233,11 +250,13 @@ def run_hybrid(
     code = 0
     status = ST_T_END
 
+    if t_next <= t:
+        t_next = sample(t, y.ctypes, data.ctypes)  # a sample at the start
     flow(t, y.ctypes, f.ctypes, data.ctypes)
     code, npts = _record(monitor, t, y, data, out_row, stats, first0, T, X, OUT, npts, record)
     if code != 0:
         x_final[:] = y
-        return ST_MONITOR, code, npts, nev, t, h_init, 0
+        return ST_MONITOR, code, npts, nev, t, h_init, 0, t_next
     g_old = guard(t, y.ctypes, data.ctypes)
     if h_init > 0:
         h_abs = h_init
@@ -254,8 +273,9 @@ def run_hybrid(
         if record and npts + 3 > cap:
             status = ST_POINTS_FULL
             break
+        t_stop = t_end if t_next >= t_end else t_next
         accepted, t_new, h, h_abs = advance(
-            flow, t, y, f, h_abs, t_end, max_step, rtol, atol, K, data, ynew, ytmp
+            flow, t, y, f, h_abs, t_stop, max_step, rtol, atol, K, data, ynew, ytmp
         )
         if not accepted:
             status = ST_STEP_TOO_SMALL
@@ -285,6 +305,12 @@ def run_hybrid(
             for i in range(n):
                 f[i] = K[N_STAGES, i]
             g_old = g_new
+            if t >= t_next:
+                # ---- time event: the sample at exactly t_next ----
+                t = t_next
+                t_next = sample(t, y.ctypes, data.ctypes)
+                flow(t, y.ctypes, f.ctypes, data.ctypes)
+                g_old = guard(t, y.ctypes, data.ctypes)
             code, npts = _record(monitor, t, y, data, out_row, stats, 0, T, X, OUT, npts, record)
             if code != 0:
                 status = ST_MONITOR
@@ -321,7 +347,7 @@ def run_hybrid(
             status = ST_MAX_EVENTS
             break
     x_final[:] = y
-    return status, code, npts, nev, t, h_abs, steps
+    return status, code, npts, nev, t, h_abs, steps, t_next
 
 
 @njit(cache=True, nogil=True, error_model="numpy")

@@ -89,3 +89,58 @@ def bouncing_ball_impact_times(z0: float, g: float, e: float, count: int) -> np.
     for k in range(1, count):
         t.append(t[-1] + 2 * e**k * v1 / g)
     return np.array(t)
+
+
+# ---- a sampled-data system: the time event ----
+# x' = u with u = -k x(t_j) held from sample t_j = j T to the next; exact
+# samples x(t_j) = (1 - k T)^j x(0).  data: size, k, period, held u, samples.
+Z_SIZE, Z_K, Z_T, Z_U, Z_COUNT, Z_LEN = 0, 1, 2, 3, 4, 5
+
+
+@cfunc(sig.FLOW, cache=True, error_model="numpy")
+def _zoh_flow(t, x_, dx_, data_):
+    dx_[0] = data_[Z_U]
+
+
+@cfunc(sig.GUARD, cache=True, error_model="numpy")
+def _zoh_guard(t, x_, data_):
+    return 1.0  # no state event
+
+
+@cfunc(sig.RESET, cache=True, error_model="numpy")
+def _zoh_reset(t, xm_, xp_, data_, info_):
+    xp_[0] = xm_[0]
+    return 0
+
+
+@cfunc(sig.MONITOR, cache=True, error_model="numpy")
+def _zoh_monitor(t, x_, data_, out_, stats_, first):
+    out_[0] = data_[Z_U]
+    return 0
+
+
+@cfunc(sig.SAMPLE, cache=True, error_model="numpy")
+def _zoh_sample(t, x_, data_):
+    data_[Z_U] = -data_[Z_K] * x_[0]
+    data_[Z_COUNT] += 1.0
+    return t + data_[Z_T]
+
+
+def sampled_integrator(k: float = 2.0, period: float = 0.1, t0: float = 0.0) -> HybridSystem:
+    """``x' = u``, ``u = -k x(t_j)`` held between samples ``t_j = t0 + j T``
+    (the time event of the core); ``x(t_j) = (1 - k T)^j x(t0)`` exactly."""
+    data = np.zeros(Z_LEN)
+    data[Z_SIZE] = Z_LEN
+    data[Z_K] = k
+    data[Z_T] = period
+    return HybridSystem(
+        flow=_zoh_flow,
+        guard=_zoh_guard,
+        armed=_ball_armed,
+        reset=_zoh_reset,
+        monitor=_zoh_monitor,
+        n_state=1,
+        data=data,
+        sample=_zoh_sample,
+        t_sample=t0,
+    )

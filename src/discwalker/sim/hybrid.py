@@ -13,8 +13,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from numba import cfunc
+
 from ..errors import InputError
 from . import _hybrid as H
+from .signatures import SAMPLE
 
 STATUS_TEXT = {
     H.ST_T_END: "reached the time limit",
@@ -35,6 +38,9 @@ class HybridSystem:
     ``monitor``; ``n_info``: numbers written by ``reset`` per event;
     ``n_stats``: per-event statistics accumulated by ``monitor``.
     ``codes`` maps the monitor's/reset's failure codes to messages.
+    ``sample`` (optional, signature ``SAMPLE``) is the time event called at
+    ``t_sample`` and then at each time it returns (see
+    :mod:`discwalker.sim._hybrid`); ``None``: no time event.
     """
 
     flow: object
@@ -48,6 +54,14 @@ class HybridSystem:
     n_info: int = 1
     n_stats: int = 1
     codes: dict = field(default_factory=dict)
+    sample: object = None
+    t_sample: float = np.inf
+
+
+@cfunc(SAMPLE, cache=True, nogil=True)
+def no_sample(t, x_, data_):
+    """The time event of a system without one: never again."""
+    return np.inf
 
 
 @dataclass(frozen=True)
@@ -135,6 +149,8 @@ def simulate(
     steps_left = int(max_solver_steps)
     total_steps = 0
     total_events = 0
+    sample = no_sample if system.sample is None else system.sample
+    t_next = np.inf if system.sample is None else float(system.t_sample)
     while True:
         ev_cap = int(min(max_events - total_events, 4096))
         T = np.empty(cap)
@@ -147,11 +163,11 @@ def simulate(
         ES = np.empty((ev_cap, system.n_stats))
         EO = np.empty((ev_cap, system.n_out))
         xf = np.empty(n)
-        status, code, npts, nev, t, h, steps = H.run_hybrid(
+        status, code, npts, nev, t, h, steps, t_next = H.run_hybrid(
             system.flow, system.guard, system.armed, system.reset, system.monitor,
             x, t, float(t_end), ev_cap, system.data, float(rtol), float(atol),
             float(max_step), float(h), bool(record), steps_left,
-            T, X, O, ET, EXM, EXP, EI, ES, EO, stats, xf, first,
+            T, X, O, ET, EXM, EXP, EI, ES, EO, stats, xf, first, sample, t_next,
         )  # fmt: skip
         s0 = 0 if first else 1  # a resumed call repeats its starting point
         if record:

@@ -14,3 +14,4 @@ GUARD = types.float64(types.float64, _P, _P)
 ARMED = GUARD
 RESET = types.int64(types.float64, _P, _P, _P, _P)
 MONITOR = types.int64(types.float64, _P, _P, _P, _P, types.int64)
+SAMPLE = GUARD  # float64(t, x*, data*) -> the next sample time
