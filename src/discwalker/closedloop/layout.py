@@ -17,7 +17,8 @@ named constants (:func:`template_constants`, substituted for ``$LAYOUT``).
   ``ctrl`` (:func:`~discwalker.control._kernels.ctrl_layout`), ``state``
   (:data:`STATE`), ``limits`` (:func:`~discwalker.control._kernels.limits_layout`),
   ``checks`` (:data:`CHECKS`), ``scratch`` (:func:`scratch_layout`),
-  ``disc_row`` (absolute disc angle = row . q; zeros without a disc).
+  ``disc_row`` (absolute disc angle = row . q; zeros without a disc),
+  ``sampled`` (:func:`sampled_layout`; -1 in continuous time).
 * :data:`INFO`: what the reset writes at each impact;
   :func:`stats_layout`: the per-step statistics the monitor accumulates;
   :func:`out_layout`: what the monitor records at every point.
@@ -38,6 +39,7 @@ from ..control._kernels import (
     ctrl_layout,
     limits_layout,
 )
+from ..control._sensors import SENSORS
 from ..control.blocks import KIND_HZD, KIND_NAMES, KIND_PAPER, KIND_PASSIVE, KIND_TIME
 from ..dynamics.codegen import Layout
 from ..gait._kernels import GAIT_HEADER
@@ -61,6 +63,7 @@ __all__ = [
     "limits_layout",
     "out_layout",
     "scratch_layout",
+    "sampled_layout",
     "stats_layout",
     "template_constants",
 ]
@@ -82,7 +85,8 @@ HEADER = Layout(
         "checks",
         "scratch",
         "disc_row",
-        ("spare", 3),
+        "sampled",
+        ("spare", 2),
     ],
 )
 assert HEADER["size"] == 0  # discwalker.sim: data[0] holds the length of data
@@ -207,6 +211,39 @@ def scratch_layout(nq: int, nr: int, npts: int) -> Layout:
     )
 
 
+def sampled_layout(nq: int) -> Layout:
+    """The sampled controller's block (``data[HEADER["sampled"]]``): the
+    sensors (:data:`~discwalker.control._sensors.SENSORS`), then the sample
+    clock ``t0`` (first sample) and ``count``, the delay ``delay_n`` [samples],
+    ``pending`` (1: a touchdown since the last sample, the controller relabels
+    at the next one), the law's ``code`` and ``sat`` at the last sample, the
+    held torques ``u_hold``, the measurements ``qm``, the estimator's memory
+    ``qm_prev`` and ``dq_hat``, the state the law sees ``xs``, ``u_relabel``
+    (the held torques of the same physical actuators in the new labels:
+    ``(Delta_q^-T)[:n-1, :n-1]``), and last the delay line ``queue``
+    (``(delay_n + 1) (n - 1)`` entries, oldest first; not in this layout's
+    length)."""
+    nu = nq - 1
+    return SENSORS.extended(
+        "sampled block",
+        [
+            "t0",
+            "count",
+            "delay_n",
+            "pending",
+            "code",
+            "sat",
+            ("u_hold", nu),
+            ("qm", nq),
+            ("qm_prev", nq),
+            ("dq_hat", nq),
+            ("xs", 2 * nq),
+            ("u_relabel", nu * nu),
+            ("queue", 0),
+        ],
+    )
+
+
 def template_constants(nq: int, nr: int, npts: int) -> str:
     """The named offsets of every layout, as source for ``_glue.tmpl``."""
     nu = nq - 1
@@ -218,6 +255,7 @@ def template_constants(nq: int, nr: int, npts: int) -> str:
         stats_layout(nu).constants("S_"),
         out_layout(nu, nr).constants("O_"),
         scratch_layout(nq, nr, npts).constants("W_"),
+        sampled_layout(nq).constants("SM_"),
         "# controller kinds\n"
         + "".join(f"KIND_{name.upper()} = {kind}\n" for kind, name in KIND_NAMES.items()),
         "# failure codes\n"

@@ -22,6 +22,7 @@ from ..errors import InputError
 from ..impact.plastic import relabel_matrix
 from ..sim.hybrid import HybridSystem
 from . import layout as L
+from .sampling import Sampling
 
 _TEMPLATE = Path(__file__).with_name("_glue.tmpl")
 #: what the generated closed loop is made of (its fingerprint hashes these)
@@ -126,6 +127,9 @@ class ClosedLoop:
 
     ``blocks`` comes from a controller's ``blocks()`` method (see
     :mod:`discwalker.control`); ``None`` means passive (``u = 0``).
+    ``sampling``: a :class:`~discwalker.closedloop.sampling.Sampling` (rate,
+    delay, sensors) runs the controller at a fixed rate with zero-order hold;
+    ``None``: continuous time (the law at every evaluation of the flow).
     """
 
     def __init__(
@@ -135,8 +139,10 @@ class ClosedLoop:
         *,
         checks: Checks | None = None,
         saturate: bool = False,
+        sampling: Sampling | None = None,
     ):
         self.plant = plant
+        self.sampling = sampling
         self.blocks = blocks or ControllerBlocks(kind=L.KIND_PASSIVE, model=plant)
         if self.blocks.model.structure != plant.structure:
             raise InputError(
@@ -155,7 +161,11 @@ class ClosedLoop:
     def with_checks(self, **changes) -> ClosedLoop:
         """The same closed loop with some checks changed."""
         return ClosedLoop(
-            self.plant, self.blocks, checks=replace(self.checks, **changes), saturate=self.saturate
+            self.plant,
+            self.blocks,
+            checks=replace(self.checks, **changes),
+            saturate=self.saturate,
+            sampling=self.sampling,
         )
 
     def _pack(self) -> np.ndarray:
@@ -175,9 +185,12 @@ class ClosedLoop:
             ("checks", self.checks.block(r, self.saturate)),
             ("scratch", np.zeros(self.loop.W_LEN)),
         ]
+        if self.sampling is not None:
+            parts.append(("sampled", self.sampling.block(r)))
         header = np.zeros(len(H))
         header[H["kind"]] = self.blocks.kind
         header[H["same_model"]] = float(np.array_equal(model.p, r.p))
+        header[H["sampled"]] = -1.0
         data = [header]
         pos = len(H)
         for slot, arr in parts:
@@ -198,6 +211,9 @@ class ClosedLoop:
         d = self._data.copy()
         S = L.STATE
         ost = int(d[L.HEADER["state"]])
+        osm = int(d[L.HEADER["sampled"]])
+        if osm >= 0:
+            d[osm + L.sampled_layout(self.plant.n)["t0"]] = t0
         if state is not None:
             d[ost : ost + len(S)] = state
             return d
@@ -222,6 +238,8 @@ class ClosedLoop:
             n_info=len(L.INFO),
             n_stats=len(L.stats_layout(nu)),
             codes=L.CODES,
+            sample=None if self.sampling is None else m.sample,
+            t_sample=t0,
         )
 
     def simulate(self, x0, **kwargs):
