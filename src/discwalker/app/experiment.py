@@ -98,6 +98,30 @@ OPTIONS: tuple[Option, ...] = (
     ),
     Option("from_orbit", bool, False, "start on the nominal orbit just after impact", "run"),
     Option("push", float, None, "horizontal impulse on the hip at mid-step 2 [N s]", "run"),
+    # sampled-data control (closedloop/sampling.py)
+    Option(
+        "control_rate",
+        float,
+        None,
+        "run the controller at this rate with zero-order hold [Hz] (default: continuous)",
+        "control",
+    ),
+    Option(
+        "delay",
+        float,
+        0.0,
+        "measurement-to-torque latency [s], rounded to whole samples (needs control_rate)",
+        "control",
+    ),
+    Option(
+        "noise",
+        str,
+        None,
+        "sensors, e.g. 'encoders=4096,imu=0.002,imu_bias=0.001,cutoff=50,seed=3': encoder "
+        "counts/rev, IMU std and bias on q_N [rad], velocity-estimator cut-off [Hz] (needs "
+        "control_rate)",
+        "control",
+    ),
     Option("steps", int, 50, "number of steps", "run"),
     Option("rtol", float, 1e-9, "integrator relative (and absolute) tolerance", "run"),
 )
@@ -258,11 +282,41 @@ class Experiment:
         ideal = bool(self["ideal_ground"])
         return Checks(friction=not ideal, normal=not ideal)
 
+    def sampling(self, gait=None):
+        """The :class:`~discwalker.closedloop.sampling.Sampling` of ``control_rate``,
+        ``delay`` and ``noise`` (``None``: continuous time), checked against the
+        nominal step period of ``gait``."""
+        from ..closedloop.sampling import Noise, Sampling
+
+        rate = self["control_rate"]
+        if rate is None:
+            for k in ("delay", "noise"):
+                if self[k]:
+                    raise InputError(f"--{k} needs --control-rate (sampled control)")
+            return None
+        if rate <= 0:
+            raise InputError(f"--control-rate = {rate:g} Hz: must be > 0")
+        if self["delay"] < 0:
+            raise InputError(f"--delay = {self['delay']:g} s: must be >= 0")
+        try:
+            noise = None if self["noise"] is None else Noise.parse(self["noise"])
+            samp = Sampling(rate=float(rate), delay=float(self["delay"]), noise=noise)
+            samp.check(None if gait is None else gait.period)
+        except InputError as err:
+            raise InputError(f"--{str(err).replace('control rate', 'control-rate')}") from None
+        return samp
+
     def closed_loop(self, plant, ctrl):
         """The compiled closed loop of ``ctrl`` on ``plant`` with this run's checks."""
         from ..closedloop.loop import ClosedLoop
 
-        return ClosedLoop(plant, ctrl.blocks(), saturate=self["saturate"], checks=self.checks())
+        return ClosedLoop(
+            plant,
+            ctrl.blocks(),
+            saturate=self["saturate"],
+            checks=self.checks(),
+            sampling=self.sampling(getattr(ctrl, "gait", None)),
+        )
 
     def initial_state(self, model, gait) -> np.ndarray:
         """``x0 = (q, dq)``: at rest at ``from_rest`` (default: the symmetric

@@ -8,7 +8,7 @@ from ._common import add_force, add_options, check_out_dir, experiment, print_js
 def register(sub) -> None:
     """Add ``simulate`` to the subcommand parsers ``sub``."""
     s = sub.add_parser("simulate", help="simulate a controlled walk")
-    add_options(s, ("robot", "gait", "controller", "plant", "run"))
+    add_options(s, ("robot", "gait", "controller", "plant", "run", "control"))
     s.add_argument("--out", help="result directory (trajectory, steps, figures, manifest)")
     s.add_argument("--animate", action="store_true", help="also write the animation")
     s.add_argument("--no-figures", action="store_true", help="skip the figures")

@@ -1,0 +1,179 @@
+"""Sampled-data control: zero-order hold on the core's time event, latency,
+sensors (encoders, IMU, velocity estimator), the leg switch at the first
+sample after touchdown, and the command-line options."""
+
+from __future__ import annotations
+
+import functools
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from discwalker.app.experiment import Experiment
+from discwalker.closedloop.loop import ClosedLoop
+from discwalker.closedloop.sampling import Noise, Sampling
+from discwalker.control import _sensors as S
+from discwalker.errors import InputError
+
+
+@functools.cache
+def setup(**vals):
+    e = Experiment.from_values({"from_rest": "-10,-20", **vals})
+    m = e.model()
+    g = e.gait(m)
+    c = e.controller(m, g)
+    return e, m, g, c, e.initial_state(m, g)
+
+
+@functools.cache
+def walk(rate=None, steps=30, delay=0.0, noise=None):
+    e, m, g, c, x0 = setup()
+    samp = (
+        None
+        if rate is None
+        else Sampling(rate, delay, None if noise is None else Noise.parse(noise))
+    )
+    return ClosedLoop(m, c.blocks(), checks=e.checks(), sampling=samp).simulate(x0, steps=steps)
+
+
+def pre_impact(tr):
+    return np.array([s.x_minus for s in tr.steps])
+
+
+def test_sampled_walk_at_1khz_matches_the_continuous_one():
+    cont, samp = walk(None), walk(1000.0)
+    assert cont.status.ok and samp.status.ok and len(samp.steps) == 30
+    err = np.abs(pre_impact(samp)[-1] - pre_impact(cont)[-1])
+    # configuration (q_r, q_N) within 1e-3 after 30 steps; the velocities and
+    # the disc's neutral angle differ by the ZOH's O(u T / 2 J) (see docs)
+    assert err[1] < 1e-3 and err[2] < 1e-3, err
+    assert err[5] < 5e-3, err  # dq_N
+    periods = [s.period for s in samp.steps[-10:]]
+    periods_c = [s.period for s in cont.steps[-10:]]
+    assert np.allclose(periods, periods_c, rtol=3e-3)  # observed 1.0-1.8e-3
+
+
+def test_sampled_walk_converges_to_the_continuous_one_at_first_order():
+    cont = pre_impact(walk(None, steps=10))[-1]
+    rates = [1000.0, 2000.0, 4000.0, 8000.0]
+    errs = np.array([np.abs(pre_impact(walk(r, steps=10))[-1] - cont) for r in rates])
+    # observed order per coordinate (q_r, q_N, dq_d, dq_r, dq_N): ZOH is first order
+    for j in (1, 2, 3, 4, 5):
+        order = np.polyfit(np.log(1 / np.array(rates)), np.log(errs[:, j]), 1)[0]
+        assert 0.8 < order < 1.2, (j, order, errs[:, j])
+
+
+def test_delay_rounds_to_samples_and_slows_nothing_down_at_zero():
+    assert Sampling(1000.0, 0.0024).delay_samples == 2
+    d0 = walk(1000.0, steps=5)
+    d2 = walk(1000.0, steps=5, delay=0.002)
+    assert d2.status.ok
+    assert not np.allclose(pre_impact(d0), pre_impact(d2))
+
+
+def test_noisy_walk_is_seeded_and_walks_with_good_sensors():
+    a = walk(1000.0, steps=10, noise="encoders=4096,imu=0.0001,seed=3")
+    b = walk.__wrapped__(1000.0, steps=10, noise="encoders=4096,imu=0.0001,seed=3")
+    c = walk(1000.0, steps=10, noise="encoders=4096,imu=0.0001,seed=4")
+    assert a.status.ok
+    assert np.array_equal(pre_impact(a), pre_impact(b))
+    assert not np.array_equal(pre_impact(a), pre_impact(c))
+
+
+def test_encoder_quantization_step_and_imu_statistics():
+    step = Noise(encoders=4096).encoder_step
+    assert step == pytest.approx(2 * np.pi / 4096)
+    x = np.linspace(-1, 1, 10001)
+    qz = np.array([S.quantize(v, step) for v in x])
+    assert np.max(np.abs(qz - x)) <= step / 2 + 1e-15
+    assert np.allclose(np.round(qz / step), qz / step, atol=1e-9)
+    assert len(np.unique(np.round(qz / step))) == pytest.approx(2 / step, abs=2)
+    # IMU: std and bias over many samples
+    lay = S.SENSORS
+    data = np.zeros(len(lay))
+    data[lay["imu_std"]] = 0.002
+    data[lay["imu_bias"]] = 0.001
+    S.seed_noise(7)
+    q = np.array([0.3, -0.2, 0.1])
+    qm = np.empty(3)
+    draws = np.empty(20000)
+    for k in range(draws.size):
+        S.measure_angles(q, data, 0, qm)
+        draws[k] = qm[2] - q[2]
+    assert draws.mean() == pytest.approx(0.001, abs=4 * 0.002 / np.sqrt(draws.size))
+    assert draws.std() == pytest.approx(0.002, rel=0.03)
+    assert qm[0] == q[0] and qm[1] == q[1]  # no encoders: exact joint angles
+
+
+def test_velocity_estimator_bandwidth_is_its_cutoff():
+    T, fc = 1e-3, 50.0
+    a = S.estimator_pole(fc, T)
+    # simulate the estimator on sines and measure the gain vs the true derivative
+    for f, expected in ((1.0, 1.0), (fc, 1 / np.sqrt(2)), (4 * fc, None)):
+        t = np.arange(4000) * T
+        q = np.sin(2 * np.pi * f * t)
+        qp = np.array([q[0]])
+        dq = np.array([2 * np.pi * f])
+        out = np.empty(t.size)
+        for k in range(t.size):
+            S.estimate_velocity(np.array([q[k]]), qp, dq, a, T)
+            out[k] = dq[0]
+        gain = np.max(np.abs(out[2000:])) / (2 * np.pi * f)
+        assert gain == pytest.approx(S.estimator_gain(f, fc, T), rel=0.02)
+        if expected is not None:
+            assert gain == pytest.approx(expected, rel=0.05)
+        else:
+            assert gain < 0.3
+
+
+def test_bad_sampling_settings_are_refused():
+    with pytest.raises(InputError, match="unknown key 'foo'"):
+        Noise.parse("foo=1")
+    with pytest.raises(InputError, match="imu"):
+        Noise.parse("imu=-0.1")
+    with pytest.raises(InputError, match="samples per nominal step"):
+        Sampling(5.0).check(0.7)
+    with pytest.raises(InputError, match="delay"):
+        Sampling(100.0, 1.0).check(0.7)
+
+
+def cli(*args):
+    return subprocess.run(
+        [sys.executable, "-m", "discwalker.cli", *map(str, args)], capture_output=True, text=True
+    )
+
+
+def test_cli_sampled_walk_json():
+    res = cli(
+        "simulate", "--from-rest=-10,-20", "--steps", "3", "--control-rate", "1000",
+        "--delay", "0.001", "--noise", "encoders=4096,imu=0.0001,seed=1", "--json",
+    )  # fmt: skip
+    assert res.returncode == 0, res.stderr
+    d = json.loads(res.stdout)
+    assert d["status"]["ok"] if isinstance(d["status"], dict) else d["status"]
+
+
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (("--control-rate", "5"), "--control-rate = 5 Hz: must be >="),
+        (("--control-rate", "1000", "--noise", "imu=-1"), "--noise: imu = "),
+        (("--control-rate", "1000", "--noise", "gyro=1"), "--noise: unknown key 'gyro'"),
+        (("--control-rate", "1000", "--delay", "2"), "--delay = 2 s: must be between 0"),
+        (
+            (
+                "--delay",
+                "0.01",
+            ),
+            "--delay needs --control-rate",
+        ),
+    ],
+)
+def test_cli_bad_sampling_input_exits_2_with_one_line(args, needle):
+    res = cli("simulate", "--steps", "2", *args)
+    lines = [ln for ln in res.stderr.splitlines() if ln.startswith("discwalker: error")]
+    assert res.returncode == 2 and len(lines) == 1 and "Traceback" not in res.stderr, res.stderr
+    assert needle in lines[0], lines[0]
