@@ -16,6 +16,7 @@ BENCHMARKS = [
     "bench_dynamics",
     "bench_passive",
     "bench_closed_loop",
+    "bench_sampled",
     "bench_sweep",
     "bench_cli",
     "bench_animation",
