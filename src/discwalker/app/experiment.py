@@ -98,6 +98,13 @@ OPTIONS: tuple[Option, ...] = (
     ),
     Option("from_orbit", bool, False, "start on the nominal orbit just after impact", "run"),
     Option("push", float, None, "horizontal impulse on the hip at mid-step 2 [N s]", "run"),
+    Option(
+        "motors",
+        bool,
+        False,
+        "apply the robot file's motor model: torque-speed lines and reflected rotor inertia",
+        "control",
+    ),
     # sampled-data control (closedloop/sampling.py)
     Option(
         "control_rate",
@@ -316,6 +323,7 @@ class Experiment:
             saturate=self["saturate"],
             checks=self.checks(),
             sampling=self.sampling(getattr(ctrl, "gait", None)),
+            motors=self["motors"],
         )
 
     def initial_state(self, model, gait) -> np.ndarray:

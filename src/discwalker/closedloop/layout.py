@@ -18,7 +18,8 @@ named constants (:func:`template_constants`, substituted for ``$LAYOUT``).
   (:data:`STATE`), ``limits`` (:func:`~discwalker.control._kernels.limits_layout`),
   ``checks`` (:data:`CHECKS`), ``scratch`` (:func:`scratch_layout`),
   ``disc_row`` (absolute disc angle = row . q; zeros without a disc),
-  ``sampled`` (:func:`sampled_layout`; -1 in continuous time).
+  ``sampled`` (:func:`sampled_layout`; -1 in continuous time),
+  ``motors`` (:func:`motors_layout`; -1 without the motor model).
 * :data:`INFO`: what the reset writes at each impact;
   :func:`stats_layout`: the per-step statistics the monitor accumulates;
   :func:`out_layout`: what the monitor records at every point.
@@ -63,6 +64,7 @@ __all__ = [
     "limits_layout",
     "out_layout",
     "scratch_layout",
+    "motors_layout",
     "sampled_layout",
     "stats_layout",
     "template_constants",
@@ -86,7 +88,8 @@ HEADER = Layout(
         "scratch",
         "disc_row",
         "sampled",
-        ("spare", 2),
+        "motors",
+        "spare",
     ],
 )
 assert HEADER["size"] == 0  # discwalker.sim: data[0] holds the length of data
@@ -211,6 +214,14 @@ def scratch_layout(nq: int, nr: int, npts: int) -> Layout:
     )
 
 
+def motors_layout(nu: int) -> Layout:
+    """The motor model's block (``data[HEADER["motors"]]``), per actuated
+    coordinate: the torque-speed line's ``no_load`` speed [rad/s] and ``stall``
+    torque [N m] (infinite: no line), and the reflected rotor inertia
+    ``armature`` [kg m^2] added to the mass matrix's diagonal."""
+    return Layout("motors block", [("no_load", nu), ("stall", nu), ("armature", nu)])
+
+
 def sampled_layout(nq: int) -> Layout:
     """The sampled controller's block (``data[HEADER["sampled"]]``): the
     sensors (:data:`~discwalker.control._sensors.SENSORS`), then the sample
@@ -256,6 +267,7 @@ def template_constants(nq: int, nr: int, npts: int) -> str:
         out_layout(nu, nr).constants("O_"),
         scratch_layout(nq, nr, npts).constants("W_"),
         sampled_layout(nq).constants("SM_"),
+        motors_layout(nu).constants("MO_"),
         "# controller kinds\n"
         + "".join(f"KIND_{name.upper()} = {kind}\n" for kind, name in KIND_NAMES.items()),
         "# failure codes\n"

@@ -122,6 +122,28 @@ def limits_block(robot: Robot, saturate: bool) -> np.ndarray:
     return b
 
 
+def motors_block(robot: Robot) -> np.ndarray:
+    """The motors block of the data vector (:func:`layout.motors_layout`); an
+    actuated coordinate without a motor has no line and no armature."""
+    nu = robot.n - 1
+    lay = L.motors_layout(nu)
+    motors = robot.params.motors
+    if not motors:
+        raise InputError(
+            f"the motor model needs [motors.<coordinate>] tables; robot {robot.name!r} has none"
+        )
+    b = np.zeros(len(lay))
+    b[lay.slice("no_load")] = np.inf
+    b[lay.slice("stall")] = np.inf
+    for i, c in enumerate(robot.coordinates[:-1]):
+        m = motors.get(c)
+        if m is not None:
+            b[lay["no_load"] + i] = m.no_load_speed
+            b[lay["stall"] + i] = m.stall_torque
+            b[lay["armature"] + i] = m.armature
+    return b
+
+
 class ClosedLoop:
     """Plant + controller (or none: passive) + checks, ready to simulate.
 
@@ -130,6 +152,9 @@ class ClosedLoop:
     ``sampling``: a :class:`~discwalker.closedloop.sampling.Sampling` (rate,
     delay, sensors) runs the controller at a fixed rate with zero-order hold;
     ``None``: continuous time (the law at every evaluation of the flow).
+    ``motors``: apply the description's motor model (``[motors.<coordinate>]``:
+    torque-speed lines on the plant's torques, reflected rotor inertias in the
+    plant's and the controller's mass matrices).
     """
 
     def __init__(
@@ -140,9 +165,11 @@ class ClosedLoop:
         checks: Checks | None = None,
         saturate: bool = False,
         sampling: Sampling | None = None,
+        motors: bool = False,
     ):
         self.plant = plant
         self.sampling = sampling
+        self.motors = motors
         self.blocks = blocks or ControllerBlocks(kind=L.KIND_PASSIVE, model=plant)
         if self.blocks.model.structure != plant.structure:
             raise InputError(
@@ -166,6 +193,7 @@ class ClosedLoop:
             checks=replace(self.checks, **changes),
             saturate=self.saturate,
             sampling=self.sampling,
+            motors=self.motors,
         )
 
     def _pack(self) -> np.ndarray:
@@ -187,10 +215,13 @@ class ClosedLoop:
         ]
         if self.sampling is not None:
             parts.append(("sampled", self.sampling.block(r)))
+        if self.motors:
+            parts.append(("motors", motors_block(r)))
         header = np.zeros(len(H))
         header[H["kind"]] = self.blocks.kind
         header[H["same_model"]] = float(np.array_equal(model.p, r.p))
         header[H["sampled"]] = -1.0
+        header[H["motors"]] = -1.0
         data = [header]
         pos = len(H)
         for slot, arr in parts:

@@ -16,7 +16,17 @@ from pathlib import Path
 
 from ..errors import InputError, read_input_file
 from ..progress import warning
-from .params import Disc, Environment, Leg, Limits, RobotParams, Torso, plausibility_warnings
+from .params import (
+    MOTOR_INFO,
+    Disc,
+    Environment,
+    Leg,
+    Limits,
+    Motor,
+    RobotParams,
+    Torso,
+    plausibility_warnings,
+)
 
 # section -> {field: required?}
 _SCHEMA: dict[str, dict[str, bool]] = {
@@ -136,7 +146,7 @@ def _legs(data: dict) -> dict:
 
 
 def _from_dict(data: dict) -> RobotParams:
-    allowed = set(_SCHEMA) | {"legs"}
+    allowed = set(_SCHEMA) | {"legs", "motors"}
     for key in data:
         if key not in allowed:
             raise InputError(f"unknown section [{key}]; allowed: {', '.join(sorted(allowed))}")
@@ -153,6 +163,7 @@ def _from_dict(data: dict) -> RobotParams:
     torso = _section(data, "torso") if "torso" in data else None
     disc = _section(data, "disc") if "disc" in data else None
     limits = _section(data, "limits") if "limits" in data else None
+    motors = _motors(data["motors"]) if "motors" in data else None
 
     if disc is not None and "mount" in disc and not isinstance(disc["mount"], str):
         raise InputError(f'field \'disc.mount\' = {disc["mount"]!r}: expected "hip" or "torso"')
@@ -174,7 +185,33 @@ def _from_dict(data: dict) -> RobotParams:
             if limits is not None
             else None
         ),
+        motors=motors,
     )
+
+
+def _motors(tables) -> dict:
+    """``[motors.<coordinate>]`` tables -> :class:`Motor` per coordinate."""
+    if not isinstance(tables, dict):
+        raise InputError("section [motors]: expected tables [motors.<coordinate>]")
+    out = {}
+    for coord, t in tables.items():
+        if not isinstance(t, dict):
+            raise InputError(
+                f"section [motors.{coord}]: expected a table of {', '.join(MOTOR_INFO)}"
+            )
+        for k in t:
+            if k not in MOTOR_INFO:
+                raise InputError(
+                    f"field 'motors.{coord}.{k}': unknown; allowed: {', '.join(MOTOR_INFO)}"
+                )
+        for k in ("no_load_speed", "stall_torque"):
+            if k not in t:
+                raise InputError(f"field 'motors.{coord}.{k}' is missing ({MOTOR_INFO[k][1]})")
+        try:
+            out[coord] = Motor(**t)
+        except InputError as err:
+            raise InputError(str(err).replace("'motors.", f"'motors.{coord}.")) from None
+    return out
 
 
 def to_toml(params: RobotParams) -> str:

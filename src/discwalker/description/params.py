@@ -247,6 +247,43 @@ class Limits:
         return d
 
 
+#: fields of a motor table ``[motors.<coordinate>]``: unit, meaning
+MOTOR_INFO: Mapping[str, tuple[str, str]] = MappingProxyType(
+    {
+        "no_load_speed": ("rad/s", "joint speed at which the motor's torque falls to zero"),
+        "stall_torque": ("N m", "joint torque at zero speed (after the gearbox)"),
+        "gear_ratio": ("-", "gearbox ratio N >= 1 (motor speed / joint speed); default 1"),
+        "rotor_inertia": ("kg m^2", "rotor inertia on the motor side; default 0"),
+    }
+)
+
+
+@dataclass(frozen=True)
+class Motor:
+    """One actuator's motor, on the joint side of its gearbox: the torque-speed
+    line of a voltage-limited DC motor, ``|u + stall * dq / no_load_speed| <=
+    stall`` (the torque available in the direction of motion falls linearly to
+    zero at ``no_load_speed``), and the reflected rotor inertia
+    ``gear_ratio^2 * rotor_inertia`` [kg m^2] added to the joint's diagonal
+    entry of the mass matrix (the armature of Pinocchio/MuJoCo)."""
+
+    no_load_speed: float
+    stall_torque: float
+    gear_ratio: float = 1.0
+    rotor_inertia: float = 0.0
+
+    def __post_init__(self) -> None:
+        check_number("motors.no_load_speed", self.no_load_speed, "rad/s", gt=0)
+        check_number("motors.stall_torque", self.stall_torque, "N m", gt=0)
+        check_number("motors.gear_ratio", self.gear_ratio, "-", ge=1)
+        check_number("motors.rotor_inertia", self.rotor_inertia, "kg m^2", ge=0)
+
+    @property
+    def armature(self) -> float:
+        """[kg m^2] the reflected rotor inertia ``N^2 J_rotor``."""
+        return self.gear_ratio**2 * self.rotor_inertia
+
+
 @dataclass(frozen=True)
 class RobotParams:
     """The whole description of a planar walker, validated, in SI units.
@@ -262,6 +299,7 @@ class RobotParams:
     torso: Torso | None = None
     disc: Disc | None = None
     limits: Limits | None = None
+    motors: Mapping[str, Motor] | None = None
     source: str = ""
     description: str = ""
 
@@ -284,6 +322,24 @@ class RobotParams:
                     )
             if self.limits.max_disc_speed is not None and self.disc is None:
                 raise InputError("field 'limits.max_disc_speed': the robot has no disc")
+        if self.motors is not None:
+            actuated = self.actuated_coordinates
+            for k, m in self.motors.items():
+                if k not in actuated:
+                    raise InputError(
+                        f"section [motors.{k}]: not an actuated coordinate of this robot; "
+                        f"allowed: {', '.join(actuated)}"
+                    )
+                if not isinstance(m, Motor):
+                    raise InputError(f"section [motors.{k}]: expected a motor table")
+                lim = None if self.limits is None else self.limits.torque.get(k)
+                if lim is not None and m.stall_torque < lim:
+                    raise InputError(
+                        f"field 'motors.{k}.stall_torque' = {m.stall_torque:g} N m: must be >= "
+                        f"the torque limit limits.torque.{k} = {lim:g} N m (the motor cannot "
+                        "deliver its own limit)"
+                    )
+            object.__setattr__(self, "motors", MappingProxyType(dict(self.motors)))
 
     # ---- structure -----------------------------------------------------
     @property
@@ -396,6 +452,8 @@ class RobotParams:
             d["disc"] = dataclasses.asdict(self.disc)
         if self.limits is not None:
             d["limits"] = self.limits.as_dict()
+        if self.motors:
+            d["motors"] = {k: dataclasses.asdict(m) for k, m in self.motors.items()}
         return d
 
 
