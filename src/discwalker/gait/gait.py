@@ -35,7 +35,8 @@ GAIT_FORMAT = "discwalker-gait-1"
 
 def params_digest(params_dict: dict) -> str:
     """Short hash of a robot description (detects a gait used on another robot)."""
-    d = {k: v for k, v in params_dict.items() if k not in ("robot", "limits")}  # physics only
+    # physics only: actuator data (limits, motors) do not change the nominal gait
+    d = {k: v for k, v in params_dict.items() if k not in ("robot", "limits", "motors")}
     return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:12]
 
 
