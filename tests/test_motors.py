@@ -80,3 +80,16 @@ def test_torque_speed_line_caps_torque_at_speed_and_bounds_the_disc():
         assert np.all(u[:, i] >= -m.stall_torque * (1 + w) - 1e-9)
     # the disc cannot spin past the motor's no-load speed
     assert np.max(np.abs(dq[:, 0])) <= mot["q_d"].no_load_speed
+
+
+def test_motor_model_walks_from_the_orbit_and_needs_motor_tables():
+    from discwalker.app.experiment import Experiment
+
+    e = Experiment.from_values({"from_orbit": True, "motors": True})
+    m = e.model()
+    g = e.gait(m)
+    tr = e.closed_loop(m, e.controller(m, g)).simulate(e.initial_state(m, g), steps=5)
+    assert tr.status.ok
+    r = dw.load_robot("compass_gait")
+    with pytest.raises(InputError, match=r"needs \[motors"):
+        ClosedLoop(r, motors=True)
