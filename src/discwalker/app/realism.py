@@ -26,7 +26,7 @@ from .experiment import Experiment
 RATES = (2000.0, 1000.0, 500.0, 250.0, 100.0, 50.0, 25.0)
 IMU_LEVELS = (1e-5, 3e-5, 1e-4, 3e-4, 1e-3)
 ENCODER_LEVELS = (65536, 16384, 4096, 1024, 256)
-DELAYS = (0.0, 0.001, 0.002, 0.005, 0.01, 0.02)
+DELAYS = (0.0, 0.001, 0.002, 0.005, 0.01, 0.02, 0.05, 0.1, 0.2)
 BASE_RATE = 1000.0
 
 CONTROLLERS = {
