@@ -30,7 +30,7 @@ def test_motor_fields_are_validated_and_contradictions_refused(tmp_path):
     with pytest.raises(InputError, match="gear_ratio"):
         Motor(no_load_speed=1.0, stall_torque=1.0, gear_ratio=0.5)
     with pytest.raises(InputError, match=r"motors.q_d.stall_torque.*must be >= the torque limit"):
-        dataclasses.replace(p, limits=Limits({"q_d": 20.0}))
+        dataclasses.replace(p, limits=Limits({"q_d": 30.0}))
     with pytest.raises(InputError, match=r"\[motors.q_x\]"):
         dataclasses.replace(p, motors={"q_x": p.motors["q_d"]})
     # the TOML form round-trips and a bad field is named with its coordinate
@@ -39,7 +39,7 @@ def test_motor_fields_are_validated_and_contradictions_refused(tmp_path):
     f = tmp_path / "r.toml"
     f.write_text(to_toml(p))
     assert load_params(f).motors == p.motors
-    f.write_text(to_toml(p).replace("stall_torque = 16.0", "stall_torque = -16.0"))
+    f.write_text(to_toml(p).replace("stall_torque = 24.0", "stall_torque = -24.0"))
     with pytest.raises(InputError, match=r"motors.q_d.stall_torque"):
         load_params(f)
 

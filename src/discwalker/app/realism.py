@@ -53,7 +53,7 @@ def _walks(values: dict, steps: int):
     return tr.n_steps == steps and tr.status.ok, tr
 
 
-def realism(steps: int = 100, seeds: int = 3, log=print) -> dict:
+def realism(steps: int = 100, seeds: int = 3, log=lambda *a: None) -> dict:
     """The study (module docstring) as a dict."""
     out: dict = {"steps": steps, "seeds": seeds, "base_rate": BASE_RATE, "results": {}}
     for cname, cvals in CONTROLLERS.items():
@@ -126,6 +126,40 @@ def realism(steps: int = 100, seeds: int = 3, log=print) -> dict:
     return out
 
 
+#: the answer, written from the numbers of the committed run (docs/realism.md)
+ANSWER = """\
+**Does the paper's claim survive?**  Partly.  In the rigid model the paper's
+controller (with or without disc-speed regulation) survives sampling down to
+{paper_rate:g} Hz (25 Hz fails), a measurement-to-torque latency of {paper_delay:g} s
+at 1 kHz (50 ms fails), encoders of {paper_enc} counts per revolution (1024
+fails) and IMU noise of {paper_imu:g} rad (3e-4 fails for every seed), both from
+rest and from the orbit: the continuous-time idealization is not what makes it
+walk.  Velocity estimation is the weak point: the filtered differences
+(50 Hz) turn IMU noise into ~1 rad/s of dq_N noise at 1e-3 rad, and the
+time-indexed baseline falls at the first impact with any estimator (the
+estimate lags the impact's velocity jump), while HZD from the orbit tolerates
+3e-4 rad and 1024 counts.  The claim that fails is the start from rest with
+realistic motors: from rest the paper's law asks the disc for a peak of
+{rest_peak:.0f} rad/s and ~38 N m; with the compass_disc motor model (disc
+motor: 110 rad/s no-load, 24 N m stall) the robot falls backwards in its first
+step, with and without regulation.  From the orbit the motors change nothing
+that matters (peak disc speed {orbit_peak:.0f} rad/s, below the no-load speed).
+"""
+
+
+def answer(study: dict) -> str:
+    r = study["results"]
+    p, o = r["paper, from rest"], r["paper, from orbit"]
+    return ANSWER.format(
+        paper_rate=p["lowest_rate"],
+        paper_delay=p["longest_delay"],
+        paper_enc=p["coarsest_encoder"],
+        paper_imu=p["largest_imu_noise"],
+        rest_peak=p["without_motors"]["peak_disc_speed"],
+        orbit_peak=o["with_motors"].get("peak_disc_speed", float("nan")),
+    )
+
+
 def write_markdown(study: dict, path) -> None:
     """docs/realism.md from :func:`realism`'s dict."""
     from pathlib import Path
@@ -165,14 +199,15 @@ def write_markdown(study: dict, path) -> None:
             f"* {k}: IMU {r['imu_share']}; encoders {r['encoder_share']}; "
             f"latency {r['delay_share']}"
         )
-    lines.append("")
+    lines += ["", answer(study)]
     Path(path).write_text("\n".join(lines) + "\n")
 
 
 if __name__ == "__main__":
     import json
     import sys
+    from pathlib import Path
 
     study = realism(steps=int(sys.argv[1]) if len(sys.argv) > 1 else 100)
-    print(json.dumps(study, indent=1))
     write_markdown(study, "docs/realism.md")
+    Path("docs/realism.json").write_text(json.dumps(study, indent=1) + "\n")
