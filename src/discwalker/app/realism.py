@@ -135,7 +135,7 @@ at 1 kHz (50 ms fails), encoders of {paper_enc} counts per revolution (1024
 fails) and IMU noise of {paper_imu:g} rad (3e-4 fails for every seed), both from
 rest and from the orbit: the continuous-time idealization is not what makes it
 walk.  Velocity estimation is the weak point: the filtered differences
-(50 Hz) turn IMU noise into ~1 rad/s of dq_N noise at 1e-3 rad, and the
+(50 Hz) turn IMU noise of 1e-3 rad into ~0.6 rad/s of dq_N noise at 1 kHz, and the
 time-indexed baseline falls at the first impact with any estimator (the
 estimate lags the impact's velocity jump), while HZD from the orbit tolerates
 3e-4 rad and 1024 counts.  The claim that fails is the start from rest with
