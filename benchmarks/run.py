@@ -17,6 +17,7 @@ BENCHMARKS = [
     "bench_passive",
     "bench_closed_loop",
     "bench_mujoco",
+    "bench_sampled",
     "bench_sweep",
     "bench_cli",
     "bench_animation",

@@ -18,7 +18,9 @@ named constants (:func:`template_constants`, substituted for ``$LAYOUT``).
   (:data:`STATE`), ``limits`` (:func:`~discwalker.control._kernels.limits_layout`),
   ``checks`` (:data:`CHECKS`), ``scratch`` (:func:`scratch_layout`),
   ``disc_row`` (absolute disc angle = row . q; zeros without a disc),
-  ``terrain`` (:func:`terrain_layout`; -1 on flat ground).
+  ``terrain`` (:func:`terrain_layout`; -1 on flat ground),
+  ``sampled`` (:func:`sampled_layout`; -1 in continuous time),
+  ``motors`` (:func:`motors_layout`; -1 without the motor model).
 * :data:`INFO`: what the reset writes at each impact;
   :func:`stats_layout`: the per-step statistics the monitor accumulates;
   :func:`out_layout`: what the monitor records at every point.
@@ -39,6 +41,7 @@ from ..control._kernels import (
     ctrl_layout,
     limits_layout,
 )
+from ..control._sensors import SENSORS
 from ..control.blocks import KIND_HZD, KIND_NAMES, KIND_PAPER, KIND_PASSIVE, KIND_TIME
 from ..dynamics.codegen import Layout
 from ..gait._kernels import GAIT_HEADER
@@ -62,6 +65,8 @@ __all__ = [
     "limits_layout",
     "out_layout",
     "scratch_layout",
+    "motors_layout",
+    "sampled_layout",
     "stats_layout",
     "template_constants",
     "terrain_layout",
@@ -85,7 +90,8 @@ HEADER = Layout(
         "scratch",
         "disc_row",
         "terrain",
-        ("spare", 2),
+        "sampled",
+        "motors",
     ],
 )
 assert HEADER["size"] == 0  # discwalker.sim: data[0] holds the length of data
@@ -221,6 +227,47 @@ def scratch_layout(nq: int, nr: int, npts: int) -> Layout:
     )
 
 
+def motors_layout(nu: int) -> Layout:
+    """The motor model's block (``data[HEADER["motors"]]``), per actuated
+    coordinate: the torque-speed line's ``no_load`` speed [rad/s] and ``stall``
+    torque [N m] (infinite: no line), and the reflected rotor inertia
+    ``armature`` [kg m^2] added to the mass matrix's diagonal."""
+    return Layout("motors block", [("no_load", nu), ("stall", nu), ("armature", nu)])
+
+
+def sampled_layout(nq: int) -> Layout:
+    """The sampled controller's block (``data[HEADER["sampled"]]``): the
+    sensors (:data:`~discwalker.control._sensors.SENSORS`), then the sample
+    clock ``t0`` (first sample) and ``count``, the delay ``delay_n`` [samples],
+    ``pending`` (1: a touchdown since the last sample, the controller relabels
+    at the next one), the law's ``code`` and ``sat`` at the last sample, the
+    held torques ``u_hold``, the measurements ``qm``, the estimator's memory
+    ``qm_prev`` and ``dq_hat``, the state the law sees ``xs``, ``u_relabel``
+    (the held torques of the same physical actuators in the new labels:
+    ``(Delta_q^-T)[:n-1, :n-1]``), and last the delay line ``queue``
+    (``(delay_n + 1) (n - 1)`` entries, oldest first; not in this layout's
+    length)."""
+    nu = nq - 1
+    return SENSORS.extended(
+        "sampled block",
+        [
+            "t0",
+            "count",
+            "delay_n",
+            "pending",
+            "code",
+            "sat",
+            ("u_hold", nu),
+            ("qm", nq),
+            ("qm_prev", nq),
+            ("dq_hat", nq),
+            ("xs", 2 * nq),
+            ("u_relabel", nu * nu),
+            ("queue", 0),
+        ],
+    )
+
+
 def template_constants(nq: int, nr: int, npts: int) -> str:
     """The named offsets of every layout, as source for ``_glue.tmpl``."""
     nu = nq - 1
@@ -233,6 +280,8 @@ def template_constants(nq: int, nr: int, npts: int) -> str:
         stats_layout(nu).constants("S_"),
         out_layout(nu, nr).constants("O_"),
         scratch_layout(nq, nr, npts).constants("W_"),
+        sampled_layout(nq).constants("SM_"),
+        motors_layout(nu).constants("MO_"),
         "# controller kinds\n"
         + "".join(f"KIND_{name.upper()} = {kind}\n" for kind, name in KIND_NAMES.items()),
         "# failure codes\n"

@@ -22,6 +22,7 @@ from ..errors import InputError
 from ..impact.plastic import relabel_matrix
 from ..sim.hybrid import HybridSystem
 from . import layout as L
+from .sampling import Sampling
 from .terrain import Terrain
 
 _TEMPLATE = Path(__file__).with_name("_glue.tmpl")
@@ -122,11 +123,39 @@ def limits_block(robot: Robot, saturate: bool) -> np.ndarray:
     return b
 
 
+def motors_block(robot: Robot) -> np.ndarray:
+    """The motors block of the data vector (:func:`layout.motors_layout`); an
+    actuated coordinate without a motor has no line and no armature."""
+    nu = robot.n - 1
+    lay = L.motors_layout(nu)
+    motors = robot.params.motors
+    if not motors:
+        raise InputError(
+            f"the motor model needs [motors.<coordinate>] tables; robot {robot.name!r} has none"
+        )
+    b = np.zeros(len(lay))
+    b[lay.slice("no_load")] = np.inf
+    b[lay.slice("stall")] = np.inf
+    for i, c in enumerate(robot.coordinates[:-1]):
+        m = motors.get(c)
+        if m is not None:
+            b[lay["no_load"] + i] = m.no_load_speed
+            b[lay["stall"] + i] = m.stall_torque
+            b[lay["armature"] + i] = m.armature
+    return b
+
+
 class ClosedLoop:
     """Plant + controller (or none: passive) + checks, ready to simulate.
 
     ``blocks`` comes from a controller's ``blocks()`` method (see
     :mod:`discwalker.control`); ``None`` means passive (``u = 0``).
+    ``sampling``: a :class:`~discwalker.closedloop.sampling.Sampling` (rate,
+    delay, sensors) runs the controller at a fixed rate with zero-order hold;
+    ``None``: continuous time (the law at every evaluation of the flow).
+    ``motors``: apply the description's motor model (``[motors.<coordinate>]``:
+    torque-speed lines on the plant's torques, reflected rotor inertias in the
+    plant's and the controller's mass matrices).
     """
 
     def __init__(
@@ -137,8 +166,12 @@ class ClosedLoop:
         checks: Checks | None = None,
         saturate: bool = False,
         terrain: Terrain | None = None,
+        sampling: Sampling | None = None,
+        motors: bool = False,
     ):
         self.plant = plant
+        self.sampling = sampling
+        self.motors = motors
         self.blocks = blocks or ControllerBlocks(kind=L.KIND_PASSIVE, model=plant)
         if self.blocks.model.structure != plant.structure:
             raise InputError(
@@ -163,6 +196,8 @@ class ClosedLoop:
             checks=replace(self.checks, **changes),
             saturate=self.saturate,
             terrain=self.terrain,
+            sampling=self.sampling,
+            motors=self.motors,
         )
 
     def with_terrain(self, terrain: Terrain | None) -> ClosedLoop:
@@ -191,9 +226,15 @@ class ClosedLoop:
             ("scratch", np.zeros(self.loop.W_LEN)),
             ("terrain", self.terrain.block()),  # last: flat ground keeps every offset
         ]
+        if self.sampling is not None:
+            parts.append(("sampled", self.sampling.block(r)))
+        if self.motors:
+            parts.append(("motors", motors_block(r)))
         header = np.zeros(len(H))
         header[H["kind"]] = self.blocks.kind
         header[H["same_model"]] = float(np.array_equal(model.p, r.p))
+        header[H["sampled"]] = -1.0
+        header[H["motors"]] = -1.0
         data = [header]
         pos = len(H)
         for slot, arr in parts:
@@ -214,6 +255,9 @@ class ClosedLoop:
         d = self._data.copy()
         S = L.STATE
         ost = int(d[L.HEADER["state"]])
+        osm = int(d[L.HEADER["sampled"]])
+        if osm >= 0:
+            d[osm + L.sampled_layout(self.plant.n)["t0"]] = t0
         if state is not None:
             d[ost : ost + len(S)] = state
             return d
@@ -238,6 +282,8 @@ class ClosedLoop:
             n_info=len(L.INFO),
             n_stats=len(L.stats_layout(nu)),
             codes=L.CODES,
+            sample=None if self.sampling is None else m.sample,
+            t_sample=t0,
         )
 
     def simulate(self, x0, **kwargs):
