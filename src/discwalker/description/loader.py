@@ -16,7 +16,18 @@ from pathlib import Path
 
 from ..errors import InputError, read_input_file
 from ..progress import warning
-from .params import Disc, Environment, Leg, Limits, RobotParams, Torso, plausibility_warnings
+from .params import check_number
+from .params import (
+    Disc,
+    Environment,
+    Knees,
+    Leg,
+    Limits,
+    RobotParams,
+    Segment,
+    Torso,
+    plausibility_warnings,
+)
 
 # section -> {field: required?}
 _SCHEMA: dict[str, dict[str, bool]] = {
@@ -27,7 +38,12 @@ _SCHEMA: dict[str, dict[str, bool]] = {
     "torso": {"mass": True, "com": True, "inertia": True},
     "disc": {"mass": True, "inertia": True, "mount": False, "distance": False},
     "limits": {"torque": False, "max_disc_speed": False},
+    "thigh": {"length": True, "mass": True, "com": True, "inertia": True},
+    "shank": {"length": True, "mass": True, "com": True, "inertia": True},
+    "knee": {"min_angle": False, "max_angle": False},
 }
+#: the ``[leg]`` table of a kneed robot: only its length (a check of the segments)
+_KNEED_LEG_SCHEMA = {"length": False}
 _REQUIRED_SECTIONS = ("robot", "environment", "hip")
 
 
@@ -135,6 +151,49 @@ def _legs(data: dict) -> dict:
     return a
 
 
+def _knees(data: dict) -> Knees | None:
+    """The segments of a kneed leg (``[thigh]``, ``[shank]``, optional ``[knee]``
+    and a ``[leg]`` with only ``length``), or None for a straight leg."""
+    if not any(k in data for k in ("thigh", "shank", "knee")):
+        return None
+    for name in ("thigh", "shank"):
+        if name not in data:
+            raise InputError(
+                f"missing section [{name}]: a kneed leg needs both [thigh] and [shank]"
+            )
+    if "legs" in data:
+        raise InputError("give [thigh] and [shank] (both legs are identical), not [[legs]]")
+    seg = {}
+    for name in ("thigh", "shank"):
+        sec = _section(data, name)
+        seg[name] = Segment(name, sec["length"], sec["mass"], sec["com"], sec["inertia"])
+    knee = _section(data, "knee") if "knee" in data else {}
+    leg = data.get("leg", {})
+    if not isinstance(leg, dict):
+        raise InputError(f"field 'leg' must be a table [leg], got {type(leg).__name__}")
+    for key in leg:
+        if key not in _KNEED_LEG_SCHEMA:
+            raise InputError(
+                f"unknown field 'leg.{key}' for a kneed leg: its mass, centre of mass and "
+                "inertia are those of [thigh] and [shank]; allowed in [leg]: length"
+            )
+    if "length" in leg:
+        L = check_number("leg.length", leg["length"], "m", gt=0)
+        sh = seg["shank"].length
+        if sh >= L:
+            raise InputError(
+                f"field 'shank.length' = {sh:g} m: must be < leg.length = {L:g} m (the "
+                "shank is the part of the leg below the knee)"
+            )
+        th = seg["thigh"].length
+        if abs(th + sh - L) > 1e-9 * L:
+            raise InputError(
+                f"field 'leg.length' = {L:g} m: must equal thigh.length + shank.length = "
+                f"{th + sh:g} m"
+            )
+    return Knees(seg["thigh"], seg["shank"], knee.get("min_angle"), knee.get("max_angle"))
+
+
 def _from_dict(data: dict) -> RobotParams:
     allowed = set(_SCHEMA) | {"legs"}
     for key in data:
@@ -148,7 +207,8 @@ def _from_dict(data: dict) -> RobotParams:
         if key in robot and not isinstance(robot[key], str):
             raise InputError(f"field 'robot.{key}' = {robot[key]!r}: expected a string")
     env = _section(data, "environment")
-    leg = _legs(data)
+    knees = _knees(data)
+    leg = _legs(data) if knees is None else None
     hip = _section(data, "hip")
     torso = _section(data, "torso") if "torso" in data else None
     disc = _section(data, "disc") if "disc" in data else None
@@ -160,7 +220,12 @@ def _from_dict(data: dict) -> RobotParams:
         name=robot["name"],
         source=robot.get("source", ""),
         description=robot.get("description", ""),
-        leg=Leg(leg["length"], leg["mass"], leg["com"], leg["inertia"]),
+        leg=(
+            Leg(leg["length"], leg["mass"], leg["com"], leg["inertia"])
+            if knees is None
+            else knees.equivalent_leg()
+        ),
+        knees=knees,
         hip_mass=hip["mass"],
         environment=Environment(env["gravity"], env.get("slope", 0.0), env["friction"]),
         torso=Torso(torso["mass"], torso["com"], torso["inertia"]) if torso is not None else None,

@@ -40,6 +40,14 @@ PARAM_NAMES: tuple[str, ...] = (
     "disc_inertia",
     "disc_distance",
     "friction",
+    "thigh_length",
+    "thigh_mass",
+    "thigh_com",
+    "thigh_inertia",
+    "shank_length",
+    "shank_mass",
+    "shank_com",
+    "shank_inertia",
 )
 
 #: Unit and meaning of every flat parameter (used by ``robots show`` and docs).
@@ -59,11 +67,21 @@ PARAM_INFO: Mapping[str, tuple[str, str]] = MappingProxyType(
         "disc_mass": ("kg", "disc mass (its centre of mass is on its axis)"),
         "disc_inertia": ("kg m^2", "disc rotational inertia about its axis"),
         "disc_distance": ("m", "distance of the disc axis from the hip along the torso"),
+        "thigh_length": ("m", "thigh length, hip to knee"),
+        "thigh_mass": ("kg", "mass of one thigh"),
+        "thigh_com": ("m", "distance of a thigh's centre of mass from its knee"),
+        "thigh_inertia": ("kg m^2", "rotational inertia of a thigh about its centre of mass"),
+        "shank_length": ("m", "shank length, knee to point foot"),
+        "shank_mass": ("kg", "mass of one shank"),
+        "shank_com": ("m", "distance of a shank's centre of mass from its foot"),
+        "shank_inertia": ("kg m^2", "rotational inertia of a shank about its centre of mass"),
     }
 )
 
-MASS_PARAMS = ("leg_mass", "hip_mass", "torso_mass", "disc_mass")
-INERTIA_PARAMS = ("leg_inertia", "torso_inertia", "disc_inertia")
+MASS_PARAMS = ("leg_mass", "hip_mass", "torso_mass", "disc_mass", "thigh_mass", "shank_mass")
+INERTIA_PARAMS = ("leg_inertia", "torso_inertia", "disc_inertia", "thigh_inertia", "shank_inertia")
+#: flat names of the segments of a kneed leg (the ``leg_*`` of such a robot are derived)
+KNEE_PARAMS = PARAM_NAMES[PARAM_NAMES.index("thigh_length") :]
 
 
 def check_number(
@@ -169,6 +187,92 @@ class Torso:
             )
 
 
+@dataclass(frozen=True)
+class Segment:
+    """One segment of a kneed leg (``thigh``: hip to knee; ``shank``: knee to
+    the point foot).  ``length`` [m] > 0; ``mass`` [kg] > 0; ``com`` [m]
+    distance of its centre of mass from its *lower* end (the knee for the
+    thigh, the foot for the shank, like ``leg.com``), in ``[0, length]``;
+    ``inertia`` [kg m^2] about its centre of mass, ``>= 0``.  ``name`` is the
+    section (``thigh`` or ``shank``) used in error messages."""
+
+    name: str
+    length: float
+    mass: float
+    com: float
+    inertia: float
+
+    def __post_init__(self) -> None:
+        n = self.name
+        check_number(f"{n}.length", self.length, "m", gt=0)
+        check_number(f"{n}.mass", self.mass, "kg", gt=0)
+        lower = "the knee" if n == "thigh" else "the foot"
+        upper = "the hip" if n == "thigh" else "the knee"
+        check_number(
+            f"{n}.com",
+            self.com,
+            "m",
+            ge=0,
+            le=float(self.length),
+            allowed=f"between 0 ({lower}) and {n}.length = {self.length:g} m ({upper})",
+        )
+        check_number(f"{n}.inertia", self.inertia, "kg m^2", ge=0)
+
+
+@dataclass(frozen=True)
+class Knees:
+    """Legs of a thigh and a shank joined by an actuated knee.
+
+    The knee angle of a leg is its flexion ``theta_shank - theta_thigh``
+    (0 = straight, > 0 = bent with the knee ahead of the hip-foot line, the
+    human sense); ``min_angle``/``max_angle`` [rad] (optional) bound it, e.g.
+    ``min_angle = 0`` forbids hyperextension.
+    """
+
+    thigh: Segment
+    shank: Segment
+    min_angle: float | None = None
+    max_angle: float | None = None
+
+    def __post_init__(self) -> None:
+        lo, hi = self.min_angle, self.max_angle
+        if lo is not None:
+            check_number("knee.min_angle", lo, "rad", gt=-math.pi, lt=math.pi)
+        if hi is not None:
+            check_number("knee.max_angle", hi, "rad", gt=-math.pi, lt=math.pi)
+        if lo is not None and hi is not None and not hi > lo:
+            raise InputError(
+                f"field 'knee.max_angle' = {hi:g} rad: must be > knee.min_angle = {lo:g} rad"
+            )
+    @property
+    def length(self) -> float:
+        return self.thigh.length + self.shank.length
+
+    def equivalent_leg(self) -> Leg:
+        """The straight leg of the same segments (knee angle 0): length, total
+        mass, centre of mass from the foot, inertia about that centre of mass."""
+        t, s = self.thigh, self.shank
+        m = t.mass + s.mass
+        zt, zs = s.length + t.com, s.com
+        c = (t.mass * zt + s.mass * zs) / m
+        inertia = t.inertia + s.inertia + t.mass * (zt - c) ** 2 + s.mass * (zs - c) ** 2
+        return Leg(self.length, m, c, inertia)
+
+    def as_dict(self) -> dict:
+        d = {
+            "thigh": {k: v for k, v in dataclasses.asdict(self.thigh).items() if k != "name"},
+            "shank": {k: v for k, v in dataclasses.asdict(self.shank).items() if k != "name"},
+        }
+        knee = {}
+        if self.min_angle is not None:
+            knee["min_angle"] = self.min_angle
+        if self.max_angle is not None:
+            knee["max_angle"] = self.max_angle
+        if knee:
+            d["knee"] = knee
+        return d
+
+
 DISC_MOUNTS = ("hip", "torso")
 
 
@@ -264,10 +368,23 @@ class RobotParams:
     limits: Limits | None = None
     source: str = ""
     description: str = ""
+    #: thigh and shank of a kneed leg; ``leg`` is then their straight equivalent
+    knees: Knees | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
             raise InputError(f"field 'robot.name' = {self.name!r}: expected a non-empty string")
+        if self.knees is not None:
+            eq = self.knees.equivalent_leg()
+            if any(abs(a - b) > 1e-12 * (1 + abs(b)) for a, b in zip(
+                (self.leg.length, self.leg.mass, self.leg.com, self.leg.inertia),
+                (eq.length, eq.mass, eq.com, eq.inertia),
+                strict=True,
+            )):
+                raise InputError(
+                    "field 'leg': a kneed leg is its [thigh] and [shank]; give only "
+                    f"leg.length (= thigh.length + shank.length = {eq.length:g} m)"
+                )
         check_number("hip.mass", self.hip_mass, "kg", ge=0)
         if self.disc is not None and self.disc.mount == "torso" and self.torso is None:
             raise InputError(
@@ -292,6 +409,8 @@ class RobotParams:
         t = "legs"
         if self.torso is not None:
             t += "+torso"
+        if self.knees is not None:
+            t += "+knees"
         if self.disc is not None:
             t += f"+disc@{self.disc.mount}"
         return t
@@ -299,7 +418,9 @@ class RobotParams:
     @property
     def coordinates(self) -> tuple[str, ...]:
         """Generalized coordinate names in the paper's order ``(q_d, q_r..., q_N)``."""
-        return coordinates_for(self.torso is not None, self.disc is not None)
+        return coordinates_for(
+            self.torso is not None, self.disc is not None, self.knees is not None
+        )
 
     @property
     def actuated_coordinates(self) -> tuple[str, ...]:
@@ -334,6 +455,11 @@ class RobotParams:
             "disc_inertia": d.inertia if d else 0.0,
             "disc_distance": d.distance if d else 0.0,
             "friction": e.friction,
+            **{
+                f"{seg}_{k}": (getattr(getattr(self.knees, seg), k) if self.knees else 0.0)
+                for seg in ("thigh", "shank")
+                for k in ("length", "mass", "com", "inertia")
+            },
         }
 
     def vector(self) -> list[float]:
@@ -351,6 +477,10 @@ class RobotParams:
                 continue
             if k == "disc_distance" and self.disc is not None and self.disc.mount == "hip":
                 continue
+            if k in KNEE_PARAMS and self.knees is None:
+                continue
+            if k.startswith("leg_") and self.knees is not None:
+                continue  # derived from the segments
             names.append(k)
         return tuple(names)
 
@@ -370,7 +500,16 @@ class RobotParams:
                     f"allowed: {', '.join(present)}"
                 )
         f = {**self.flat(), **changes}
-        leg = Leg(f["leg_length"], f["leg_mass"], f["leg_com"], f["leg_inertia"])
+        knees = None
+        if self.knees is not None:
+            seg = {
+                n: Segment(n, *(f[f"{n}_{k}"] for k in ("length", "mass", "com", "inertia")))
+                for n in ("thigh", "shank")
+            }
+            knees = dataclasses.replace(self.knees, thigh=seg["thigh"], shank=seg["shank"])
+            leg = knees.equivalent_leg()
+        else:
+            leg = Leg(f["leg_length"], f["leg_mass"], f["leg_com"], f["leg_inertia"])
         env = Environment(f["gravity"], f["slope"], f["friction"])
         torso = Torso(f["torso_mass"], f["torso_com"], f["torso_inertia"]) if self.torso else None
         disc = (
@@ -379,7 +518,13 @@ class RobotParams:
             else None
         )
         return dataclasses.replace(
-            self, leg=leg, hip_mass=f["hip_mass"], environment=env, torso=torso, disc=disc
+            self,
+            leg=leg,
+            hip_mass=f["hip_mass"],
+            environment=env,
+            torso=torso,
+            disc=disc,
+            knees=knees,
         )
 
     def to_dict(self) -> dict:
@@ -390,6 +535,9 @@ class RobotParams:
             "leg": dataclasses.asdict(self.leg),
             "hip": {"mass": self.hip_mass},
         }
+        if self.knees is not None:
+            d["leg"] = {"length": self.leg.length}
+            d.update(self.knees.as_dict())
         if self.torso is not None:
             d["torso"] = dataclasses.asdict(self.torso)
         if self.disc is not None:
@@ -432,13 +580,17 @@ def plausibility_warnings(p: RobotParams) -> list[str]:
     return out
 
 
-def coordinates_for(torso: bool, disc: bool) -> tuple[str, ...]:
-    """Coordinate names ``(q_d, q_r, q_t, q_N)`` for a robot's structure.
+def coordinates_for(torso: bool, disc: bool, knees: bool = False) -> tuple[str, ...]:
+    """Coordinate names ``(q_d, q_r, q_t, q_ks, q_kw, q_N)`` for a robot's structure.
 
     ``q_d`` disc angle relative to the body it is mounted on; ``q_r`` leg
     relative angle ``theta_stance - theta_swing``; ``q_t`` torso relative angle
     ``theta_stance - theta_torso``; ``q_N`` stance-leg angle from the world
-    vertical, positive with the hip ahead of the stance foot.
+    vertical, positive with the hip ahead of the stance foot.  With knees the
+    legs' angles are their thighs' (``q_r = theta_stance_thigh -
+    theta_swing_thigh``, ``q_t`` relative to the stance thigh), ``q_ks`` and
+    ``q_kw`` are the stance and swing knee flexions ``theta_shank -
+    theta_thigh`` and ``q_N`` is the stance *shank*'s angle.
     """
     names = []
     if disc:
@@ -446,5 +598,7 @@ def coordinates_for(torso: bool, disc: bool) -> tuple[str, ...]:
     names.append("q_r")
     if torso:
         names.append("q_t")
+    if knees:
+        names += ["q_ks", "q_kw"]
     names.append("q_N")
     return tuple(names)
