@@ -244,6 +244,7 @@ class Knees:
             raise InputError(
                 f"field 'knee.max_angle' = {hi:g} rad: must be > knee.min_angle = {lo:g} rad"
             )
+
     @property
     def length(self) -> float:
         return self.thigh.length + self.shank.length
@@ -376,11 +377,14 @@ class RobotParams:
             raise InputError(f"field 'robot.name' = {self.name!r}: expected a non-empty string")
         if self.knees is not None:
             eq = self.knees.equivalent_leg()
-            if any(abs(a - b) > 1e-12 * (1 + abs(b)) for a, b in zip(
-                (self.leg.length, self.leg.mass, self.leg.com, self.leg.inertia),
-                (eq.length, eq.mass, eq.com, eq.inertia),
-                strict=True,
-            )):
+            if any(
+                abs(a - b) > 1e-12 * (1 + abs(b))
+                for a, b in zip(
+                    (self.leg.length, self.leg.mass, self.leg.com, self.leg.inertia),
+                    (eq.length, eq.mass, eq.com, eq.inertia),
+                    strict=True,
+                )
+            ):
                 raise InputError(
                     "field 'leg': a kneed leg is its [thigh] and [shank]; give only "
                     f"leg.length (= thigh.length + shank.length = {eq.length:g} m)"

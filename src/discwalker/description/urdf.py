@@ -13,6 +13,11 @@ with their default gravity (0, 0, -g):
   (``q_t = theta_stance - theta_torso``);
 * ``q_d``: mount -> ``disc``, axis +y (disc angle = mount angle + q_d).
 
+With knees the chain is ``base -> stance_shank`` (``q_N``, +y) ``->
+stance_thigh`` at the stance knee (``q_ks``, -y: ``theta_thigh = theta_shank -
+q_ks``) ``-> swing_thigh`` at the hip (``q_r``, -y) ``-> swing_shank`` at the
+swing knee (``q_kw``, +y), the torso and a hip disc on the stance thigh.
+
 Planar inertias are given as ``ixx = iyy = izz = I`` (only ``iyy`` acts in
 the sagittal plane; equal values keep the 3-D tensor physically valid).
 """
@@ -57,6 +62,8 @@ def to_urdf(params: RobotParams) -> str:
     eff = {k: float(lim.get(k, 1000.0)) for k in params.coordinates}
     s = f'<?xml version="1.0"?>\n<robot name={quoteattr(params.name)}>\n'
     s += '  <link name="base"/>\n'
+    if params.knees is not None:
+        return s + _kneed_body(params, eff)
     s += _link("stance_leg", leg.mass, c, leg.inertia)
     s += _joint("q_N", "base", "stance_leg", 0.0, 1, effort=1e-9)
     s += _link("hip", params.hip_mass, 0.0, 0.0)
@@ -74,6 +81,37 @@ def to_urdf(params: RobotParams) -> str:
         s += _link("disc", d.mass, 0.0, d.inertia)
         if d.mount == "hip":
             s += _joint("q_d", "stance_leg", "disc", L, 1, eff["q_d"])
+        else:
+            s += _joint("q_d", "torso", "disc", d.distance, 1, eff["q_d"])
+    s += "</robot>\n"
+    return s
+
+
+def _kneed_body(params: RobotParams, eff: dict) -> str:
+    """The links and joints of a kneed walker (module docstring), closed."""
+    th, sh = params.knees.thigh, params.knees.shank
+    Lt, Ls = th.length, sh.length
+    s = _link("stance_shank", sh.mass, sh.com, sh.inertia)
+    s += _joint("q_N", "base", "stance_shank", 0.0, 1, effort=1e-9)
+    s += _link("stance_thigh", th.mass, th.com, th.inertia)
+    s += _joint("q_ks", "stance_shank", "stance_thigh", Ls, -1, eff["q_ks"])
+    s += _link("hip", params.hip_mass, 0.0, 0.0)
+    s += _joint("hip_fixed", "stance_thigh", "hip", Lt, 0, kind="fixed")
+    s += _link("swing_thigh", th.mass, -(Lt - th.com), th.inertia)
+    s += _joint("q_r", "stance_thigh", "swing_thigh", Lt, -1, eff["q_r"])
+    s += _link("swing_shank", sh.mass, -(Ls - sh.com), sh.inertia)
+    s += _joint("q_kw", "swing_thigh", "swing_shank", -Lt, 1, eff["q_kw"])
+    s += '  <link name="swing_foot"/>\n'
+    s += _joint("swing_foot_fixed", "swing_shank", "swing_foot", -Ls, 0, kind="fixed")
+    if params.torso is not None:
+        t = params.torso
+        s += _link("torso", t.mass, t.com, t.inertia)
+        s += _joint("q_t", "stance_thigh", "torso", Lt, -1, eff["q_t"])
+    if params.disc is not None:
+        d = params.disc
+        s += _link("disc", d.mass, 0.0, d.inertia)
+        if d.mount == "hip":
+            s += _joint("q_d", "stance_thigh", "disc", Lt, 1, eff["q_d"])
         else:
             s += _joint("q_d", "torso", "disc", d.distance, 1, eff["q_d"])
     s += "</robot>\n"

@@ -20,6 +20,15 @@ rotation about +y, measured from the world vertical, so a leg at angle
 ``q = (q_d, q_r, q_t, q_N)`` (absent entries dropped) with
 ``theta_stance = q_N``, ``theta_swing = q_N - q_r``,
 ``theta_torso = q_N - q_t`` and the disc at ``theta_mount + q_d``.
+
+With knees (``q = (q_d, q_r, q_t, q_ks, q_kw, q_N)``) ``q_N`` is the stance
+shank's angle, ``theta_stance_thigh = q_N - q_ks``, ``theta_swing_thigh =
+theta_stance_thigh - q_r``, ``theta_swing_shank = theta_swing_thigh + q_kw``
+and the torso and a hip disc are measured from the stance thigh: every
+relative coordinate is one joint of the chain, so ``B = [I; 0]`` still holds.
+The named points ``stance_leg_com``/``swing_leg_com`` are then the centres of
+mass of the whole legs; a straight-legged walker has its "knees" at the
+middle of its legs (drawing only).
 """
 
 from __future__ import annotations
@@ -62,24 +71,61 @@ def derive(structure: Structure) -> SymbolicModel:
     def u(th):
         return sp.Matrix([sp.sin(th), sp.cos(th)])
 
-    th_st = Q["q_N"]
-    th_sw = Q["q_N"] - Q["q_r"]
-    th_t = Q["q_N"] - Q["q_t"] if structure.torso else None
-    hip = L * u(th_st)
-    pts = {
-        "stance_foot": sp.Matrix([0, 0]),
-        "swing_foot": hip - L * u(th_sw),
-        "hip": hip,
-        "stance_leg_com": c * u(th_st),
-        "swing_leg_com": hip - (L - c) * u(th_sw),
-    }
-    # bodies: (mass, com position, inertia, absolute angle)
-    bodies = [
-        (m, pts["stance_leg_com"], Il, th_st),
-        (m, pts["swing_leg_com"], Il, th_sw),
-        (p["hip_mass"], hip, 0, th_st),
-    ]
-    angle_of = {"swing_leg": th_sw, "stance_leg": th_st}
+    if structure.knees:
+        Lt, mt, ct, It = (p[f"thigh_{k}"] for k in ("length", "mass", "com", "inertia"))
+        Ls, ms, cs, Is = (p[f"shank_{k}"] for k in ("length", "mass", "com", "inertia"))
+        th_sh = Q["q_N"]
+        th_st = th_sh - Q["q_ks"]
+        th_sw = th_st - Q["q_r"]
+        th_ss = th_sw + Q["q_kw"]
+        knee_st = Ls * u(th_sh)
+        hip = knee_st + Lt * u(th_st)
+        knee_sw = hip - Lt * u(th_sw)
+        r_sh, r_st = cs * u(th_sh), knee_st + ct * u(th_st)
+        r_sw, r_ss = hip - (Lt - ct) * u(th_sw), knee_sw - (Ls - cs) * u(th_ss)
+        pts = {
+            "stance_foot": sp.Matrix([0, 0]),
+            "swing_foot": knee_sw - Ls * u(th_ss),
+            "hip": hip,
+            "stance_leg_com": (ms * r_sh + mt * r_st) / (ms + mt),
+            "swing_leg_com": (ms * r_ss + mt * r_sw) / (ms + mt),
+            "stance_knee": knee_st,
+            "swing_knee": knee_sw,
+        }
+        bodies = [
+            (ms, r_sh, Is, th_sh),
+            (mt, r_st, It, th_st),
+            (mt, r_sw, It, th_sw),
+            (ms, r_ss, Is, th_ss),
+            (p["hip_mass"], hip, 0, th_st),
+        ]
+        angle_of = {
+            "stance_shank": th_sh,
+            "stance_thigh": th_st,
+            "swing_thigh": th_sw,
+            "swing_shank": th_ss,
+        }
+    else:
+        th_st = Q["q_N"]
+        th_sw = Q["q_N"] - Q["q_r"]
+        hip = L * u(th_st)
+        pts = {
+            "stance_foot": sp.Matrix([0, 0]),
+            "swing_foot": hip - L * u(th_sw),
+            "hip": hip,
+            "stance_leg_com": c * u(th_st),
+            "swing_leg_com": hip - (L - c) * u(th_sw),
+            "stance_knee": hip / 2,
+            "swing_knee": hip - L * u(th_sw) / 2,
+        }
+        # bodies: (mass, com position, inertia, absolute angle)
+        bodies = [
+            (m, pts["stance_leg_com"], Il, th_st),
+            (m, pts["swing_leg_com"], Il, th_sw),
+            (p["hip_mass"], hip, 0, th_st),
+        ]
+        angle_of = {"swing_leg": th_sw, "stance_leg": th_st}
+    th_t = th_st - Q["q_t"] if structure.torso else None
     if structure.torso:
         pts["torso_com"] = hip + p["torso_com"] * u(th_t)
         bodies.append((p["torso_mass"], pts["torso_com"], p["torso_inertia"], th_t))

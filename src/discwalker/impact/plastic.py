@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..dynamics.structure import SWAPPED_BODIES
 from ..errors import InputError
 from ._kernel import plastic_impact
 
@@ -45,13 +46,16 @@ def relabel_matrix(robot) -> np.ndarray:
 
     Derived from the body angles: after impact the legs swap roles and the
     torso and the disc keep their absolute angles, so with ``theta = A q``,
-    ``A q^+ = P A q^-`` and ``Delta_q = A^-1 P A`` (``P`` swaps the legs).
+    ``A q^+ = P A q^-`` and ``Delta_q = A^-1 P A`` (``P`` swaps the legs, or
+    with knees the thighs and the shanks).
     """
     A = robot.angle_map
     b = list(robot.bodies)
     P = np.eye(len(b))
-    i, j = b.index("stance_leg"), b.index("swing_leg")
-    P[[i, j]] = P[[j, i]]
+    for stance, swing in SWAPPED_BODIES:
+        if stance in b:
+            i, j = b.index(stance), b.index(swing)
+            P[[i, j]] = P[[j, i]]
     R = np.linalg.solve(A, P @ A)
     return np.round(R, 12) + 0.0
 

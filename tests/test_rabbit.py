@@ -1,0 +1,173 @@
+"""The kneed five-link walker (RABBIT, with and without a disc).
+
+Reference: Pinocchio (``pin`` on PyPI) on our exported URDF, as in
+``test_dynamics.py`` and ``test_impact.py``: mass matrix, gravity, Coriolis
+(``C(q, dq) dq``), points, and the post-impact velocity and impulse
+(``pinocchio.impulseDynamics`` with the stance shank as a floating base), to
+1e-10 at 200 seeded states.  The description tests need neither.
+"""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pytest
+
+from conftest import random_states, robot
+from discwalker.description import load_params, parse_params, to_toml
+from discwalker.errors import InputError
+from discwalker.impact.plastic import impact_map, relabel_matrix
+
+KNEED = ("rabbit", "rabbit_disc")
+
+
+def rel_err(a, b):
+    return np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300)
+
+
+def pin_model(pin, r, gravity=True):
+    model = pin.buildModelFromXML(r.to_urdf())
+    g = r.params.environment.gravity if gravity else 0.0
+    model.gravity.linear = np.array([0.0, 0.0, -g])
+    perm = [model.joints[model.getJointId(c)].idx_q for c in r.coordinates]
+    return model, model.createData(), np.array(perm)
+
+
+# ---- description ---------------------------------------------------------
+@pytest.mark.parametrize("name", KNEED)
+def test_preset_round_trips_and_has_the_kneed_coordinates(name):
+    p = load_params(name)
+    assert parse_params(to_toml(p)) == p
+    want = ("q_r", "q_t", "q_ks", "q_kw", "q_N")
+    assert p.coordinates == (("q_d",) if name == "rabbit_disc" else ()) + want
+    assert p.leg.length == pytest.approx(0.8)
+    assert p.total_mass == pytest.approx(40.0 + (2.0 if name == "rabbit_disc" else 0.0))
+    assert p.with_params(thigh_mass=7.0).leg.mass == pytest.approx(10.2)
+
+
+BASE = """
+[robot]
+name = "k"
+[environment]
+gravity = 9.81
+friction = 0.8
+[hip]
+mass = 0.0
+[torso]
+mass = 20.0
+com = 0.2
+inertia = 2.22
+"""
+THIGH = "[thigh]\nlength = 0.4\nmass = 6.8\ncom = 0.237\ninertia = 1.08\n"
+SHANK = "[shank]\nlength = 0.4\nmass = 3.2\ncom = 0.272\ninertia = 0.93\n"
+
+
+@pytest.mark.parametrize(
+    "extra, field",
+    [
+        (
+            THIGH + SHANK.replace("length = 0.4", "length = 0.9") + "[leg]\nlength = 0.8\n",
+            "'shank.length' = 0.9 m: must be < leg.length = 0.8 m",
+        ),
+        (THIGH + SHANK + "[leg]\nlength = 0.9\n", "'leg.length' = 0.9 m: must equal"),
+        (THIGH, "missing section [shank]"),
+        (THIGH + SHANK.replace("com = 0.272\n", ""), "missing field 'shank.com'"),
+        (THIGH + SHANK.replace("com = 0.272", "com = 0.5"), "'shank.com' = 0.5 m: must be between"),
+        (THIGH + SHANK + "[knee]\nmin_angle = 0.5\nmax_angle = 0.1\n", "'knee.max_angle'"),
+        (THIGH + SHANK + "[leg]\nlength = 0.8\nmass = 10.0\n", "unknown field 'leg.mass'"),
+    ],
+)
+def test_bad_kneed_descriptions_are_one_line_errors(extra, field):
+    with pytest.raises(InputError) as e:
+        parse_params(BASE + extra, "bad.toml")
+    msg = str(e.value)
+    assert field in msg and "\n" not in msg and msg.startswith("bad.toml: ")
+
+
+# ---- dynamics --------------------------------------------------------------
+@pytest.mark.parametrize("name", KNEED)
+def test_relabel_swaps_thighs_and_shanks(name):
+    r = robot(name)
+    R = relabel_matrix(r)
+    np.testing.assert_array_equal(R @ R, np.eye(r.n))
+    q = np.random.default_rng(4).uniform(-1, 1, r.n)
+    a, b = r.absolute_angles(q), r.absolute_angles(R @ q)
+    for st, sw in (("stance_thigh", "swing_thigh"), ("stance_shank", "swing_shank")):
+        assert b[st] == pytest.approx(a[sw]) and b[sw] == pytest.approx(a[st])
+    if "disc" in a:
+        assert b["disc"] == pytest.approx(a["disc"])
+    assert b["torso"] == pytest.approx(a["torso"])
+
+
+@pytest.mark.parametrize("name", KNEED)
+def test_against_pinocchio_mass_gravity_coriolis(name):
+    pin = pytest.importorskip("pinocchio")
+    r = robot(name)
+    model, data, perm = pin_model(pin, r)
+    model0, data0, _ = pin_model(pin, r, gravity=False)
+    Ls = r.params.knees.shank.length
+    worst = {"D": 0.0, "G": 0.0, "Cdq": 0.0, "points": 0.0}
+    for q, dq in random_states(r, 200, seed=1):
+        qp, vp = np.empty(r.n), np.empty(r.n)
+        qp[perm], vp[perm] = q, dq
+        M = pin.crba(model, data, qp)
+        M = np.triu(M) + np.triu(M, 1).T
+        g = pin.computeGeneralizedGravity(model, data, qp)
+        cdq_pin = pin.nonLinearEffects(model0, data0, qp, vp)
+        worst["D"] = max(worst["D"], rel_err(r.mass_matrix(q), M[np.ix_(perm, perm)]))
+        worst["G"] = max(worst["G"], rel_err(r.gravity_vector(q), g[perm]))
+        cdq = r.coriolis_matrix(q, dq) @ dq
+        worst["Cdq"] = max(worst["Cdq"], rel_err(cdq, cdq_pin[perm]))
+        pin.forwardKinematics(model, data, qp)
+        com = pin.centerOfMass(model, data, qp)
+        foot = data.oMi[model.getJointId("q_kw")].act(np.array([0.0, 0.0, -Ls]))
+        knee = data.oMi[model.getJointId("q_r")].act(
+            np.array([0.0, 0.0, -r.params.knees.thigh.length])
+        )
+        ours = np.concatenate(
+            [r.point("com", q), r.point("swing_foot", q), r.point("swing_knee", q)]
+        )
+        ref = np.r_[com[[0, 2]], foot[[0, 2]], knee[[0, 2]]]
+        worst["points"] = max(worst["points"], rel_err(ours, ref))
+    assert max(worst.values()) < 1e-10, worst
+
+
+@pytest.mark.parametrize("name", KNEED)
+def test_post_impact_velocity_matches_pinocchio_impulse_dynamics(name):
+    pin = pytest.importorskip("pinocchio")
+    r = robot(name)
+    urdf = re.sub(r'  <link name="base"/>\n', "", r.to_urdf())
+    urdf = re.sub(r'  <joint name="q_N".*?</joint>\n', "", urdf)
+    model = pin.buildModelFromXML(urdf, pin.JointModelFreeFlyer())
+    data = model.createData()
+    foot = model.getFrameId("swing_foot")
+    rel = [c for c in r.coordinates if c != "q_N"]
+    idx = {c: model.joints[model.getJointId(c)].idx_v for c in rel}
+    iq = {c: model.joints[model.getJointId(c)].idx_q for c in rel}
+    worst = 0.0
+    for q, dq in random_states(r, 200, seed=3):
+        qp = np.zeros(model.nq)
+        qN = q[r.index("q_N")]
+        qp[3:7] = [0.0, np.sin(qN / 2), 0.0, np.cos(qN / 2)]
+        v = np.zeros(model.nv)
+        v[4] = dq[r.index("q_N")]
+        for c in idx:
+            qp[iq[c]] = q[r.index(c)]
+            v[idx[c]] = dq[r.index(c)]
+        pin.computeJointJacobians(model, data, qp)
+        pin.framesForwardKinematics(model, data, qp)
+        J = pin.getFrameJacobian(model, data, foot, pin.LOCAL_WORLD_ALIGNED)[:3]
+        vplus = pin.impulseDynamics(model, data, qp, v, J, 0.0, 0.0)
+        imp = impact_map(r, q, dq)
+        ours = imp.dq_old_labels
+        ref = np.array([vplus[4] if c == "q_N" else vplus[idx[c]] for c in r.coordinates])
+        base = data.oMi[1].rotation @ vplus[:3]
+        F = data.impulse_c[[0, 2]]
+        worst = max(
+            worst,
+            rel_err(ours, ref),
+            rel_err(imp.trailing_velocity, base[[0, 2]]),
+            rel_err(imp.impulse, F),
+        )
+    assert worst < 1e-10, worst
