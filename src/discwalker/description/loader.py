@@ -16,7 +16,6 @@ from pathlib import Path
 
 from ..errors import InputError, read_input_file
 from ..progress import warning
-from .params import check_number
 from .params import (
     Disc,
     Environment,
@@ -26,6 +25,7 @@ from .params import (
     RobotParams,
     Segment,
     Torso,
+    check_number,
     plausibility_warnings,
 )
 
