@@ -171,3 +171,27 @@ def test_post_impact_velocity_matches_pinocchio_impulse_dynamics(name):
             rel_err(imp.impulse, F),
         )
     assert worst < 1e-10, worst
+
+
+# ---- guard -----------------------------------------------------------------
+def test_general_guard_matches_the_straight_leg_guard():
+    from discwalker.impact.guard import q_N_on_guard, q_N_on_guard_general
+
+    r = robot("compass_disc")
+    for a in (0.1, 0.25, 0.4):
+        q = np.zeros(r.n)
+        q[r.index("q_r")] = 2 * a
+        assert q_N_on_guard_general(r, q) == pytest.approx(float(q_N_on_guard(r, 2 * a)), abs=1e-12)
+
+
+@pytest.mark.parametrize("name", KNEED)
+def test_general_guard_puts_a_bent_swing_knee_on_the_ground(name):
+    from discwalker.impact.guard import configuration_on_guard, swing_foot_ahead, swing_foot_height
+
+    r = robot(name)
+    q = np.zeros(r.n)
+    q[r.index("q_r")] = 0.5
+    q[r.index("q_ks")] = 0.1
+    q[r.index("q_kw")] = 0.2
+    qg = configuration_on_guard(r, q)
+    assert abs(swing_foot_height(r, qg)) < 1e-12 and swing_foot_ahead(r, qg) > 0

@@ -11,7 +11,9 @@ behind) exactly when the legs make equal angles with the slope normal:
 where ``q_r`` is the relative angle between the legs (the coordinate named
 ``q_r``) and ``q_N`` the stance leg's absolute angle.  This is the one place
 that states it; the gait design, the Poincare sections and the closed form
-read it from here.
+read it from here.  Walkers whose legs bend (knees) use the general guard at
+the end of this module: the swing-foot height from the kinematics, solved for
+``q_N`` by a root search.
 """
 
 from __future__ import annotations
@@ -68,3 +70,58 @@ def landing_angle(robot, leg_reference, offset: float, nominal: float, width: fl
         raise ValueError(f"no landing configuration near q_N^- for a leg error {offset:g}")
     k = ups[np.argmin(np.abs(grid[ups] - nominal))]
     return brentq(f, grid[k], grid[k + 1], xtol=1e-15, rtol=1e-15)
+
+
+# ---- any leg geometry (kneed legs) ------------------------------------------
+# The straight-leg relation above does not hold once the legs bend; these
+# functions find the guard from the kinematics, the swing-foot point that the
+# compiled closed loop already uses, so they hold for every structure.
+
+
+def swing_foot_height(robot, q) -> float:
+    """Height [m] of the swing foot above the ground line through the stance
+    foot (along the slope normal); 0 on the guard."""
+    _, nrm = robot.ground_frame()
+    return float(np.asarray(robot.point("swing_foot", q)) @ nrm)
+
+
+def swing_foot_ahead(robot, q) -> float:
+    """Distance [m] of the swing foot ahead of the stance foot along the slope."""
+    tan, _ = robot.ground_frame()
+    return float(np.asarray(robot.point("swing_foot", q)) @ tan)
+
+
+def q_N_on_guard_general(robot, q, lo: float = -1.2, hi: float = 1.2, ahead: bool = True):
+    """The ``q_N`` at which the swing foot of configuration ``q`` (its other
+    coordinates kept) touches the ground, ahead of the stance foot (``ahead``)
+    or behind it: the root of :func:`swing_foot_height` in ``q_N`` on a grid
+    over ``[lo, hi]`` refined by Brent's method.  For straight legs it equals
+    :func:`q_N_on_guard` of the leg angle.  Raises ``ValueError`` when the
+    foot reaches the ground nowhere on that side."""
+    q = np.array(q, dtype=float)
+    k = robot.index("q_N")
+
+    def h(qN):
+        q[k] = qN
+        return swing_foot_height(robot, q)
+
+    grid = np.linspace(lo, hi, 481)
+    hv = np.array([h(x) for x in grid])
+    roots = []
+    for i in np.nonzero(np.sign(hv[:-1]) * np.sign(hv[1:]) <= 0)[0]:
+        r = brentq(h, grid[i], grid[i + 1], xtol=1e-15, rtol=1e-15)
+        q[k] = r
+        if (swing_foot_ahead(robot, q) > 0) == ahead:
+            roots.append(r)
+    if not roots:
+        side = "ahead of" if ahead else "behind"
+        raise ValueError(f"the swing foot reaches the ground nowhere {side} the stance foot")
+    return min(roots, key=abs)
+
+
+def configuration_on_guard(robot, q, ahead: bool = True) -> np.ndarray:
+    """``q`` with ``q_N`` replaced by :func:`q_N_on_guard_general`: the
+    configuration on the impact surface with the same shape."""
+    out = np.array(q, dtype=float)
+    out[robot.index("q_N")] = q_N_on_guard_general(robot, out, ahead=ahead)
+    return out
