@@ -241,6 +241,9 @@ def frames(robot, traj, fps=DEFAULT_FPS, speed=1.0, max_frames=None) -> dict:
         "stance_foot": at("stance_foot"),
         "swing_foot": at("swing_foot"),
         "hip": hip,
+        # kneed walkers: the knees (None for straight legs)
+        "stance_knee": at("stance_knee") if robot.params.knees is not None else None,
+        "swing_knee": at("swing_knee") if robot.params.knees is not None else None,
         "torso_top": None,
         "disc": None,
         "disc_marker": None,
@@ -471,8 +474,9 @@ class _Canvas:
         cx = f["hip"][:, 0]
         cz = z0 - math.tan(f["slope"]) * (cx - x0)
         out = {}
-        for key in ("stance_foot", "swing_foot", "hip", "torso_top", "disc", "disc_marker"):
-            p = f[key]
+        keys = ("stance_foot", "swing_foot", "hip", "torso_top", "disc", "disc_marker")
+        for key in keys + ("stance_knee", "swing_knee"):
+            p = f.get(key)
             if p is not None:
                 X = (p[:, 0] - cx) * self.scale + 0.5 * self.width
                 Y = (p[:, 1] - cz - cam["z_low"]) * self.scale
@@ -526,8 +530,8 @@ class _Canvas:
             segs.append([(X, Y), (X, Y - (9.0 if i % 5 == 0 else 5.0) * z)])
         self._segments(segs, _GROUND, 1.5)
         sf, wf, hp = px["stance_foot"], px["swing_foot"], px["hip"]
-        self._poly([sf, hp], _STANCE, 5.0)
-        self._poly([hp, wf], _SWING, 5.0)
+        self._poly([sf, px["stance_knee"], hp] if "stance_knee" in px else [sf, hp], _STANCE, 5.0)
+        self._poly([hp, px["swing_knee"], wf] if "swing_knee" in px else [hp, wf], _SWING, 5.0)
         if "torso_top" in px:
             self._poly([hp, px["torso_top"]], _TORSO, 6.0)
         s = 7.0 * z
