@@ -97,7 +97,7 @@ def test_derivative_kernels_match_finite_differences(name):
         dD = np.empty((r.n, r.n, r.n))
         K.mass_matrix_dq(q, r.p, dD)
         dG = r.gravity_jacobian(q)
-        H = np.empty((8, 2, r.n, r.n))
+        H = np.empty((len(r.point_names()), 2, r.n, r.n))
         K.point_hessians(q, r.p, H)
         for k in range(r.n):
             e = np.zeros(r.n)
