@@ -27,8 +27,8 @@ theta_stance_thigh - q_r``, ``theta_swing_shank = theta_swing_thigh + q_kw``
 and the torso and a hip disc are measured from the stance thigh: every
 relative coordinate is one joint of the chain, so ``B = [I; 0]`` still holds.
 The named points ``stance_leg_com``/``swing_leg_com`` are then the centres of
-mass of the whole legs; a straight-legged walker has its "knees" at the
-middle of its legs (drawing only).
+mass of the whole legs; a straight-legged walker has no knees and its
+``stance_knee``/``swing_knee`` points are the constant (0, 0) (never drawn).
 """
 
 from __future__ import annotations
@@ -115,8 +115,10 @@ def derive(structure: Structure) -> SymbolicModel:
             "hip": hip,
             "stance_leg_com": c * u(th_st),
             "swing_leg_com": hip - (L - c) * u(th_sw),
-            "stance_knee": hip / 2,
-            "swing_knee": hip - L * u(th_sw) / 2,
+            # no knees: constant placeholders, so that the other points'
+            # generated code (common subexpressions) is what it was before
+            "stance_knee": sp.Matrix([0, 0]),
+            "swing_knee": sp.Matrix([0, 0]),
         }
         # bodies: (mass, com position, inertia, absolute angle)
         bodies = [
