@@ -222,6 +222,9 @@ def frames(robot, traj, fps=DEFAULT_FPS, speed=1.0, max_frames=None) -> dict:
         "stance_foot": at("stance_foot"),
         "swing_foot": at("swing_foot"),
         "hip": hip,
+        # kneed walkers: the knees (None for straight legs)
+        "stance_knee": at("stance_knee") if robot.params.knees is not None else None,
+        "swing_knee": at("swing_knee") if robot.params.knees is not None else None,
         "torso_top": None,
         "disc": None,
         "disc_marker": None,
