@@ -153,6 +153,17 @@ def reproduce(out, animate: bool = True, log=print, argv=None) -> dict:
     return summary
 
 
+#: mean disc speeds below this [rad/s] are zero to the integrator's tolerance
+DISC_SPEED_RESOLUTION = 1e-8
+
+
+def _disc_mean(v) -> str:
+    """The printed mean disc speed: round-off-level values (the exact model's
+    ~6e-10 rad/s) as ``<1e-08``, so the table does not print noise."""
+    v = v or 0.0
+    return f"<{DISC_SPEED_RESOLUTION:.0e}" if abs(v) < DISC_SPEED_RESOLUTION else f"{v:.2e}"
+
+
 def print_summary(summary: dict, out) -> None:
     """The printed table of the reproduction."""
     print()
@@ -179,7 +190,7 @@ def print_summary(summary: dict, out) -> None:
         print(
             f"{name:32s} {r['steps']:5d} {str(conv):>5s} {r['final_period'] or 0:7.4f} "
             f"{pk:>16s} {r['required_friction'] or 0:7.3f} "
-            f"{r['final_mean_disc_speed'] or 0:9.2e}"
+            f"{_disc_mean(r['final_mean_disc_speed']):>9s}"
         )
     p = summary["poincare"]
     ev = ", ".join(f"{a:+.4f}{b:+.4f}j" for a, b in p["eigenvalues_numeric"])
