@@ -64,14 +64,17 @@ def test_gait_is_impact_invariant(name, deg):
 
 @pytest.mark.parametrize("name,deg", [("compass_disc", 12), ("torso_disc", 10)])
 def test_momentum_reference_integrates_k2_over_V(name, deg):
-    # independent adaptive quadrature (scipy.integrate.quad) of k2(0, q) / V(q)
+    # independent adaptive quadrature (scipy.integrate.quad) of k2(0, q) / V(q);
+    # beyond the step S integrates along the design's analytic continuation of
+    # h and V (the tracked references land along their tangent instead: the
+    # landing rule of docs/gait-design.md), so that is the continuation used here
     r, g = robot(name), gait(name, deg)
 
     def k2_over_V(x):
         q = np.zeros(r.n)
-        q[r.shape_slice] = g.shape_ref(x)[0][0]
+        q[r.shape_slice] = g.shape_ref(x, analytic=True)[0][0]
         q[-1] = x
-        return -r.G_N(q) / g.V(x)[0][0]
+        return -r.G_N(q) / g.V(x, analytic=True)[0][0]
 
     for x in np.linspace(g.q_plus - 0.2, g.q_minus + 0.2, 9):
         val, err = quad(k2_over_V, g.q_plus, x, epsabs=1e-12, epsrel=1e-12, limit=200)

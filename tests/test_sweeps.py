@@ -124,7 +124,11 @@ def test_ctrl_c_in_a_terminal_interrupts_quietly(tmp_path):
     os.killpg(proc.pid, signal.SIGINT)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err
-    lines = [ln for ln in err.splitlines() if ln.strip()]
+    lines = [
+        ln
+        for ln in err.splitlines()
+        if ln.strip() and not ln.startswith(("discwalker: compiling", "discwalker: generating"))
+    ]  # first-use compilation notices (a fresh cache) are not part of the interrupt
     assert "Traceback" not in err and len(lines) <= 3, err
     assert any("interrupted" in ln for ln in lines)
     assert cli(*args, "--resume").returncode == 0

@@ -148,6 +148,8 @@ that matters (peak disc speed {orbit_peak:.0f} rad/s, below the no-load speed).
 
 
 def answer(study: dict) -> str:
+    """The one-paragraph answer to "does the paper's claim survive?", filled
+    with the study's numbers."""
     r = study["results"]
     p, o = r["paper, from rest"], r["paper, from orbit"]
     return ANSWER.format(

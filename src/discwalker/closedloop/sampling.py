@@ -83,6 +83,9 @@ class Noise:
         return noise
 
     def check(self, what: str = "noise") -> None:
+        """Refuse negative or out-of-range sensor settings (``what`` names the
+        option in the message)."""
+
         def bad(key, val):
             raise InputError(f"{what}: {key} = {val!r}: {NOISE_KEYS[key]}")
 

@@ -260,6 +260,7 @@ class Knees:
         return Leg(self.length, m, c, inertia)
 
     def as_dict(self) -> dict:
+        """The TOML layout (``[thigh]``, ``[shank]``, ``[knee]`` tables) as a dict."""
         d = {
             "thigh": {k: v for k, v in dataclasses.asdict(self.thigh).items() if k != "name"},
             "shank": {k: v for k, v in dataclasses.asdict(self.shank).items() if k != "name"},
