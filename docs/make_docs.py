@@ -48,8 +48,8 @@ TEMPLATES = {
 }
 #: the reproduction's experiment (as in discwalker.app.reproduce)
 BASE = {"robot": "compass_disc", "beta0": 4.5, "gamma": 0.35, "steps": 50}
-#: the gain sweeps of docs/gains.md: values per gain (as ``discwalker gains --points 9``)
-SWEEP_POINTS = 9
+#: the gain sweeps of docs/gains.md: values per gain (``discwalker gains``'s default)
+SWEEP_POINTS = 25
 #: the two scaled copies of compass_disc in docs/gains.md: (total mass [kg], leg length [m])
 SCALED = ((5.0, 0.5), (10.0, 0.8))
 
@@ -182,8 +182,9 @@ def readme_values(out: Path, summary: dict) -> dict:
     a, b = summary["runs"]["a_exact_model"], summary["runs"]["b_parametric_errors"]
     return {
         "readme_table": "\n".join(lines[start : end + 1]),
-        # paper_converged_at_step counts steps from 0
-        "readme_converged_steps": a["paper_converged_at_step"] + 1,
+        # converged_at_step: the first (0-based) step from which on the walk
+        # changes by less than 1e-4 from step to step, i.e. after that many steps
+        "readme_converged_at": a["converged_at_step"],
         "readme_b_slower_pct": f"{100 * b['period_error']:.0f}",
         "readme_b_disc_mean": f"{b['final_mean_disc_speed']:.2f}",
     }
@@ -335,7 +336,7 @@ def gains_values(out: Path) -> dict:
             sci(psi, 3),
             sci(gbb) + note,
             sci(G.suggested_gamma(c, 0.05)),
-            sci(G.spectral_radius(c)),
+            sci(G.spectral_radius(c), 3),
         ]
         if r is model:
             cells = [f"**{x}**" for x in cells]
@@ -345,11 +346,12 @@ def gains_values(out: Path) -> dict:
     (_, _, _, psi0, m0, l0), (rb, gb, cb, psib, mb, lb) = robots[1], robots[2]
     v["gains_rate"] = f"{ctrl.gamma / ctrl.beta0 * psi0 / gait.period:.1f}"
     v["gains_contraction"] = f"{np.exp(ctrl.gamma / ctrl.beta0 * psi0):.0f}"
-    v["gains_gamma_off_pct"] = f"{100 * abs(ctrl.gamma / G.suggested_gamma(ctrl, 0.05) - 1):.0f}"
+    off = 100 * abs(ctrl.gamma / G.suggested_gamma(ctrl, 0.05) - 1)
+    v["gains_gamma_off_pct"] = f"{np.ceil(off):.0f}"  # "within N %": rounded up
     v["gains_big_psi_ratio"] = f"{psib / psi0:.1f}"
     v["gains_big_mass_ratio"] = f"{mb / m0:.2g}"
     v["gains_big_length_ratio"] = f"{lb / l0:.2g}"
-    v["gains_big_rho"] = sci(G.spectral_radius(cb))
+    v["gains_big_rho"] = sci(G.spectral_radius(cb), 3)
     v["gains_big_rate"] = f"{cb.gamma / cb.beta0 * psib / gb.period:.0f}"
     x0 = exp.initial_state(rb, gb)
     v["gains_big_demand"] = f"{-cb.y(x0[: rb.n], x0[rb.n :])[-1]:.1f}"  # dq_N = 0 - c

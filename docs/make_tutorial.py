@@ -9,6 +9,7 @@ images the tutorial shows are copied to docs/images/.
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -23,6 +24,16 @@ def run(cmd: str, cwd: Path) -> str:
     env = {**os.environ, "DISCWALKER_QUIET": "1"}
     res = subprocess.run(cmd, shell=True, cwd=cwd, capture_output=True, text=True, env=env)
     out = (res.stdout + res.stderr).rstrip()
+    # Dask's notice that another cluster (someone else's) holds the dashboard port
+    # says nothing about the command: keep it out of the tutorial
+    out = re.sub(
+        r"\n\S*distributed/node.py:\d+: UserWarning: Port \d+ is already in use\.\n"
+        r"Perhaps you already have a cluster running\?\n"
+        r"Hosting the HTTP server on port \d+ instead\n  warnings.warn\($",
+        "",
+        out,
+        flags=re.M,
+    )
     code = "" if res.returncode == 0 else f"\n(exit code {res.returncode})"
     return f"$ {cmd}\n{out}{code}"
 
@@ -34,8 +45,9 @@ def main() -> None:
         (ROOT / "examples" / "my_walker.toml").read_text().replace("com = 0.3", "com = 0.9")
     )
     exp = (ROOT / "examples" / "paper_from_rest.toml").read_text()
-    exp = exp.replace('out = "../results/paper_from_rest"', 'out = "paper_from_rest"')
+    exp = re.sub(r'^out = "[^"]*"', 'out = "paper_from_rest"', exp, count=1, flags=re.M)
     exp = exp.replace("animate = true", "animate = false")
+    assert 'out = "paper_from_rest"' in exp and "animate = false" in exp, exp
     (tmp / "exp.toml").write_text(exp)
     R = "discwalker"
     g = "--robot my_walker.toml --gait gait.json"

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 
@@ -112,7 +113,7 @@ def test_malformed_files_are_refused_with_a_precise_message(case, tmp_path):
     text, needles = BAD[case]
     path = tmp_path / "bad_robot.toml"
     path.write_text(text)
-    with pytest.raises(dw.InputError) as info:
+    with pytest.raises(dw.InputError, match=re.escape(str(path))) as info:
         load_params(path)
     msg = str(info.value)
     assert str(path) in msg

@@ -12,6 +12,7 @@ whose outputs include wall times.)
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import importlib.util
 import re
@@ -70,7 +71,7 @@ def test_compass_disc_preset_comment_states_the_computed_numbers(generated, repr
 
     assert number(r"S'\^2 is about ([\d.]+) 1/s") == v["gains_rate"]
     assert number(r"shrinks by about (\d+)x per step") == v["gains_contraction"]
-    assert int(number(r"converges within (\d+) steps")) == v["readme_converged_steps"]
+    assert int(number(r"converges within (\d+) steps")) == v["readme_converged_at"]
     peak = max(reproduction[1]["runs"]["a_exact_model"]["peak_torque"])
     assert peak < int(number(r"peak torques under (\d+) N m")) < peak + 5
     assert number(r"rate near ([\d.]+) 1/s") == v["gains_big_rate"]
@@ -125,3 +126,34 @@ def test_robot_format_example_is_a_valid_robot_file(tmp_path):
     (tmp_path / "example.toml").write_text(example)
     p = load_params(tmp_path / "example.toml")
     assert p.name == "my_walker" and p.disc is not None
+
+
+def test_conventions_state_the_convergence_tolerance_and_default_gains():
+    from discwalker.analysis.metrics import CONVERGENCE_TOL
+    from discwalker.control.controllers import PaperController
+
+    text = (ROOT / "docs" / "conventions.md").read_text()
+    assert CONVERGENCE_TOL == 1e-4 and "less than `1e-4`" in text
+    defaults = {f.name: f.default for f in dataclasses.fields(PaperController)}
+    assert f"`beta0 = {defaults['beta0']:g}`, `gamma = {defaults['gamma']:g}`" in text
+    assert f"defaults {defaults['kp']:g} 1/s^2, {defaults['kv']:g} 1/s" in text
+
+
+@pytest.mark.parametrize(
+    "generated_file,template",
+    [
+        ("README.md", "docs/README.md.in"),
+        ("docs/paper-errata.md", "docs/paper-errata.md.in"),
+        ("docs/gains.md", "docs/gains.md.in"),
+        ("docs/tutorial.md", "docs/tutorial.md.in"),
+    ],
+)
+def test_generated_files_follow_their_templates(generated_file, template):
+    # fast: every literal piece of the template, in order, in the generated file
+    # (a template edited without rerunning its generator fails here)
+    text = (ROOT / generated_file).read_text()
+    pos = 0
+    for piece in re.split(r"\{\{\w+\}\}", (ROOT / template).read_text()):
+        i = text.find(piece, pos)
+        assert i >= 0, f"{generated_file} is not generated from {template}: {piece[:200]!r}"
+        pos = i + len(piece)
