@@ -71,7 +71,7 @@ def test_compass_disc_preset_comment_states_the_computed_numbers(generated, repr
 
     assert number(r"S'\^2 is about ([\d.]+) 1/s") == v["gains_rate"]
     assert number(r"shrinks by about (\d+)x per step") == v["gains_contraction"]
-    assert int(number(r"converges within (\d+) steps")) == v["readme_converged_at"]
+    assert int(number(r"converges within (\d+) steps")) == v["readme_converged_steps"]
     peak = max(reproduction[1]["runs"]["a_exact_model"]["peak_torque"])
     assert peak < int(number(r"peak torques under (\d+) N m")) < peak + 5
     assert number(r"rate near ([\d.]+) 1/s") == v["gains_big_rate"]

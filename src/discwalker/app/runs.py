@@ -135,11 +135,11 @@ def write_walk(
     if figures and len(tr.t):
         from ..viz.figures import walk_figures
 
-        files += walk_figures(run, out, title=title)
+        files += walk_figures(tr, run.plant, out, gait=run.gait, title=title)
     if animation and len(tr.t):
         from ..viz.animation import animate
 
-        files += animate(run.plant, tr, out / "animation", fps=20, max_frames=300)
+        files += animate(run.plant, tr, out / "animation")
     return files
 
 
