@@ -150,3 +150,18 @@ def test_the_checker_is_not_vacuous():
     assert _violations(fake) == [
         "discwalker.dynamics.robot (dynamics) imports discwalker.gait.gait (gait)"
     ]
+
+
+#: a module longer than this says why in its docstring, in a paragraph "Length: ..."
+MAX_LINES = 500
+
+
+def test_long_modules_say_why_in_their_docstring():
+    unexplained = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        text = path.read_text()
+        if len(text.splitlines()) > MAX_LINES:
+            doc = ast.get_docstring(ast.parse(text)) or ""
+            if not re.search(r"^Length: \S", doc, re.M):
+                unexplained.append(f"{path.relative_to(PACKAGE)} ({len(text.splitlines())} lines)")
+    assert not unexplained, f"over {MAX_LINES} lines without a 'Length:' reason: {unexplained}"

@@ -22,6 +22,10 @@ the ground):
 **Monte Carlo** (``kind = "montecarlo"``): plant errors drawn per run (each
 mass and inertia scaled by an independent uniform factor in ``1 +- level``,
 seeded by the run index); statistics of the orbit each run settles on.
+
+Length: about 530 lines: the specification, the runs, the Dask driver
+(chunks into the store, resume, interrupt) and the result tables are one
+pipeline, and all of them share its run numbering.
 """
 
 from __future__ import annotations

@@ -49,6 +49,12 @@ dense sample at or before its time (no interpolation, so an impact is never
 smeared).  The camera follows the robot: the hip stays horizontally centred
 and the view is centred vertically on the ground height below the hip, at a
 fixed scale (equal aspect) that shows the whole robot in every frame.
+
+Length: about 1000 lines, in one module because the three outputs share one
+frame model (:func:`frames`) and one rasterizer (``_Canvas``); the MP4 and GIF
+writers, the progress bar and the HTML player (whose page, inline HTML and
+JavaScript, is the string ``_HTML``, about 120 lines) are each short, and a
+split would only move the shared private drawing helpers elsewhere.
 """
 
 from __future__ import annotations

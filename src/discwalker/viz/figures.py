@@ -1,4 +1,9 @@
-"""Figures of gaits, walks and analyses; every axis carries its unit."""
+"""Figures of gaits, walks and analyses; every axis carries its unit.
+
+Length: about 570 lines, one function per figure the application writes
+(design, walk states, motion and effort, basin, gains, robustness) and the
+axis helpers they share; each figure is short.
+"""
 
 from __future__ import annotations
 
