@@ -18,7 +18,6 @@ from pathlib import Path
 import numpy as np
 
 from ..analysis.metrics import walk_metrics
-from ..analysis.scenarios import run_with_push
 from .manifest import json_default
 
 
@@ -41,7 +40,7 @@ def run_walk(exp, gait=None, model=None, record: bool = True) -> WalkRun:
     ctrl = exp.controller(model, gait)
     x0 = exp.initial_state(model, gait)
     loop = exp.closed_loop(plant, ctrl)
-    tr = run_with_push(loop, x0, exp["steps"], exp["push"], rtol=exp["rtol"], record=record)
+    tr = exp.simulate(loop, x0, record=record)
     m = walk_metrics(tr, plant, gait.period)
     return WalkRun(exp, model, plant, gait, ctrl, tr, m)
 
@@ -56,6 +55,7 @@ CSV_KEYS = (
     "positive_work",
     "int_u2",
     "sigma_offset",
+    "terrain_height",
 )
 
 
@@ -79,6 +79,7 @@ def step_rows(tr) -> list[dict]:
                 "sigma_offset": s.sigma_offset,
                 "min_clearance": s.min_clearance,
                 "saturated_time": s.saturated_time,
+                "terrain_height": s.terrain_height,
             }
         )
     return rows
@@ -126,6 +127,8 @@ def write_walk(
                 "metrics": run.metrics,
                 "robot": run.plant.params.to_dict(),
                 "controller": run.experiment["controller"],
+                "engine": run.experiment["engine"],
+                "engine_settings": {k: v for k, v in tr.meta.items() if k != "robot"},
             },
             indent=1,
             default=json_default,

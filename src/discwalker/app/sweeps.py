@@ -155,9 +155,7 @@ def run_one(spec: dict, idx: int) -> dict:
         row.update(status="invalid", steps=0, converged_at=None, code=None)
         return row
     exp = ctx["exp"]
-    tr = loop.simulate(
-        x0, steps=int(spec["steps"]), rtol=exp["rtol"], atol=exp["rtol"], record=False
-    )
+    tr = exp.simulate(loop, x0, steps=int(spec["steps"]), record=False)
     conv = converged_at(tr, loop.plant)
     if not tr.status.ok:
         status = "failed"

@@ -22,6 +22,7 @@ from . import (
     compare,
     design,
     gains,
+    mfpt,
     passive,
     poincare,
     reproduce,
@@ -29,6 +30,7 @@ from . import (
     run,
     simulate,
     sweeps,
+    terrain_limits,
 )
 from ._common import Parser
 
@@ -45,6 +47,8 @@ SUBCOMMANDS = (
     compare,
     reproduce,
     passive,
+    terrain_limits,
+    mfpt,
 )
 
 
