@@ -12,9 +12,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import cfunc
 
 from ..errors import InputError
 from . import _hybrid as H
+from .signatures import SAMPLE
 
 #: status of a run stopped by Ctrl-C (SIGINT) between two calls of the compiled loop
 ST_INTERRUPTED = 100
@@ -44,6 +46,9 @@ class HybridSystem:
     ``monitor``; ``n_info``: numbers written by ``reset`` per event;
     ``n_stats``: per-event statistics accumulated by ``monitor``.
     ``codes`` maps the monitor's/reset's failure codes to messages.
+    ``sample`` (optional, signature ``SAMPLE``) is the time event called at
+    ``t_sample`` and then at each time it returns (see
+    :mod:`discwalker.sim._hybrid`); ``None``: no time event.
     """
 
     flow: object
@@ -57,6 +62,14 @@ class HybridSystem:
     n_info: int = 1
     n_stats: int = 1
     codes: dict = field(default_factory=dict)
+    sample: object = None
+    t_sample: float = np.inf
+
+
+@cfunc(SAMPLE, cache=True, nogil=True)
+def no_sample(t, x_, data_):
+    """The time event of a system without one: never again."""
+    return np.inf
 
 
 @dataclass(frozen=True)
@@ -144,12 +157,15 @@ def simulate(
     steps_left = int(max_solver_steps)
     total_steps = 0
     total_events = 0
+    sample = no_sample if system.sample is None else system.sample
+    t_next = np.inf if system.sample is None else float(system.t_sample)
     interrupted = _InterruptFlag()
     with interrupted:
         while True:
-            status, code, t, h, x, nev, steps = _chunk(
+            status, code, t, h, x, nev, steps, t_next = _chunk(
                 system, x, t, t_end, max_events, total_events, rtol, atol, max_step, h,
                 record, steps_left, cap, stats, first, chunks_t, chunks_x, chunks_o, ev,
+                sample, t_next,
             )  # fmt: skip
             total_events += nev
             total_steps += steps
@@ -203,10 +219,11 @@ class _InterruptFlag:
 
 
 def _chunk(system, x, t, t_end, max_events, total_events, rtol, atol, max_step, h,
-           record, steps_left, cap, stats, first, chunks_t, chunks_x, chunks_o, ev):  # fmt: skip
+           record, steps_left, cap, stats, first, chunks_t, chunks_x, chunks_o, ev,
+           sample, t_next):  # fmt: skip
     """One call of the compiled loop (at most :data:`CHUNK_STEPS` solver
     steps); appends its points and events.  Returns ``(status, code, t, h,
-    x_final, events, steps)``."""
+    x_final, events, steps, next sample time)``."""
     n = system.n_state
     ev_cap = int(min(max_events - total_events, 4096))
     T = np.empty(cap)
@@ -219,11 +236,11 @@ def _chunk(system, x, t, t_end, max_events, total_events, rtol, atol, max_step, 
     ES = np.empty((ev_cap, system.n_stats))
     EO = np.empty((ev_cap, system.n_out))
     xf = np.empty(n)
-    status, code, npts, nev, t, h, steps = H.run_hybrid(
+    status, code, npts, nev, t, h, steps, t_next = H.run_hybrid(
         system.flow, system.guard, system.armed, system.reset, system.monitor,
         x, t, float(t_end), ev_cap, system.data, float(rtol), float(atol),
         float(max_step), float(h), bool(record), int(min(steps_left, CHUNK_STEPS)),
-        T, X, O, ET, EXM, EXP, EI, ES, EO, stats, xf, first,
+        T, X, O, ET, EXM, EXP, EI, ES, EO, stats, xf, first, sample, t_next,
     )  # fmt: skip
     s0 = 0 if first else 1  # a resumed call repeats its starting point
     if record:
@@ -232,7 +249,7 @@ def _chunk(system, x, t, t_end, max_events, total_events, rtol, atol, max_step, 
         chunks_o.append(O[s0:npts])
     for k, arr in zip(ev, (ET, EXM, EXP, EI, ES, EO), strict=True):
         ev[k].append(arr[:nev])
-    return status, code, t, h, xf, nev, steps
+    return status, code, t, h, xf, nev, steps, t_next
 
 
 def _result(system, n, status, code, t, x, total_events, total_steps, record,
