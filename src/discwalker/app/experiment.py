@@ -5,6 +5,10 @@ experiment files (``step_angle = 12``): :data:`OPTIONS` is the single list of
 them, with their types, units, defaults and meaning.  An :class:`Experiment`
 resolves them into the objects of the library: the plant, the controller's
 model, the gait, the controller and the initial state.
+
+Length: about 510 lines, most of it :data:`OPTIONS` (one entry per option,
+with its type, unit, default and help text), which the command line, the
+experiment files and :class:`Experiment` all read.
 """
 
 from __future__ import annotations

@@ -11,6 +11,12 @@ with its unit and what is allowed.
 The flat parameter names (``leg_mass``, ``disc_inertia`` ...) listed in
 :data:`PARAM_NAMES` are the keys of :meth:`RobotParams.with_params` and the
 order of the numeric parameter vector handed to the compiled dynamics.
+
+Length: about 670 lines, one frozen dataclass per part of the description
+(legs, knee segments, torso, disc, environment, limits, motors) with its
+validation and messages, and :class:`RobotParams` that assembles and
+cross-checks them; each part is short, and the flat names, the TOML format
+and the validation read the same field list.
 """
 
 from __future__ import annotations
