@@ -50,8 +50,8 @@ TEMPLATES = {
 }
 #: the reproduction's experiment (as in discwalker.app.reproduce)
 BASE = {"robot": "compass_disc", "beta0": 4.5, "gamma": 0.35, "steps": 50}
-#: the gain sweeps of docs/gains.md: values per gain (as ``discwalker gains --points 9``)
-SWEEP_POINTS = 9
+#: the gain sweeps of docs/gains.md: values per gain (``discwalker gains``'s default)
+SWEEP_POINTS = 25
 #: the two scaled copies of compass_disc in docs/gains.md: (total mass [kg], leg length [m])
 SCALED = ((5.0, 0.5), (10.0, 0.8))
 
@@ -337,7 +337,7 @@ def gains_values(out: Path) -> dict:
             sci(psi, 3),
             sci(gbb) + note,
             sci(G.suggested_gamma(c, 0.05)),
-            sci(G.spectral_radius(c)),
+            sci(G.spectral_radius(c), 3),
         ]
         if r is model:
             cells = [f"**{x}**" for x in cells]
@@ -347,11 +347,12 @@ def gains_values(out: Path) -> dict:
     (_, _, _, psi0, m0, l0), (rb, gb, cb, psib, mb, lb) = robots[1], robots[2]
     v["gains_rate"] = f"{ctrl.gamma / ctrl.beta0 * psi0 / gait.period:.1f}"
     v["gains_contraction"] = f"{np.exp(ctrl.gamma / ctrl.beta0 * psi0):.0f}"
-    v["gains_gamma_off_pct"] = f"{100 * abs(ctrl.gamma / G.suggested_gamma(ctrl, 0.05) - 1):.0f}"
+    off = 100 * abs(ctrl.gamma / G.suggested_gamma(ctrl, 0.05) - 1)
+    v["gains_gamma_off_pct"] = f"{np.ceil(off):.0f}"  # "within N %": rounded up
     v["gains_big_psi_ratio"] = f"{psib / psi0:.1f}"
     v["gains_big_mass_ratio"] = f"{mb / m0:.2g}"
     v["gains_big_length_ratio"] = f"{lb / l0:.2g}"
-    v["gains_big_rho"] = sci(G.spectral_radius(cb))
+    v["gains_big_rho"] = sci(G.spectral_radius(cb), 3)
     v["gains_big_rate"] = f"{cb.gamma / cb.beta0 * psib / gb.period:.0f}"
     x0 = exp.initial_state(rb, gb)
     v["gains_big_demand"] = f"{-cb.y(x0[: rb.n], x0[rb.n :])[-1]:.1f}"  # dq_N = 0 - c
