@@ -11,8 +11,8 @@ Where the time goes (``_glue.tmpl``, ``sim/_hybrid.py``): the continuous loop
 takes ~1200 DOP853 steps of ~17 ms for 30 steps, 12 evaluations of the law
 each; sampled at 1 kHz every step is cut at the next sample (~21 500 steps):
 one evaluation of the law per sample (more law evaluations than the
-continuous loop makes: a floor above 1x) plus one Dormand-Prince 5 step of
-the plant (6 cheap evaluations), the monitor and the guard.  A cheaper law
+continuous loop makes: a floor above 1x) plus one Cash-Karp 5 step of the
+plant (5 new, cheap evaluations), the monitor and the guard.  A cheaper law
 speeds both loops but the continuous one more, so the ratio rises: the
 absolute times are printed too.
 """

@@ -83,6 +83,46 @@ def test_derivative_kernels_match_finite_differences(name):
         assert np.abs(r.point_jdot_dq("com", q, dq) - jdot / (2 * h)).max() < 1e-6
 
 
+@pytest.mark.parametrize("name", PRESETS)
+def test_closed_loop_kernels_equal_the_general_ones(name):
+    # com_kinematics, foot_and_hip and solve_mass (the closed loop's innermost
+    # calls, dynamics/codegen.py) against the kernels checked above and
+    # numpy.linalg.solve: the same expressions, so equal to round-off
+    r = robot(name)
+    K = r.kernels
+    n = r.n
+    ic, isw, ih = (r.point_index(k) for k in ("com", "swing_foot", "hip"))
+    J = np.empty((len(r.point_names()), 2, n))
+    JD = np.empty((len(r.point_names()), 2))
+    P = np.empty((len(r.point_names()), 2))
+    CK = np.empty((2, n + 1))
+    FH = np.empty((2, 2))
+    g = np.random.default_rng(11)
+    for q, dq in random_states(r, 20, seed=12):
+        K.point_jacobians(q, r.p, J)
+        K.point_jdot_dq(q, dq, r.p, JD)
+        K.points(q, r.p, P)
+        K.com_kinematics(q, dq, r.p, CK)
+        K.foot_and_hip(q, r.p, FH)
+        np.testing.assert_allclose(CK[:, :n], J[ic], rtol=1e-13, atol=1e-13)
+        np.testing.assert_allclose(CK[:, n], JD[ic], rtol=1e-13, atol=1e-13)
+        np.testing.assert_allclose(FH, P[[isw, ih]], rtol=1e-13, atol=1e-15)
+        D = r.mass_matrix(q)
+        b = g.normal(size=n)
+        x = b.copy()
+        det = K.solve_mass(D.copy(), x)
+        ref = np.linalg.solve(D, b)
+        assert np.abs(x - ref).max() <= 1e-12 * np.linalg.cond(D) * max(1.0, np.abs(ref).max())
+        assert det == pytest.approx(np.linalg.det(D), rel=1e-10)
+    # solve_mass reads the lower triangle only and leaves A unchanged
+    D = r.mass_matrix(q)
+    A = np.tril(D) + np.triu(np.full((n, n), np.nan), 1)
+    x = b.copy()
+    K.solve_mass(A, x)
+    np.testing.assert_allclose(x, np.linalg.solve(D, b), rtol=1e-10)
+    assert np.array_equal(np.tril(A), np.tril(D))
+
+
 @pytest.mark.parametrize("name", ["compass_disc", "torso_disc"])
 def test_disc_entry_of_gravity_is_zero(name):
     r = robot(name)

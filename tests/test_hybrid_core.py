@@ -87,6 +87,52 @@ def test_solver_step_budget_is_a_total_over_resumed_calls():
     assert cut.status.t < 3.0
 
 
+def test_cash_karp_tableau_has_orders_5_and_4():
+    # the order conditions (Butcher 2008, sec. 31) of the 5th-order weights up
+    # to order 5 and of the embedded 4th-order weights up to order 4: a typo
+    # in one coefficient of _cashkarp breaks one of them
+    from discwalker.sim import _cashkarp as ck
+
+    c = ck.TABLEAU_C
+    A = np.zeros((6, 6))
+    rows = [
+        [ck.A21],
+        [ck.A31, ck.A32],
+        [ck.A41, ck.A42, ck.A43],
+        [ck.A51, ck.A52, ck.A53, ck.A54],
+        [ck.A61, ck.A62, ck.A63, ck.A64, ck.A65],
+    ]
+    for i, r in enumerate(rows, start=1):
+        A[i, : len(r)] = r
+    np.testing.assert_allclose(A.sum(axis=1), c, atol=1e-15)
+    Ac = A @ c
+    conditions = [  # (sum, exact, order)
+        (lambda b: b.sum(), 1.0, 1),
+        (lambda b: b @ c, 1 / 2, 2),
+        (lambda b: b @ c**2, 1 / 3, 3),
+        (lambda b: b @ Ac, 1 / 6, 3),
+        (lambda b: b @ c**3, 1 / 4, 4),
+        (lambda b: b @ (c * Ac), 1 / 8, 4),
+        (lambda b: b @ (A @ c**2), 1 / 12, 4),
+        (lambda b: b @ (A @ Ac), 1 / 24, 4),
+        (lambda b: b @ c**4, 1 / 5, 5),
+        (lambda b: b @ (c**2 * Ac), 1 / 10, 5),
+        (lambda b: b @ (c * (A @ c**2)), 1 / 15, 5),
+        (lambda b: b @ (c * (A @ Ac)), 1 / 30, 5),
+        (lambda b: b @ Ac**2, 1 / 20, 5),
+        (lambda b: b @ (A @ c**3), 1 / 20, 5),
+        (lambda b: b @ (A @ (c * Ac)), 1 / 40, 5),
+        (lambda b: b @ (A @ (A @ c**2)), 1 / 60, 5),
+        (lambda b: b @ (A @ (A @ Ac)), 1 / 120, 5),
+    ]
+    for f, exact, order in conditions:
+        assert f(ck.TABLEAU_B) == pytest.approx(exact, abs=1e-14)
+        if order <= 4:
+            assert f(ck.TABLEAU_BS) == pytest.approx(exact, abs=1e-14)
+    # the embedded pair differs (else there is no error estimate)
+    assert abs(conditions[8][0](ck.TABLEAU_BS) - 1 / 5) > 1e-4
+
+
 def test_dop853_coefficients_are_scipys():
     # we own a copy of the tableau; it must be scipy's to the bit
     ref = pytest.importorskip("scipy.integrate._ivp.dop853_coefficients")
@@ -164,7 +210,7 @@ def _every_ms(t, x_, data_):
 
 def test_steps_cut_by_samples_keep_the_tolerance_and_the_exact_event_times():
     # A do-nothing sample every 1 ms cuts every step of the bouncing ball: the
-    # cut steps are Dormand-Prince 5 steps (module _dopri5), one per sample,
+    # cut steps are Cash-Karp 5 steps (module _cashkarp), one per sample,
     # and the solution and the impacts are still the analytic ones (events
     # are located on DOP853 steps).
     from dataclasses import replace

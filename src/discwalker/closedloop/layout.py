@@ -223,9 +223,10 @@ def scratch_layout(nq: int, nr: int, npts: int) -> Layout:
             ("H", nq),  # bias C dq + G
             ("G", nq),  # gravity vector
             ("HB", 3 * nr),  # h_r_ref and its two derivatives
-            ("PTS", 2 * npts),  # named points (npts, 2)
-            ("J", 2 * npts * nq),  # their Jacobians (npts, 2, nq)
-            ("JD", 2 * npts),  # dJ/dt dq (npts, 2)
+            ("PTS", 4),  # swing foot and hip (2, 2): kernels' foot_and_hip
+            # the named points' Jacobians (npts, 2, nq) at an impact; elsewhere
+            # the centre of mass's with dJ/dt dq (2, nq + 1): com_kinematics
+            ("J", 2 * max(npts * nq, nq + 1)),
             ("DDQ", nq),  # accelerations
             ("U", nq - 1),  # inputs
             ("Y", 2 * nr + 2),  # controller outputs

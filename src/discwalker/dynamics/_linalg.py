@@ -4,7 +4,9 @@ numba's ``np.linalg.solve`` allocates and calls LAPACK, which costs more than
 the whole right-hand side of a 3-link walker.  These kernels solve the tiny
 systems (n <= 8) of the dynamics, the controller and the impact map in place,
 by Gaussian elimination with partial pivoting.  They are checked against
-``numpy.linalg.solve`` in ``tests/test_linalg.py``.
+``numpy.linalg.solve`` in ``tests/test_linalg.py``.  (The flow's mass-matrix
+solve is generated per robot, written out for its size:
+``solve_mass`` in :mod:`discwalker.dynamics.codegen`.)
 """
 
 from __future__ import annotations

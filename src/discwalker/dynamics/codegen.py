@@ -28,7 +28,21 @@ the hot path).  Argument layout, for ``n`` coordinates in the paper's order
 ``point_hessians(q, p, out)``     ``out[k, a, i, j] = d2 r_ka / dq_i dq_j``
 ``energy(q, dq, p, out)``         ``out = (kinetic, potential)``
 ``total_mass(p)``                 the sum of the body masses [kg]
+``com_kinematics(q, dq, p, out)`` ``out[a, j] = d r_com,a / dq_j`` for
+                                  ``j < n``, ``out[a, n] = (dJ_com/dt dq)_a``
+``foot_and_hip(q, p, out)``       ``out[0] = (x, z)`` of the swing foot,
+                                  ``out[1]`` of the hip
+``solve_mass(A, b)``              ``b <- A^-1 b`` for the (symmetric positive
+                                  definite) mass matrix ``A``
 ================================  =========================================
+
+The last three serve the closed loop's innermost calls: the ground reaction
+needs only the centre of mass's rows of ``point_jacobians`` and
+``point_jdot_dq``, the guard and the hip check only two rows of ``points``
+(the same expressions, one common-subexpression pass over fewer of them), and
+``solve_mass`` is an LDL^T solve written out for this ``n`` (no loops, no
+pivot search: about a fifth of the time of the general
+:func:`~discwalker.dynamics._linalg.solve_inplace` on the 3-link walker).
 
 The generated module also names every slot it indexes: ``P_<NAME>`` is the
 offset of a parameter in ``p`` (:data:`PARAM_LAYOUT`, from
@@ -461,12 +475,68 @@ def generate_source(structure) -> str:
         )
     )
     out.append(_total_mass_source(model))
+    icom = POINT_NAMES.index("com")
+    out.append(
+        _emit_function(
+            "com_kinematics",
+            ["q", "dq", "p", "out"],
+            [(f"{a}, {j}", jacs[icom][a, j]) for a in range(2) for j in range(n)]
+            + [(f"{a}, {n}", jdot[icom][a]) for a in range(2)],
+            model,
+            "out[a, j] = d r_com,a/dq_j (j < n), out[a, n] = (dJ_com/dt dq)_a.",
+        )
+    )
+    out.append(
+        _emit_function(
+            "foot_and_hip",
+            ["q", "p", "out"],
+            [
+                (f"{i}, {a}", pts[POINT_NAMES.index(k)][a])
+                for i, k in enumerate(("swing_foot", "hip"))
+                for a in range(2)
+            ],
+            model,
+            "out[0] = (x, z) of the swing foot, out[1] of the hip (stance foot at the origin).",
+        )
+    )
+    out.append(spd_solve_source(n))
     out.append(BATCH_KERNELS)
     angle_map = [[float(model.angle_map[i, j]) for j in range(n)] for i in range(n)]
     out.append(f"BODIES = {structure.bodies!r}")
     out.append(f"ANGLE_MAP = {angle_map!r}")
     out.append("")
     return "\n".join(out)
+
+
+def spd_solve_source(n: int) -> str:
+    """Source of ``solve_mass(A, b)``: ``b <- A^-1 b`` by ``A = L diag(d) L^T``
+    written out for ``n`` unknowns (reads the lower triangle of ``A``, leaves
+    ``A`` unchanged; returns ``det A = prod d``, not positive when ``A`` is
+    not positive definite).  Checked against ``numpy.linalg.solve`` in
+    ``tests/test_linalg.py``."""
+
+    def l(i, j):  # noqa: E743 (the factor's entries)
+        return f"l{i}_{j}"
+
+    lines = [
+        '@njit(cache=True, nogil=True, error_model="numpy")',
+        "def solve_mass(A, b):",
+        '    """b <- A^-1 b, A symmetric positive definite (lower triangle read): LDL^T."""',
+    ]
+    for j in range(n):
+        sub = "".join(f" - {l(j, k)} * {l(j, k)} * d{k}" for k in range(j))
+        lines += [f"    d{j} = A[{j}, {j}]{sub}", f"    e{j} = 1.0 / d{j}"]
+        for i in range(j + 1, n):
+            sub = "".join(f" - {l(i, k)} * {l(j, k)} * d{k}" for k in range(j))
+            lines.append(f"    {l(i, j)} = (A[{i}, {j}]{sub}) * e{j}")
+    for i in range(n):
+        lines.append(f"    z{i} = b[{i}]" + "".join(f" - {l(i, k)} * z{k}" for k in range(i)))
+    for i in range(n - 1, -1, -1):
+        sub = "".join(f" - {l(k, i)} * x{k}" for k in range(i + 1, n))
+        lines.append(f"    x{i} = z{i} * e{i}{sub}")
+    lines += [f"    b[{i}] = x{i}" for i in range(n)]
+    lines += ["    return " + " * ".join(f"d{j}" for j in range(n)), ""]
+    return "\n".join(lines)
 
 
 def _total_mass_source(model) -> str:

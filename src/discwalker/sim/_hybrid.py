@@ -31,10 +31,10 @@ step size is kept; the error control rejects it if the new flow needs less).
 A sample time that coincides with the end of a step that also crosses the
 guard is taken after the guard event (the state event is located first).
 A step cut short by the next sample (shorter than the step DOP853 proposes)
-is first tried with the 5th-order Dormand-Prince pair of :mod:`._dopri5`
-(half the evaluations, the same tolerance by its own error estimate); it is
-kept unless its error estimate fails or the guard changes sign in it, and
-DOP853's step-size proposal is left as it was.
+is first tried with the 5th-order Cash-Karp pair of :mod:`._cashkarp`
+(5 new evaluations instead of 12, the same tolerance by its own error
+estimate); it is kept unless its error estimate fails or the guard changes
+sign in it, and DOP853's step-size proposal is left as it was.
 
 Events are located on the DOP853 dense output by Brent's method to
 ``4 eps |t|``, so the event time is as accurate as the solution itself, not
@@ -46,6 +46,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from ._cashkarp import N_CK, ck_error, ck_step
 from ._dop853 import (
     ERROR_EXPONENT,
     MAX_FACTOR,
@@ -59,7 +60,6 @@ from ._dop853 import (
     rk_step,
     select_initial_step,
 )
-from ._dopri5 import N5, dp5_error, dp5_step
 
 # run status codes (mirrored in hybrid.py)
 ST_T_END = 0
@@ -241,7 +241,7 @@ def run_hybrid(
     n = x0.shape[0]
     cap = T.shape[0]
     K = np.empty((N_STAGES_EXT, n))
-    K5 = np.empty((N5 + 1, n))
+    KC = np.empty((N_CK, n))
     F = np.empty((7, n))
     y = x0.copy()
     ynew = np.empty(n)
@@ -285,11 +285,11 @@ def run_hybrid(
         short = False
         if t_stop == t_next and t_next - t <= h_abs and t_next - t <= max_step:
             # a step cut by the next sample: try the cheaper 5th-order pair
-            # (module _dopri5); kept only if it meets the tolerance and the
+            # (module _cashkarp); kept only if it meets the tolerance and the
             # guard keeps its sign (events are located on DOP853 steps)
             h = t_next - t
-            dp5_step(flow, t, y, f, h, K5, data, ynew, ytmp)
-            ok = dp5_error(K5, h, y, ynew, rtol, atol) < 1.0
+            ck_step(flow, t, y, f, h, KC, data, ynew, ytmp)
+            ok = ck_error(KC, h, y, ynew, rtol, atol) < 1.0
             for i in range(n):
                 if not np.isfinite(ynew[i]):
                     ok = False
