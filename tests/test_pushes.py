@@ -73,6 +73,52 @@ def test_bad_map_axes(args, match):
         map_axes(*args)
 
 
+def test_a_map_cell_is_simulate_with_its_push_phase():
+    """The phase of a map cell is ``simulate --push-phase``: the cell
+    (phase 3/8, +0.75 N s) of a 3 x 4 map of 8 steps and ``simulate
+    --from-orbit --push 0.75 --push-phase 0.375 --steps 8 --json`` walk the
+    same walk (status, steps, converged step, end time); at the default phase
+    the walk is today's mid-step push bit for bit, and another phase is
+    another walk."""
+    import json
+
+    from test_cli import cli
+
+    d = push_map(Experiment.from_values({}), 3, 4, 0.75, steps=8)
+    cell = next(r for r in d["rows"] if r["ix"] == 1 and r["iy"] == 2)
+    assert (cell["phase"], cell["impulse"]) == (0.375, 0.75)
+    runs = {}
+    for phase in ("0.375", None, "0.5"):
+        extra = () if phase is None else ("--push-phase", phase)
+        args = ("simulate", "--from-orbit", "--push", "0.75", "--steps", "8", *extra, "--json")
+        res = cli(*args)
+        assert res.returncode in (0, 1), res.stderr
+        runs[phase] = json.loads(res.stdout)
+    s = runs["0.375"]
+    assert s["status"]["ok"] == (cell["status"] != "failed")
+    assert s["status"]["code"] == cell["code"] and s["metrics"]["steps"] == cell["steps"]
+    assert s["metrics"]["converged_at"] == cell["converged_at"]
+    assert s["status"]["t"] == pytest.approx(cell["t_end"], rel=1e-12)
+    assert runs[None]["steps"] == runs["0.5"]["steps"]  # default = 0.5, bit for bit
+    assert runs[None]["steps"][2]["period"] != pytest.approx(s["steps"][2]["period"], rel=1e-6)
+
+
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (("--push", "1", "--push-phase", "1"), "must be in [0, 1)"),
+        (("--push", "1", "--push-phase", "-0.1"), "must be in [0, 1)"),
+        (("--push-phase", "0.3"), "needs a push"),
+    ],
+)
+def test_simulate_bad_push_phase_exits_2_with_one_line(args, needle):
+    from test_cli import cli, one_line_error
+
+    res = cli("simulate", "--from-orbit", "--steps", "4", *args)
+    assert one_line_error(res), (res.returncode, res.stderr)
+    assert "push_phase" in res.stderr and needle in res.stderr
+
+
 def test_pushes_bad_input_exits_2_with_one_line():
     res = subprocess.run(
         [sys.executable, "-m", "discwalker.cli", "pushes", "--impulses", "1"],

@@ -165,6 +165,7 @@ def _rows(base_experiment, model, gait, steps, progress, scenarios=None) -> list
                     "from_rest": None,
                     "from_orbit": False,
                     "push": None,
+                    "push_phase": 0.5,
                     "plant_error": None,
                     "regulate_disc": False,
                     "steps": steps,

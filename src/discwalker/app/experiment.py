@@ -152,7 +152,21 @@ OPTIONS: tuple[Option, ...] = (
         "start-up rule: share of the friction coefficient kept in reserve",
         "run",
     ),
-    Option("push", float, None, "horizontal impulse on the hip at mid-step 2 [N s]", "run"),
+    Option(
+        "push",
+        float,
+        None,
+        "horizontal impulse on the hip in step 2 [N s] (+: forward), at push_phase",
+        "run",
+    ),
+    Option(
+        "push_phase",
+        float,
+        0.5,
+        "when the push hits, a fraction in [0, 1) of step 1's period after the impact "
+        "that starts step 2 (0.5: mid-step; a cell's phase of 'discwalker pushes')",
+        "run",
+    ),
     Option(
         "terrain",
         str,
@@ -271,6 +285,17 @@ class Experiment:
     def from_values(cls, values: dict, origin: str = "command line") -> Experiment:
         v = {o.name: o.default for o in OPTIONS}
         v.update(check_values(values, origin))
+        if values.get("push_phase") is not None:
+            if not 0.0 <= v["push_phase"] < 1.0:
+                raise InputError(
+                    f"{origin}: option 'push_phase' = {v['push_phase']!r}: must be in [0, 1) "
+                    "(a fraction of step 1's period)"
+                )
+            if v["push"] is None:
+                raise InputError(
+                    f"{origin}: option 'push_phase' = {v['push_phase']!r} needs a push "
+                    "(option 'push' [N s])"
+                )
         if v["from_rest"] is not None and v["from_orbit"]:
             raise InputError(f"{origin}: give either from_rest or from_orbit, not both")
         if v["engine"] == "mujoco":
@@ -484,7 +509,8 @@ class Experiment:
         )
 
     def simulate(self, loop, x0, steps: int | None = None, record: bool = True):
-        """Walk ``loop`` from ``x0`` on this run's ``engine`` (with its ``push``)."""
+        """Walk ``loop`` from ``x0`` on this run's ``engine`` (with its ``push`` at
+        ``push_phase``)."""
         steps = self["steps"] if steps is None else steps
         if self["engine"] == "mujoco":
             from ..closedloop.mujoco_engine import MujocoEngine, simulate_mujoco
@@ -497,10 +523,19 @@ class Experiment:
                 record=record,
                 engine=MujocoEngine(control_rate=rate),
                 push=self["push"],
+                push_phase=self["push_phase"],
             )
         from ..analysis.scenarios import run_with_push
 
-        return run_with_push(loop, x0, steps, self["push"], rtol=self["rtol"], record=record)
+        return run_with_push(
+            loop,
+            x0,
+            steps,
+            self["push"],
+            rtol=self["rtol"],
+            record=record,
+            push_phase=self["push_phase"],
+        )
 
     def initial_state(self, model, gait) -> np.ndarray:
         """``x0 = (q, dq)``: at rest at ``from_rest`` (default: the symmetric

@@ -13,8 +13,13 @@ impulses on the vertical axis, phases on the horizontal one.
 
 The impulses are ``linspace(-max, max, n)`` (an odd ``n`` holds the zero
 push), the phases the centres ``(j + 1/2) / m`` of ``m`` equal parts of the
-step.  With ``workers`` the walks run on a local Dask cluster (one chunk per
-impulse), else in this process; the rows are the same either way.
+step.  A phase is the ``push_phase`` option of ``simulate`` (the push hits
+``phi`` times step 1's period after the impact that starts step 2), so the
+cell ``(phi, P)`` of a map of ``K`` steps is the walk ``discwalker simulate
+--from-orbit --push P --push-phase phi --steps K`` with the map's other
+options: the same status, steps and end time (``t_end``).  With
+``workers`` the walks run on a local Dask cluster (one chunk per impulse),
+else in this process; the rows are the same either way.
 """
 
 from __future__ import annotations
@@ -27,6 +32,9 @@ from ..errors import InputError
 PUSH_STEP = 2
 
 _CACHE: dict = {}
+
+#: options each walk of a map sets itself
+_PER_WALK = ("push", "push_phase", "from_orbit", "from_rest")
 
 
 def map_axes(impulses: int, phases: int, max_impulse: float):
@@ -85,6 +93,7 @@ def run_row(values: dict, iy: int, impulse: float, phases, steps: int) -> list[d
                 "reason": tr.status.reason,
                 "steps": tr.n_steps,
                 "converged_at": conv,
+                "t_end": float(tr.status.t),
             }
         )
     return rows
@@ -98,7 +107,7 @@ def push_map(
     if not (isinstance(steps, int) and steps >= PUSH_STEP + 3):
         raise InputError(f"--steps = {steps!r}: must be an integer >= {PUSH_STEP + 3}")
     ph, imp = map_axes(impulses, phases, max_impulse)
-    values = {k: v for k, v in exp.given().items() if k not in ("push", "from_orbit", "from_rest")}
+    values = {k: v for k, v in exp.given().items() if k not in _PER_WALK}
     if workers and workers > 1:
         from .sweeps import _client
 

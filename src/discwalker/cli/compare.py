@@ -12,7 +12,7 @@ def register(sub) -> None:
     add_options(
         c,
         ("robot", "gait", "controller", "run"),
-        exclude=("controller", "from_rest", "from_orbit", "push", "regulate_disc"),
+        exclude=("controller", "from_rest", "from_orbit", "push", "push_phase", "regulate_disc"),
     )
     c.add_argument("--out", help="directory for claims.md/.csv/.json")
     c.add_argument(

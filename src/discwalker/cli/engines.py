@@ -22,7 +22,7 @@ def register(sub) -> None:
     add_options(
         c,
         ("robot", "gait", "controller", "plant", "run", "control"),
-        exclude=("engine", "push", "terrain"),
+        exclude=("engine", "push", "push_phase", "terrain"),
     )
     add_engine_flags(c)
     c.set_defaults(func=run)

@@ -10,7 +10,9 @@ def register(sub) -> None:
     """Add ``gains`` to the subcommand parsers ``sub``."""
     gn = sub.add_parser("gains", help="gain studies: spectral radius vs gains; robustness map")
     add_options(
-        gn, ("robot", "gait", "controller", "run"), exclude=("controller", "from_orbit", "push")
+        gn,
+        ("robot", "gait", "controller", "run"),
+        exclude=("controller", "from_orbit", "push", "push_phase"),
     )
     gn.add_argument("--points", type=int, default=25, help="values per gain (default 25)")
     gn.add_argument(

@@ -25,7 +25,9 @@ def register(sub) -> None:
         add_options(
             b,
             ("robot", "gait", "controller", "run"),
-            exclude=("push",) if kind == "montecarlo" else ("push", "from_rest", "from_orbit"),
+            exclude=("push", "push_phase")
+            if kind == "montecarlo"
+            else ("push", "push_phase", "from_rest", "from_orbit"),
         )
         if kind == "basin":
             b.add_argument("--grid", default="21x21", help="NxM grid (default 21x21)")

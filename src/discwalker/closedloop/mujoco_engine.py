@@ -314,13 +314,17 @@ class MujocoLoop:
         record: bool = True,
         push: float | None = None,
         push_step: int = 2,
+        push_phase: float = 0.5,
     ) -> Trajectory:
         """Walk ``steps`` steps (or until ``t_end``) from ``x0 = (q, dq)`` with
         ``leg_a`` as the stance leg and its foot at the origin.
 
-        ``push`` [N s]: a horizontal impulse on the hip half-way (in time, by
-        the previous step's period) through step ``push_step`` (0-based),
-        applied as a force over one MuJoCo step.  Never raises for a failure
+        ``push`` [N s]: a horizontal impulse on the hip at the phase
+        ``push_phase`` in ``[0, 1)`` (in time, a fraction of the previous step's
+        period; 0.5: half-way) through step ``push_step`` (0-based), applied as
+        a force over one MuJoCo step at the first control sample past that time
+        (as in :func:`discwalker.analysis.scenarios.run_with_push`, a push
+        due after the step has ended is not applied).  Never raises for a failure
         of the robot: the status says why and when it ended.
         """
         mujoco = self.mujoco
@@ -334,6 +338,10 @@ class MujocoLoop:
             )
         if steps < 1:
             raise InputError(f"steps = {steps}: must be >= 1")
+        if not (0.0 <= push_phase < 1.0):
+            raise InputError(
+                f"push phase = {push_phase!r}: must be in [0, 1) (a fraction of a step)"
+            )
         for foot in ("foot_a", "foot_b"):
             m.geom_contype[m.geom(foot).id] = 1  # the band rule switches them per run
         d = mujoco.MjData(m)
@@ -380,7 +388,7 @@ class MujocoLoop:
             if code or t >= t_stop:
                 break
             if push is not None and len(pending) == push_step >= 1:
-                if t - t_prev >= 0.5 * pending[-1]["period"]:
+                if t - t_prev >= push_phase * pending[-1]["period"]:
                     self._push(d, push, nsub)
                     push = None
                     continue
@@ -471,9 +479,17 @@ def simulate_mujoco(
     engine: MujocoEngine | None = None,
     push: float | None = None,
     push_step: int = 2,
+    push_phase: float = 0.5,
 ) -> Trajectory:
     """Walk ``loop`` (a :class:`~discwalker.closedloop.loop.ClosedLoop`) in
     MuJoCo from ``x0 = (q, dq)``; see :meth:`MujocoLoop.simulate`."""
     return MujocoLoop(loop, engine).simulate(
-        x0, steps=steps, t_end=t_end, t0=t0, record=record, push=push, push_step=push_step
+        x0,
+        steps=steps,
+        t_end=t_end,
+        t0=t0,
+        record=record,
+        push=push,
+        push_step=push_step,
+        push_phase=push_phase,
     )
