@@ -120,3 +120,53 @@ def test_simulate_bad_slope_terrain_exits_2_with_one_line(tmp_path):
     for spec in (f"file={bad}", "std=0,slope_std=-1"):
         res = cli("simulate", "--terrain", spec)
         assert one_line_error(res), res.stderr
+
+
+# ---- single tilts (analysis/terrain.tilt_limit, terrain-limits --tilt) ------------
+def test_a_tilt_of_zero_is_flat_ground(walk):
+    from discwalker.analysis.terrain import tilt_terrain
+
+    *_, loop, x0 = walk
+    flat = loop.simulate(x0, steps=4, record=False)
+    zero = loop.with_terrain(tilt_terrain(0.0, 1)).simulate(x0, steps=4, record=False)
+    assert [s.t_impact for s in flat.steps] == [s.t_impact for s in zero.steps]
+    assert all(
+        np.array_equal(a.x_minus, b.x_minus) for a, b in zip(flat.steps, zero.steps, strict=True)
+    )
+    t = tilt_terrain(0.02, 1)
+    assert (t.slope(0), t.slope(1), t.slope(9)) == (0.0, 0.02, 0.02)  # tilted for good
+
+
+@pytest.mark.parametrize("direction", ["up", "down"])
+def test_tilt_limit_brackets_the_largest_surviving_tilt(walk, direction):
+    """Bisection of the tilt: just inside the limit walks, just outside fails
+    (for the reason stated); down is steeper downhill (a positive change)."""
+    from discwalker.analysis.terrain import tilt_limit, tilt_terrain
+
+    *_, loop, x0 = walk
+    lim = tilt_limit(loop, x0, direction, steps=8, s_max=0.3, resolution=2e-3)
+    sign = 1 if direction == "down" else -1
+    assert sign * lim.angle > 0 and lim.failing is not None and sign * lim.failing > 0
+    assert 0 < abs(lim.failing) - abs(lim.angle) <= 2e-3 + 1e-12
+    ok = loop.with_terrain(tilt_terrain(lim.angle, 1)).simulate(x0, steps=8, record=False)
+    bad = loop.with_terrain(tilt_terrain(lim.failing, 1)).simulate(x0, steps=8, record=False)
+    assert ok.status.ok and not bad.status.ok and lim.reason == bad.status.reason
+    assert [s.terrain_slope for s in ok.steps[1:]] == pytest.approx([lim.angle] * 7)
+
+
+def test_terrain_limits_tilt_json_and_bad_input():
+    import json
+
+    from test_cli import cli, one_line_error
+
+    args = ("terrain-limits", "--tilt", "--steps", "5", "--resolution", "0.02")
+    res = cli(*args, "--max-tilt", "0.3", "--json")
+    assert res.returncode == 0, res.stderr
+    d = json.loads(res.stdout)
+    assert d["tilt"] is True and d["steps"] == 5 and d["resolution"] == 0.02
+    assert d["down"]["angle"] > 0 > d["up"]["angle"]
+    for k in ("up", "down"):
+        assert set(d[k]) == {"direction", "angle", "failing", "reason", "resolution",
+                             "recovery_steps"}  # fmt: skip
+    res = cli(*args, "--max-tilt", "0.01")
+    assert one_line_error(res) and "--max-tilt = 0.01" in res.stderr, res.stderr

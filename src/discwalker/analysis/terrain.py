@@ -1,4 +1,5 @@
-"""How big a single step up or down a closed loop survives from its orbit.
+"""How big a single step up or down, or a single tilt, a closed loop survives
+from its orbit.
 
 A walk starts on the orbit (``x0``, just after an impact), meets one
 foothold ``dh`` [m] above (``dh > 0``) or below the previous one at the end
@@ -11,6 +12,14 @@ pre-impact state (``q_d`` left out: the disc angle drifts) is back within
 ``tol`` of the orbit's.  Survival need not be monotone in ``dh``: the
 bisection returns the edge of the surviving interval that contains 0 as
 seen from the bracketing grid.
+
+A *tilt* (:func:`tilt_limit`) is one slope change ``s`` [rad] of the foothold
+struck at the end of step ``at_step`` (``s > 0``: steeper downhill, like
+``Robot.slope``; :meth:`Terrain.with_slope_changes`), the walk going on on
+the tilted ground: down (``s > 0``) or up.  The same bisection finds the
+largest surviving ``|s|``; its *recovery* is the number of steps after the
+tilt until the walk settles on a periodic walk of the tilted ground
+(:func:`discwalker.analysis.metrics.converged_at`), not the old orbit.
 """
 
 from __future__ import annotations
@@ -41,8 +50,64 @@ class StepLimit:
         return asdict(self)
 
 
+@dataclass(frozen=True)
+class TiltLimit:
+    """The largest single tilt ``angle`` [rad] (signed: down > 0, up < 0) the
+    loop survives, the smallest failing one ``failing`` and the ``reason`` it
+    fails, to ``resolution`` [rad]; ``recovery_steps`` after the tilt until
+    the walk settles on the tilted ground (``None``: not within the walk)."""
+
+    direction: str
+    angle: float
+    failing: float | None
+    reason: str
+    resolution: float
+    recovery_steps: int | None
+
+    def to_dict(self) -> dict:
+        """JSON-ready dict of the fields."""
+        return asdict(self)
+
+
 def _walk(loop, x0, dh, at_step, steps):
     return loop.with_terrain(Terrain.single(dh, at_step)).simulate(x0, steps=steps, record=False)
+
+
+def tilt_terrain(angle: float, at_step: int = 1) -> Terrain:
+    """One slope change ``angle`` [rad] of the foothold ending step ``at_step``
+    (no height change), the ground staying tilted for the rest of the walk."""
+    changes = np.zeros(at_step + 1)
+    changes[at_step] = angle
+    return Terrain.with_slope_changes(np.zeros(at_step + 1), changes)
+
+
+def _tilt_walk(loop, x0, angle, at_step, steps):
+    return loop.with_terrain(tilt_terrain(angle, at_step)).simulate(x0, steps=steps, record=False)
+
+
+def _bisect(survives, x_max: float, resolution: float, what: str):
+    """``(ok, bad, reason)``: the largest surviving size ``ok`` and the
+    smallest failing ``bad`` (``None``: none up to ``x_max``), doubling from
+    ``resolution``, then bisecting to ``resolution``; ``survives(x)`` gives
+    ``(ok, reason)``; ``what``: the size's name in the reason of no failure."""
+    ok, bad, reason = 0.0, None, f"survives every {what} tried"
+    x = resolution
+    while x <= x_max * (1 + 1e-12):
+        good, why = survives(x)
+        if not good:
+            bad, reason = x, why
+            break
+        ok = x
+        x *= 2
+    if bad is not None:
+        while bad - ok > resolution:
+            mid = 0.5 * (ok + bad)
+            good, why = survives(mid)
+            if good:
+                ok = mid
+            else:
+                bad, reason = mid, why
+    return ok, bad, reason
 
 
 def recovery_steps(tr, at_step: int, tol: float) -> int | None:
@@ -75,28 +140,54 @@ def step_limit(
     if direction not in ("up", "down"):
         raise ValueError(f"direction {direction!r}: 'up' or 'down'")
     sign = 1.0 if direction == "up" else -1.0
-    ok, bad, reason = 0.0, None, "survives every height tried"
-    # bracket: double from the resolution up to h_max
-    h = resolution
-    while h <= h_max * (1 + 1e-12):
-        tr = _walk(loop, x0, sign * h, at_step, steps)
-        if not tr.status.ok:
-            bad, reason = h, tr.status.reason
-            break
-        ok = h
-        h *= 2
-    if bad is not None:
-        while bad - ok > resolution:
-            mid = 0.5 * (ok + bad)
-            tr = _walk(loop, x0, sign * mid, at_step, steps)
-            if tr.status.ok:
-                ok = mid
-            else:
-                bad, reason = mid, tr.status.reason
+
+    def survives(h):
+        st = _walk(loop, x0, sign * h, at_step, steps).status
+        return st.ok, st.reason
+
+    ok, bad, reason = _bisect(survives, h_max, resolution, "height")
     rec = None
     if ok > 0:
         rec = recovery_steps(_walk(loop, x0, sign * ok, at_step, steps), at_step, tol)
     return StepLimit(
+        direction,
+        sign * ok,
+        None if bad is None else sign * bad,
+        reason,
+        resolution,
+        rec,
+    )
+
+
+def tilt_limit(
+    loop,
+    x0,
+    direction: str,
+    *,
+    at_step: int = 1,
+    steps: int = 30,
+    s_max: float = 0.4,
+    resolution: float = 2.5e-4,
+) -> TiltLimit:
+    """The largest single tilt down (``direction = "down"``: steeper downhill)
+    or up the closed loop ``loop`` survives from ``x0`` (see the module
+    docstring)."""
+    from .metrics import converged_at
+
+    if direction not in ("up", "down"):
+        raise ValueError(f"direction {direction!r}: 'up' or 'down'")
+    sign = 1.0 if direction == "down" else -1.0
+
+    def survives(s):
+        st = _tilt_walk(loop, x0, sign * s, at_step, steps).status
+        return st.ok, st.reason
+
+    ok, bad, reason = _bisect(survives, s_max, resolution, "tilt")
+    rec = None
+    if ok > 0:
+        k = converged_at(_tilt_walk(loop, x0, sign * ok, at_step, steps), loop.plant)
+        rec = None if k is None else max(k - at_step, 1)
+    return TiltLimit(
         direction,
         sign * ok,
         None if bad is None else sign * bad,

@@ -1,7 +1,16 @@
 """Terrain studies of an :class:`~discwalker.app.experiment.Experiment`: the
-single-step limits of :mod:`discwalker.analysis.terrain` from the orbit."""
+single-step and single-tilt limits of :mod:`discwalker.analysis.terrain` from
+the orbit."""
 
 from __future__ import annotations
+
+
+def _loop(exp):
+    exp = exp.replace(from_orbit=True, from_rest=None)
+    model = exp.model()
+    gait = exp.gait(model)
+    loop = exp.closed_loop(exp.plant(model), exp.controller(model, gait))
+    return exp, model, loop, exp.initial_state(model, gait)
 
 
 def terrain_limits(exp, *, steps: int = 30, resolution: float = 2.5e-4, h_max: float = 0.1):
@@ -9,11 +18,7 @@ def terrain_limits(exp, *, steps: int = 30, resolution: float = 2.5e-4, h_max: f
     its orbit (``from_orbit``; bisection to ``resolution`` [m]) as a JSON-ready dict."""
     from ..analysis.terrain import step_limit
 
-    exp = exp.replace(from_orbit=True, from_rest=None)
-    model = exp.model()
-    gait = exp.gait(model)
-    loop = exp.closed_loop(exp.plant(model), exp.controller(model, gait))
-    x0 = exp.initial_state(model, gait)
+    exp, model, loop, x0 = _loop(exp)
     out = {
         "robot": model.name,
         "controller": exp["controller"],
@@ -23,5 +28,27 @@ def terrain_limits(exp, *, steps: int = 30, resolution: float = 2.5e-4, h_max: f
     }
     for direction in ("up", "down"):
         lim = step_limit(loop, x0, direction, steps=steps, h_max=h_max, resolution=resolution)
+        out[direction] = lim.to_dict()
+    return out
+
+
+def tilt_limits(exp, *, steps: int = 30, resolution: float = 2.5e-4, s_max: float = 0.4):
+    """The largest single tilt up and down (one slope change [rad] of the
+    foothold at the end of step 1, the ground staying tilted) ``exp``'s
+    controller survives from its orbit, bisected to ``resolution`` [rad], as a
+    JSON-ready dict (``tilt: true``; the limits' ``angle`` [rad], down > 0)."""
+    from ..analysis.terrain import tilt_limit
+
+    exp, model, loop, x0 = _loop(exp)
+    out = {
+        "robot": model.name,
+        "controller": exp["controller"],
+        "ideal_ground": bool(exp["ideal_ground"]),
+        "tilt": True,
+        "steps": steps,
+        "resolution": resolution,
+    }
+    for direction in ("up", "down"):
+        lim = tilt_limit(loop, x0, direction, steps=steps, s_max=s_max, resolution=resolution)
         out[direction] = lim.to_dict()
     return out

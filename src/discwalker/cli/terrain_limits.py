@@ -1,16 +1,21 @@
-"""``discwalker terrain-limits``: the largest single step up and down a controller survives."""
+"""``discwalker terrain-limits``: the largest single step (or tilt) up and down
+a controller survives."""
 
 from __future__ import annotations
 
 from ..errors import InputError
 from ._common import add_options, experiment, print_json
 
+#: default bisection resolutions: of a step [m], of a tilt [rad]
+RESOLUTION = {"step": 2.5e-4, "tilt": 2.5e-4}
+
 
 def register(sub) -> None:
     """Add ``terrain-limits`` to the subcommand parsers ``sub``."""
     p = sub.add_parser(
         "terrain-limits",
-        help="the largest single step up and down the controller survives from its orbit",
+        help="the largest single step (or, --tilt, slope change) up and down the controller "
+        "survives from its orbit",
     )
     add_options(p, ("robot", "gait", "controller", "plant"))
     p.add_argument(
@@ -20,34 +25,68 @@ def register(sub) -> None:
         default=None,
         help="pinned, bilateral stance foot (no friction-cone, no normal-force checks)",
     )
+    p.add_argument(
+        "--tilt",
+        action="store_true",
+        help="one slope change of the foothold at the end of step 1 (the ground stays "
+        "tilted) instead of a step: limits in rad, down = steeper downhill",
+    )
     p.add_argument("--steps", type=int, default=30, help="steps each walk must complete")
-    p.add_argument("--resolution", type=float, default=2.5e-4, help="bisection resolution [m]")
+    p.add_argument(
+        "--resolution",
+        type=float,
+        default=None,
+        help="bisection resolution [m], with --tilt [rad] (default 2.5e-4)",
+    )
     p.add_argument("--max-height", type=float, default=0.1, help="largest height tried [m]")
+    p.add_argument("--max-tilt", type=float, default=0.4, help="with --tilt: largest tilt [rad]")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
     """Carry out ``terrain-limits``."""
-    if not (args.resolution > 0 and args.max_height > args.resolution and args.steps >= 3):
+    kind = "tilt" if args.tilt else "step"
+    res = RESOLUTION[kind] if args.resolution is None else args.resolution
+    top, flag = (args.max_tilt, "--max-tilt") if args.tilt else (args.max_height, "--max-height")
+    if not (res > 0 and top > res and args.steps >= 3):
         raise InputError(
-            "terrain-limits: need --resolution > 0, --max-height > --resolution, --steps >= 3"
+            f"terrain-limits: --resolution = {res:g}, {flag} = {top:g}, --steps = {args.steps}: "
+            f"need --resolution > 0, {flag} > --resolution, --steps >= 3"
         )
-    from ..app.terrain import terrain_limits
+    from ..app.terrain import terrain_limits, tilt_limits
 
-    d = terrain_limits(
-        experiment(args), steps=args.steps, resolution=args.resolution, h_max=args.max_height
-    )
+    if args.tilt:
+        d = tilt_limits(experiment(args), steps=args.steps, resolution=res, s_max=top)
+    else:
+        d = terrain_limits(experiment(args), steps=args.steps, resolution=res, h_max=top)
     if args.json:
         print_json(d)
         return 0
-    print(
-        f"{d['controller']} controller on {d['robot']}: one step at the end of step 1, "
-        f"then flat ground, {d['steps']} steps (resolution {d['resolution'] * 1000:.3g} mm)"
-    )
+    if args.tilt:
+        print(
+            f"{d['controller']} controller on {d['robot']}: one slope change of the foothold at "
+            f"the end of step 1, the ground staying tilted, {d['steps']} steps (resolution "
+            f"{d['resolution']:.3g} rad)"
+        )
+    else:
+        print(
+            f"{d['controller']} controller on {d['robot']}: one step at the end of step 1, "
+            f"then flat ground, {d['steps']} steps (resolution {d['resolution'] * 1000:.3g} mm)"
+        )
     for k in ("up", "down"):
         s = d[k]
         rec = "not within the walk" if s["recovery_steps"] is None else f"{s['recovery_steps']}"
+        if args.tilt:
+            size, failing = f"{abs(s['angle']):.5g} rad", s["failing"]
+            fail = "" if failing is None else f"; {abs(failing):.5g} rad fails: {s['reason']}"
+            settled = (
+                "not settled within the walk"
+                if s["recovery_steps"] is None
+                else f"settled on the tilted ground after {rec} step(s)"
+            )
+            print(f"  tilt {k:4s}: survives {size}, {settled}{fail}")
+            continue
         fail = (
             ""
             if s["failing"] is None
