@@ -8,8 +8,9 @@ number.  The same values back the numbers in the ``compass_disc`` preset's
 comment, and the error message quoted in docs/robot-format.md is the one the
 loader gives.  (docs/tutorial.md has its own generator, docs/make_tutorial.py,
 whose outputs include wall times.  docs/terrain.md is written by
-docs/make_terrain.py from the runs it stores in docs/terrain.json: the test
-re-renders the page from that json and recomputes one of its values.)
+docs/make_terrain.py from the runs it stores in docs/terrain.json, and
+docs/pushes.md by docs/make_pushes.py from docs/pushes.json: the tests
+re-render each page from its json and recompute some of its values.)
 """
 
 from __future__ import annotations
@@ -149,6 +150,7 @@ def test_conventions_state_the_convergence_tolerance_and_default_gains():
         ("docs/gains.md", "docs/gains.md.in"),
         ("docs/tutorial.md", "docs/tutorial.md.in"),
         ("docs/terrain.md", "docs/terrain.md.in"),
+        ("docs/pushes.md", "docs/pushes.md.in"),
     ],
 )
 def test_generated_files_follow_their_templates(generated_file, template):
@@ -249,3 +251,68 @@ def test_terrain_json_is_the_codes():
     mc, _ = monte_carlo(loop, chart, x0, d["terrain_std"], s["trials"], s["cap"], 0)
     assert mc.to_dict() == d["monte_carlo"]
     assert res["step_down"]["ok"] and res["step_down"]["steps"] == 32
+
+
+# ---- docs/pushes.md ----------------------------------------------------------
+def make_pushes():
+    spec = importlib.util.spec_from_file_location("make_pushes", ROOT / "docs" / "make_pushes.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_pushes_page_is_what_its_stored_runs_give():
+    """docs/pushes.md = docs/pushes.md.in filled from docs/pushes.json (cheap:
+    no run), with the generator's settings, and every figure there."""
+    import json
+
+    mp = make_pushes()
+    res = json.loads(mp.RESULTS.read_text())
+    assert mp.render(res) == mp.PAGE.read_text(), (
+        "stale docs/pushes.md: run `python docs/make_pushes.py --render` (template edited) "
+        "or `python docs/make_pushes.py` (code changed)"
+    )
+    s = res["settings"]
+    assert (s["impulses"], s["phases"], s["max_impulse"], s["steps"]) == (
+        mp.IMPULSES,
+        mp.PHASES,
+        mp.MAX_IMPULSE,
+        mp.STEPS,
+    )
+    assert (s["tilt_steps"], s["tilt_resolution"]) == (mp.TILT_STEPS, mp.TILT_RESOLUTION)
+    assert set(res["maps"]) == set(res["tilts"]) == set(mp.CONTROLLERS)
+    for name, d in res["maps"].items():
+        assert len(d["rows"]) == s["impulses"] * s["phases"]
+        assert all(r["status"] == "converged" for r in d["rows"] if r["impulse"] == 0.0), name
+        assert (ROOT / "docs" / "images" / f"pushes_{name}.png").stat().st_size > 0
+
+
+def test_pushes_json_is_the_codes():
+    """Recomputed: HZD's map row of the smallest forward push (every phase) and
+    HZD's single-tilt limit up (its walks fail or settle within few steps)."""
+    import json
+
+    from discwalker.analysis.terrain import tilt_limit
+    from discwalker.app.pushes import run_row
+
+    mp = make_pushes()
+    res = json.loads(mp.RESULTS.read_text())
+    d = res["maps"]["hzd"]
+    iy = next(i for i, p in enumerate(d["impulses"]) if p > 0)
+    stored = [r for r in d["rows"] if r["iy"] == iy]
+    fresh = run_row({"controller": "hzd"}, iy, d["impulses"][iy], d["phases"], d["steps"])
+    assert fresh == stored
+    exp = mp.experiment("hzd").replace(from_orbit=True)
+    m = exp.model()
+    g = exp.gait(m)
+    loop = exp.closed_loop(exp.plant(m), exp.controller(m, g))
+    s = res["settings"]
+    lim = tilt_limit(
+        loop,
+        exp.initial_state(m, g),
+        "up",
+        steps=s["tilt_steps"],
+        s_max=s["tilt_max"],
+        resolution=s["tilt_resolution"],
+    )
+    assert lim.to_dict() == res["tilts"]["hzd"]["up"]

@@ -89,6 +89,7 @@ def test_out_directory_is_not_silently_overwritten(tmp_path):
         ("steps = 5\n", "missing key 'command'"),
         ('command = "simulate"\nsteps = "abc"\n', "key 'steps' = 'abc'"),
         ('command = "simulate"\nsteps = 0\n', "key 'steps' = 0"),
+        ('command = "simulate"\npush = 1.0\npush_phase = 1.5\n', "key 'push_phase' = 1.5"),
     ],
 )
 def test_experiment_file_errors_name_the_file_and_key(tmp_path, text, needle):

@@ -6,7 +6,7 @@ them, with their types, units, defaults and meaning.  An :class:`Experiment`
 resolves them into the objects of the library: the plant, the controller's
 model, the gait, the controller and the initial state.
 
-Length: about 655 lines, most of it :data:`OPTIONS` (one entry per option,
+Length: about 700 lines, most of it :data:`OPTIONS` (one entry per option,
 with its type, unit, default and help text), which the command line, the
 experiment files and :class:`Experiment` all read.
 """
@@ -286,15 +286,16 @@ class Experiment:
         v = {o.name: o.default for o in OPTIONS}
         v.update(check_values(values, origin))
         if values.get("push_phase") is not None:
+            what = "option" if origin == "command line" else "key"
             if not 0.0 <= v["push_phase"] < 1.0:
                 raise InputError(
-                    f"{origin}: option 'push_phase' = {v['push_phase']!r}: must be in [0, 1) "
+                    f"{origin}: {what} 'push_phase' = {v['push_phase']!r}: must be in [0, 1) "
                     "(a fraction of step 1's period)"
                 )
             if v["push"] is None:
                 raise InputError(
-                    f"{origin}: option 'push_phase' = {v['push_phase']!r} needs a push "
-                    "(option 'push' [N s])"
+                    f"{origin}: {what} 'push_phase' = {v['push_phase']!r} needs a push "
+                    f"({what} 'push' [N s])"
                 )
         if v["from_rest"] is not None and v["from_orbit"]:
             raise InputError(f"{origin}: give either from_rest or from_orbit, not both")
