@@ -103,6 +103,24 @@ def test_a_map_cell_is_simulate_with_its_push_phase():
     assert runs[None]["steps"][2]["period"] != pytest.approx(s["steps"][2]["period"], rel=1e-6)
 
 
+def test_the_mujoco_engine_takes_the_push_phase():
+    """``engine = mujoco``: the default phase is the explicit 0.5 (the same
+    walk) and an earlier push (phase 0.2) shortens step 2 further."""
+    pytest.importorskip("mujoco")
+    walks = {}
+    for phase in (None, 0.5, 0.2):
+        v = {"engine": "mujoco", "from_orbit": True, "push": 0.5, "steps": 4}
+        exp = Experiment.from_values(v if phase is None else {**v, "push_phase": phase})
+        m = exp.model()
+        g = exp.gait(m)
+        loop = exp.closed_loop(exp.plant(m), exp.controller(m, g))
+        tr = exp.simulate(loop, exp.initial_state(m, g), record=False)
+        assert tr.status.ok, tr.status
+        walks[phase] = [s.period for s in tr.steps]
+    assert walks[None] == walks[0.5]
+    assert walks[0.2][:2] == walks[0.5][:2] and walks[0.2][2] < walks[0.5][2] - 0.01
+
+
 @pytest.mark.parametrize(
     "args, needle",
     [
