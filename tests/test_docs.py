@@ -289,7 +289,10 @@ def test_pushes_page_is_what_its_stored_runs_give():
 
 def test_pushes_json_is_the_codes():
     """Recomputed: HZD's map row of the smallest forward push (every phase) and
-    HZD's single-tilt limit up (its walks fail or settle within few steps)."""
+    HZD's single-tilt limit up (its walks fail or settle within few steps).
+    Outcomes exactly; the end times to 1e-3 and the tilt to two bisection
+    steps, since another BLAS build moves the designed gait by ~1e-5
+    (tests/test_reproduce_golden.py) and every walk with it."""
     import json
 
     from discwalker.analysis.terrain import tilt_limit
@@ -301,7 +304,9 @@ def test_pushes_json_is_the_codes():
     iy = next(i for i, p in enumerate(d["impulses"]) if p > 0)
     stored = [r for r in d["rows"] if r["iy"] == iy]
     fresh = run_row({"controller": "hzd"}, iy, d["impulses"][iy], d["phases"], d["steps"])
-    assert fresh == stored
+    keys = ("ix", "iy", "phase", "impulse", "status", "code", "reason", "steps", "converged_at")
+    assert [[r[k] for k in keys] for r in fresh] == [[r[k] for k in keys] for r in stored]
+    assert [r["t_end"] for r in fresh] == pytest.approx([r["t_end"] for r in stored], rel=1e-3)
     exp = mp.experiment("hzd").replace(from_orbit=True)
     m = exp.model()
     g = exp.gait(m)
@@ -314,5 +319,9 @@ def test_pushes_json_is_the_codes():
         steps=s["tilt_steps"],
         s_max=s["tilt_max"],
         resolution=s["tilt_resolution"],
-    )
-    assert lim.to_dict() == res["tilts"]["hzd"]["up"]
+    ).to_dict()
+    want = res["tilts"]["hzd"]["up"]
+    tol = 2 * s["tilt_resolution"]
+    assert lim["angle"] == pytest.approx(want["angle"], abs=tol)
+    assert lim["failing"] == pytest.approx(want["failing"], abs=tol)
+    assert lim["reason"] == want["reason"]
