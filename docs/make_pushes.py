@@ -353,6 +353,18 @@ def figures(res: dict, log=print) -> list[Path]:
     return paths
 
 
+def dump(res: dict) -> str:
+    """The runs' json, indented, each map row on one line."""
+    import re
+
+    text = json.dumps(res, indent=1)
+    row = re.compile(r"\{\n\s+(\"ix\".*?)\n\s+\}", re.S)
+    return (
+        row.sub(lambda m: "{" + " ".join(ln.strip() for ln in m.group(1).splitlines()) + "}", text)
+        + "\n"
+    )
+
+
 def render(res: dict) -> str:
     """docs/pushes.md from the runs' json."""
     vals = values_from(res)
@@ -368,7 +380,7 @@ def main(argv=None) -> None:
         res = json.loads(RESULTS.read_text())
     else:
         res = compute(args.workers, log=lambda m: print(m, file=sys.stderr, flush=True))
-        RESULTS.write_text(json.dumps(res, indent=1) + "\n")
+        RESULTS.write_text(dump(res))
     PAGE.write_text(render(res))
     paths = figures(res)
     print(f"wrote {PAGE}, " + ", ".join(str(p) for p in paths), file=sys.stderr)
