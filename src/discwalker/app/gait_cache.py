@@ -8,6 +8,25 @@ gait), so a change of any of them designs anew.  Entries live in
 ``<cache>/gaits/`` next to the compiled kernels (``DISCWALKER_CACHE_DIR``,
 see :func:`discwalker.dynamics.codegen.cache_root`), are written atomically,
 and a damaged entry is ignored (redesigned and overwritten).
+
+**Reference gaits.**  "The same robot with the same settings always gives the
+same gait" holds on one machine, not across machines: SLSQP stops within its
+tolerance (``gait/solver.py``) at a point that depends on the rounding of the
+BLAS build under numpy and scipy.  Measured on the paper's gait
+(``compass_disc``, 12 deg): period 0.6726478 s on one development machine
+(Intel, OpenBLAS SkylakeX kernels), 0.6726528 s on another (AMD EPYC, Zen
+kernels), 0.6726917 s with one BLAS thread; on ``torso_disc`` the multi-start
+can even end in another local optimum.  Every number after the design follows
+it, so the documents, the golden reproduction and the borderline tests
+would hold on one machine only.  The designs of the presets with their
+default settings (and the paper's robot's HZD gait) are therefore recorded
+once and shipped in ``app/reference_gaits/`` (``python -m
+discwalker.app.gait_cache --record`` rewrites them): :func:`cached_gait`
+returns the reference gait of a request it covers, keyed by the robot's full
+description and the settings alone (not the code: a change of the design
+code that moves a design is caught by ``tests/test_gait_cache.py``, which
+redesigns the paper's gait and compares it with its reference).  ``--no-cache``
+(``use_cache=False``) designs anew on this machine.
 """
 
 from __future__ import annotations
@@ -39,10 +58,38 @@ def gait_key(model, settings) -> str:
     return f"{model.structure.key}_{hashlib.sha256(blob.encode()).hexdigest()[:20]}"
 
 
+#: the shipped designs (module docstring)
+REFERENCE_DIR = Path(__file__).parent / "reference_gaits"
+
+
+def reference_key(model, settings) -> str:
+    """Key of the reference gait of ``model`` with ``settings``: the robot's
+    full description and the settings, not the code."""
+    blob = json.dumps(
+        {"robot": model.params.to_dict(), "settings": settings.to_dict()}, sort_keys=True
+    )
+    return f"{model.structure.key}_{hashlib.sha256(blob.encode()).hexdigest()[:20]}"
+
+
+def reference_gait(model, settings) -> Gait | None:
+    """The shipped reference gait of this request, or ``None``."""
+    path = REFERENCE_DIR / f"{reference_key(model, settings)}.json"
+    if not path.exists():
+        return None
+    gait = Gait.load(path)
+    gait.check_robot(model)
+    return gait
+
+
 def cached_gait(model, settings, *, use_cache: bool = True) -> Gait:
-    """The gait of ``model`` with ``settings``: from the cache when it holds it
-    (and ``use_cache``), else designed and stored (also when ``use_cache`` is
+    """The gait of ``model`` with ``settings``: the reference gait when one is
+    shipped for it, else from the cache when it holds it (both only when
+    ``use_cache``), else designed and stored (also when ``use_cache`` is
     false, so the next command finds it)."""
+    if use_cache:
+        ref = reference_gait(model, settings)
+        if ref is not None:
+            return ref
     path = cache_root() / "gaits" / f"{gait_key(model, settings)}.json"
     if use_cache and path.exists():
         try:
@@ -90,3 +137,53 @@ def gait_figure(gait, stem) -> list:
     for f in files:
         shutil.copyfile(f, cached.with_suffix(Path(f).suffix))
     return files
+
+
+def reference_requests():
+    """``(model, settings)`` of every shipped reference gait: each preset with
+    its default design settings (as ``Experiment`` makes them), and the
+    paper's robot's gait designed for HZD (``app.claims.hzd_gait``)."""
+    import dataclasses
+
+    from ..description import preset_names
+    from .claims import HZD_SLOPE_MAX
+    from .experiment import Experiment
+
+    out = []
+    for name in preset_names():
+        exp = Experiment.from_values({"robot": name})
+        model = exp.model()
+        if model.n < 3:  # a passive walker without actuators: nothing to design
+            continue
+        out.append((model, exp.design_settings()))
+    exp = Experiment.from_values({"robot": "compass_disc"})
+    st = dataclasses.replace(exp.design_settings(), zd_slope_max=HZD_SLOPE_MAX)
+    out.append((exp.model(), st))
+    return out
+
+
+def record_reference_gaits(log=print) -> list[Path]:
+    """Design every reference request on this machine and write the reference
+    gaits (``--record``)."""
+    from ..gait.design import design_gait
+
+    REFERENCE_DIR.mkdir(exist_ok=True)
+    for old in REFERENCE_DIR.glob("*.json"):
+        old.unlink()
+    files = []
+    for model, st in reference_requests():
+        log(f"designing the reference gait of {model.name} ({st.to_dict()}) ...")
+        gait = design_gait(model, st)
+        path = REFERENCE_DIR / f"{reference_key(model, st)}.json"
+        path.write_text(json.dumps(gait.to_dict(), indent=1) + "\n")
+        files.append(path)
+    return files
+
+
+if __name__ == "__main__":
+    import sys
+
+    if sys.argv[1:] != ["--record"]:
+        raise SystemExit("usage: python -m discwalker.app.gait_cache --record")
+    for f in record_reference_gaits():
+        print(f"wrote {f}")
