@@ -216,3 +216,18 @@ def test_bad_requests_are_input_errors():
         design_gait(robot("compass_disc"), step_angle=np.radians(60))
     with pytest.raises(dw.InputError, match="has no disc"):
         design_gait(robot("compass_gait"), step_angle=0.2)
+
+
+def test_design_keeps_a_robot_within_its_declared_torque_limits():
+    # examples/my_walker.toml declares [limits] torque = {q_d = 45, q_r = 25}
+    # [N m]: the design constrains the orbit's torques by them (this design
+    # raised AttributeError before: the limits are named by coordinate)
+    from pathlib import Path
+
+    r = dw.load_robot(Path(__file__).parents[1] / "examples" / "my_walker.toml")
+    g = design_gait(r, step_angle=np.radians(12))
+    lim = r.params.limits.torque
+    names = r.params.actuated_coordinates
+    peak = g.info["max_torque"]
+    for k, v in lim.items():
+        assert peak[names.index(k)] <= v * (1 + 1e-6), (k, peak, v)

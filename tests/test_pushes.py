@@ -145,3 +145,12 @@ def test_pushes_bad_input_exits_2_with_one_line():
     )
     lines = [ln for ln in res.stderr.splitlines() if ln.startswith("discwalker: error")]
     assert res.returncode == 2 and len(lines) == 1, res.stderr
+
+
+def test_a_saved_experiment_without_a_push_loads_again():
+    # every saved experiment (a sweep's spec, a manifest) carries the default
+    # phase; only another phase without a push is refused
+    e = Experiment.from_values({})
+    assert Experiment.from_values(e.to_dict(), "sweep")["push_phase"] == 0.5
+    with pytest.raises(InputError, match="needs a push"):
+        Experiment.from_values({**e.to_dict(), "push_phase": 0.3}, "sweep")

@@ -220,6 +220,8 @@ OPTIONS: tuple[Option, ...] = (
         ("rigid", "mujoco"),
     ),
 )
+#: each option's default, by name
+OPTION_DEFAULTS = {o.name: o.default for o in OPTIONS}
 
 OPTION_BY_NAME = {o.name: o for o in OPTIONS}
 
@@ -292,7 +294,9 @@ class Experiment:
                     f"{origin}: {what} 'push_phase' = {v['push_phase']!r}: must be in [0, 1) "
                     "(a fraction of step 1's period)"
                 )
-            if v["push"] is None:
+            # the default phase without a push is what every saved experiment
+            # (a sweep's spec, a manifest) carries: only another phase needs one
+            if v["push"] is None and v["push_phase"] != OPTION_DEFAULTS["push_phase"]:
                 raise InputError(
                     f"{origin}: {what} 'push_phase' = {v['push_phase']!r} needs a push "
                     f"({what} 'push' [N s])"

@@ -144,7 +144,7 @@ def torque_margins(prob, e) -> list[float]:
     lim = prob.r.params.limits
     if lim is None or not lim.torque:
         return []
-    names = prob.r.actuated_coordinates
+    names = prob.r.params.actuated_coordinates
     c = []
     for k, v in lim.torque.items():
         c += list(1.0 - np.abs(e.orbit.u[:, names.index(k)]) / v)
@@ -283,7 +283,7 @@ def constraint_message(prob, z, res) -> str:
             "another --knee-angle)"
         )
     if min(torque_margins(prob, e), default=0.0) < 0:
-        names = r.actuated_coordinates
+        names = r.params.actuated_coordinates
         worst = max(
             r.params.limits.torque.items(),
             key=lambda kv: np.abs(e.orbit.u[:, names.index(kv[0])]).max() / kv[1],
