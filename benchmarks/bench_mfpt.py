@@ -1,8 +1,9 @@
 """Issue 13 benchmark: the Byl-Tedrake MFPT of the paper's controller on
 compass_disc (footholds N(0, (6 mm)^2), 1% of the leg) with a mesh of at
-least 10^4 cells and 20 terrain samples per cell (2 x 10^5 one-step
-simulations).  Target: under 10 minutes on the 2-core machine; also reported:
-the cost of one one-step simulation (impact + one step, serial) and the
+least 10^4 cells (states: vertices of (b, c) times 20 height nodes) and 20
+terrain samples per cell (2 x 10^5 one-step simulations).  Target: under 10
+minutes on the 2-core machine; also reported: the cost of one one-step
+simulation (impact + one step, serial) and the
 throughput of 2 Dask workers against 1 on the same reduced mesh.
 
     python benchmarks/bench_mfpt.py           # reduced mesh, 1 and 2 workers; extrapolates
@@ -17,8 +18,6 @@ from __future__ import annotations
 import sys
 import time
 
-import numpy as np
-
 from _common import report
 from discwalker.analysis.mfpt import Mesh
 from discwalker.app.experiment import Experiment
@@ -26,21 +25,21 @@ from discwalker.app.mfpt import _setup, mfpt_study, transitions
 
 STD = 0.006
 SAMPLES = 20
-#: cells per axis of (b, c, dh): 22^3 = 10,648 cells
-FULL_N = 22
-#: the reduced mesh timed with 1 and 2 workers: 8^3 = 512 cells, 10,240 simulations
-REDUCED_N = 8
+#: vertices per axis of (b, c): 23^2 x 20 heights = 10,580 cells
+FULL_N = 23
+#: the reduced mesh timed with 1 and 2 workers: 5^2 x 20 = 500 cells, 10,000 simulations
+REDUCED_N = 5
 TARGET_S = 600.0
 
 
 def mesh_of(n: int, box) -> Mesh:
-    return Mesh(n, tuple(np.linspace(a, b, n + 1) for a, b in box), STD)
+    return Mesh(n, tuple((float(a), float(b)) for a, b in box), STD, SAMPLES)
 
 
 def timed(walker, mesh, workers, loop=None, chart=None) -> tuple[float, int]:
     t0 = time.perf_counter()
-    rows = transitions(walker, mesh, SAMPLES, workers, loop, chart)
-    return time.perf_counter() - t0, sum(len(r[1]) for r in rows)
+    rows = transitions(walker, mesh, workers, loop, chart)
+    return time.perf_counter() - t0, len(rows) * mesh.n_dh
 
 
 def main(full: bool = False) -> dict:
@@ -62,7 +61,7 @@ def main(full: bool = False) -> dict:
     cost = t1 / n1
     ratio = (n2 / t2) / (n1 / t1)
     ratio_run = (n2 / max(t2 - start_up, 1e-9)) / (n1 / t1)
-    n_full = FULL_N**3 * SAMPLES
+    n_full = FULL_N**2 * SAMPLES * SAMPLES
     rows = [
         ("one-step simulation (1 worker, serial)", f"{cost * 1e3:7.2f} ms"),
         (f"reduced mesh {small.cells} cells x {SAMPLES}, 1 worker", f"{t1:7.1f} s ({n1} sims)"),
@@ -74,7 +73,7 @@ def main(full: bool = False) -> dict:
     est = start_up + n_full * cost / ratio_run
     rows.append(
         (
-            f"full mesh {FULL_N**3} cells x {SAMPLES} = {n_full} sims, 2 workers",
+            f"full mesh {FULL_N**2 * SAMPLES} cells x {SAMPLES} = {n_full} sims, 2 workers",
             f"{est:7.0f} s EXTRAPOLATED (start-up + sims x one-step cost / ratio; target < "
             f"{TARGET_S:.0f} s: {'MET' if est < TARGET_S else 'NOT MET'} if it scales)",
         )

@@ -7,7 +7,8 @@
 The runs (:func:`compute`) are ``discwalker terrain-limits`` for each
 controller, the step-down of 1% of the leg, and ``discwalker mfpt`` for each
 controller (and the passive compass gait) at each roughness of
-:data:`ROUGHNESS`, with a mesh-refinement check; their results go to
+:data:`ROUGHNESS`, with a mesh-refinement check (:data:`REFINE`, and
+:data:`REFINE_TRIALS` walks for a tighter interval); their results go to
 ``docs/terrain.json``.  The page is ``docs/terrain.md.in`` with every
 ``{{name}}`` filled from that json (:func:`render`), so ``tests/test_docs.py``
 re-renders the page from the stored json (cheap) and fails when the committed
@@ -38,12 +39,15 @@ FIGURE = DOCS / "images" / "mfpt.png"
 #: foothold-height std as a fraction of each robot's leg length
 ROUGHNESS = (0.002, 0.004, 0.007, 0.01, 0.015)
 CONTROLLERS = ("paper", "hzd", "time")
-#: the Markov chain: cells per axis (of the chart and of dh), heights per cell
+#: the Markov chain: vertices per chart axis, height nodes (dh states and next heights)
 MESH = 5
-SAMPLES = 24
-#: the refinement check: a finer mesh and more heights per cell
-FINE_MESH = 7
-FINE_SAMPLES = 32
+SAMPLES = 11
+#: the refinement check: (vertices per axis, height nodes), coarse to fine; the
+#: first is the table's mesh; the passive walker's chart has one axis more
+REFINE = ((MESH, SAMPLES), (5, 17), (7, 23))
+REFINE_PASSIVE = ((MESH, SAMPLES), (5, 15), (7, 11))
+#: Monte Carlo walks at the refinement point (the first TRIALS are the table's)
+REFINE_TRIALS = 200
 #: Monte Carlo: walks per point and their cap [steps]
 TRIALS = 20
 CAP = 100
@@ -108,8 +112,9 @@ def compute(workers: int = 1, log=print) -> dict:
             "roughness": list(ROUGHNESS),
             "mesh": MESH,
             "samples": SAMPLES,
-            "fine_mesh": FINE_MESH,
-            "fine_samples": FINE_SAMPLES,
+            "refine": [list(r) for r in REFINE],
+            "refine_passive": [list(r) for r in REFINE_PASSIVE],
+            "refine_trials": REFINE_TRIALS,
             "trials": TRIALS,
             "cap": CAP,
             "limit_steps": LIMIT_STEPS,
@@ -143,25 +148,38 @@ def compute(workers: int = 1, log=print) -> dict:
             )
             d["roughness"] = r
             res["mfpt"][c].append(d)
-    # refinement: at the roughest point where every walk fell and the mean is largest
+    # refinement: at the roughness where every walk fell and the mean is largest
+    from discwalker.analysis.mfpt import monte_carlo
+    from discwalker.app.mfpt import _setup
+
     res["refinement"] = {}
     for c in (*CONTROLLERS, "passive"):
         pts = [d for d in res["mfpt"][c] if d["monte_carlo"]["capped"] == 0]
         if not pts:
             continue
         d0 = max(pts, key=lambda d: d["monte_carlo"]["mean"])
-        log(f"refined mesh {c} std {d0['terrain_std'] * 1000:.3g} mm ...")
-        fine = mfpt_study(
-            _walker(c),
-            d0["terrain_std"],
-            mesh=FINE_MESH,
-            samples=FINE_SAMPLES,
-            trials=TRIALS,
-            cap=CAP,
-            workers=workers,
-            monte_carlo_max=np.inf,
-        )
-        res["refinement"][c] = {"roughness": d0["roughness"], "coarse": d0, "fine": fine}
+        levels = [d0]
+        for n, k in (REFINE_PASSIVE if c == "passive" else REFINE)[1:]:
+            log(f"refined mesh {c} std {d0['terrain_std'] * 1000:.3g} mm: {n} x {k} ...")
+            levels.append(
+                mfpt_study(
+                    _walker(c),
+                    d0["terrain_std"],
+                    mesh=n,
+                    samples=k,
+                    trials=TRIALS,
+                    cap=CAP,
+                    workers=workers,
+                    monte_carlo_max=np.inf,
+                )
+            )
+        _, _, loop, chart, x0 = _setup(_walker(c))
+        mc, _ = monte_carlo(loop, chart, x0, d0["terrain_std"], REFINE_TRIALS, CAP, 0)
+        res["refinement"][c] = {
+            "roughness": d0["roughness"],
+            "levels": levels,
+            "monte_carlo": mc.to_dict(),
+        }
     res["wall_s"] = time.perf_counter() - t0
     return res
 
@@ -200,15 +218,17 @@ def values_from(res: dict) -> dict:
     v = {
         "mesh": s["mesh"],
         "samples": s["samples"],
-        "fine_mesh": s["fine_mesh"],
-        "fine_samples": s["fine_samples"],
+        "refine_levels": ", ".join(f"{n} x {k}" for n, k in s["refine"]),
+        "refine_passive": ", ".join(f"{n} x {k}" for n, k in s["refine_passive"]),
+        "refine_trials": s["refine_trials"],
         "trials": s["trials"],
         "cap": s["cap"],
         "limit_steps": s["limit_steps"],
         "limit_resolution": f"{s['limit_resolution'] * 1000:.3g} mm",
         "cells_paper": res["mfpt"]["paper"][0]["mesh_cells"],
         "cells_passive": res["mfpt"]["passive"][0]["mesh_cells"],
-        "sims_paper": res["mfpt"]["paper"][0]["mesh_cells"] * s["samples"],
+        "sims_paper": res["mfpt"]["paper"][0]["mesh"]["simulations"],
+        "sims_passive": res["mfpt"]["passive"][0]["mesh"]["simulations"],
         "leg_disc": f"{res['legs']['paper']:g} m",
         "leg_passive": f"{res['legs']['passive']:g} m",
         "wall_min": f"{res['wall_s'] / 60:.0f}",
@@ -243,18 +263,48 @@ def values_from(res: dict) -> dict:
     v["mfpt_table"] = "\n".join(rows)
     rows = []
     for c, f in res["refinement"].items():
-        a, b = f["coarse"], f["fine"]
-        mc = a["monte_carlo"]
-        ok = _within(a["mfpt_steps"], mc) and _within(b["mfpt_steps"], mc)
+        mc, big = f["levels"][0]["monte_carlo"], f["monte_carlo"]
+        for k, d in enumerate(f["levels"]):
+            m = d["mesh"]
+            rows.append(
+                f"| {c if k == 0 else ''} | {f['roughness'] * 100 if k == 0 else 0:.3g}% | "
+                f"{m['per_axis']} x {m['samples_per_cell']} ({d['mesh_cells']}, "
+                f"{m['simulations']}) | {_num(d['mfpt_steps'])} | {_num(d['mfpt_from_orbit'])} | "
+                f"{_num(d['mfpt_box_exit_fails'])} | {d['box_exit']:.1e} | "
+                + (f"{_mc_mean(mc)} {_ci(mc)} | {_mc_mean(big)} {_ci(big)} |" if k == 0 else " | |")
+            )
+        fine = f["levels"][-2:]
+        ok = [all(_within(d["mfpt_steps"], x) for d in fine) for x in (mc, big)]
         rows.append(
-            f"| {c} | {f['roughness'] * 100:.3g}% | {_num(a['mfpt_steps'])} / "
-            f"{_num(a['mfpt_from_orbit'])} ({a['mesh_cells']}) | {_num(b['mfpt_steps'])} / "
-            f"{_num(b['mfpt_from_orbit'])} ({b['mesh_cells']}) | {_mc_mean(mc)} {_ci(mc)} | "
-            f"{'yes' if ok else 'no'} |"
+            f"| | | two finest within the interval of {mc['trials']} / {big['trials']} walks: "
+            f"**{'yes' if ok[0] else 'no'}** / **{'yes' if ok[1] else 'no'}** | | | | | | |"
         )
     v["refine_table"] = "\n".join(rows)
+    v["refine_text"] = refine_text(res)
     v["conclusion"] = conclusion(res)
     return v
+
+
+def refine_text(res: dict) -> str:
+    """What the refinement table shows, walker by walker: sentences."""
+    out = []
+    for c, f in res["refinement"].items():
+        vals = [d["mfpt_steps"] for d in f["levels"]]
+        big = f["monte_carlo"]
+        lo, hi = big["ci95"]
+        shown = ", ".join(_num(x) for x in vals)
+        if any(x is None for x in vals):
+            out.append(f"{c}: the chain gives {shown} steps on the meshes above.")
+            continue
+        spread = (max(vals[-2:]) - min(vals[-2:])) / max(big["mean"], 1e-12)
+        inside = all(lo <= x <= hi for x in vals[-2:])
+        out.append(
+            f"{c}: {shown} steps from coarse to fine; the two finest differ by "
+            f"{100 * spread:.0f}% of the {big['trials']}-walk mean {big['mean']:.3g} "
+            f"[{lo:.3g}, {hi:.3g}], and {'both lie' if inside else 'do not both lie'} in its "
+            "interval."
+        )
+    return " ".join(out)
 
 
 def conclusion(res: dict) -> str:
@@ -351,7 +401,7 @@ def figure(res: dict, path: Path) -> None:
     ax.set_ylabel("MFPT [steps]")
     s = res["settings"]
     ax.set_title(
-        f"chain: {s['mesh']} cells per axis, {s['samples']} heights per cell; "
+        f"chain: {s['mesh']} vertices per axis, {s['samples']} height nodes; "
         f"circles: Monte Carlo ({s['trials']} walks, 95%)",
         fontsize=8,
     )

@@ -9,7 +9,7 @@ import sys
 import numpy as np
 import pytest
 
-from discwalker.analysis.mfpt import Mesh, chain_mfpt
+from discwalker.analysis.mfpt import Mesh, chain_mfpt, chain_rows, dh_nodes, multilinear
 from discwalker.app.experiment import Experiment
 from discwalker.app.mfpt import mfpt_study
 from discwalker.errors import InputError
@@ -30,30 +30,96 @@ def test_chain_of_a_known_absorbing_walk():
     assert chain_mfpt([(0, [1], [1.0]), (1, [0], [1.0])], 2, 0).mfpt_steps == np.inf
 
 
-def test_mesh_cells_and_height_rule():
-    m = Mesh(4, (np.linspace(-1, 1, 5), np.linspace(-1, 1, 5)), 0.002)
-    assert m.cells == 64
-    for i in (0, 17, 63):
-        assert m.index(*m.centre(i)) == i
-    m3 = Mesh(3, (np.linspace(0, 1, 4), np.linspace(-1, 1, 4), np.linspace(2, 3, 4)), 0.002)
-    assert m3.cells == 81 and {m3.index(*m3.centre(i)) for i in range(81)} == set(range(81))
-    # outside the box: clamped to the edge cells (axis 0 last, 1 first, 2 last; dh 0: middle)
-    assert m3.index(9.0, -9.0, 9.0, 0.0) == ((2 * 3 + 0) * 3 + 2) * 3 + 1
-    h, w = m.dh_samples(24)
+def test_multilinear_weights_sum_to_one_and_reproduce_a_linear_function():
+    """Tensor-product linear weights on an uneven 3-D box: non-negative, sum 1,
+    reproduce any affine function (and the product x*y*z, multilinear) exactly;
+    a point outside is projected onto the box and flagged."""
+    rng = np.random.default_rng(3)
+    nodes = (np.linspace(-1, 2, 4), np.linspace(0, 1, 6), np.linspace(-3, -1, 3))
+    grid = np.stack(np.meshgrid(*nodes, indexing="ij"), axis=-1).reshape(-1, 3)
+    f = 0.7 + grid @ np.array([1.5, -2.0, 0.25])
+    g = grid[:, 0] * grid[:, 1] * grid[:, 2]
+    for _ in range(50):
+        p = [rng.uniform(e[0], e[-1]) for e in nodes]
+        i, w, out = multilinear(nodes, p)
+        assert not out and w.size <= 8 and np.all(w >= 0) and w.sum() == pytest.approx(1, abs=1e-14)
+        assert w @ f[i] == pytest.approx(0.7 + np.dot(p, [1.5, -2.0, 0.25]), abs=1e-12)
+        assert w @ g[i] == pytest.approx(p[0] * p[1] * p[2], abs=1e-12)
+    i, w, out = multilinear(nodes, [5.0, 0.5, -2.0])  # outside along axis 0: onto the face
+    assert out and w @ grid[i, 0] == pytest.approx(2.0) and w @ grid[i, 1] == pytest.approx(0.5)
+    i, w, out = multilinear(nodes, [nodes[0][1], nodes[1][2], nodes[2][0]])  # a vertex: itself
+    assert w.tolist() == [1.0] and grid[i[0]].tolist() == [nodes[0][1], nodes[1][2], -3.0]
+
+
+def test_mesh_states_and_height_nodes():
+    m = Mesh(3, ((0, 1), (-1, 1), (2, 3)), 0.002, 5)
+    assert m.cells == 27 * 5
+    for i in (0, 17, 134):
+        *xs, dh = m.state(i)
+        j = int(np.argmin(np.abs(m.dh_nodes()[0] - dh)))
+        s, w, out = m.locate(xs, j)
+        assert s.tolist() == [i] and w.tolist() == [1.0] and not out
+    h, w = m.dh_nodes()
+    assert w.sum() == pytest.approx(1) and h[2] == 0.0 and np.all(np.diff(h) > 0)
+    h, w = dh_nodes(0.002, 24)
     assert w.sum() == pytest.approx(1) and h.min() < -4 * 0.002 * 0.9
+    # the flat-ground start: a vertex at the middle height node
+    st = m.start((0.5, 0.0, 2.5), 0.0)
+    assert len(st) == 1 and m.state(st[0][0]) == (0.5, 0.0, 2.5, 0.0)
+
+
+def _toy_chain(n, samples, box=2.5, band=2.5, a=0.5, std=1.0):
+    """The 1-D toy walker x' = a x + d, d ~ N(0, std^2), failing when |x'| > band."""
+
+    def step(x, d):
+        v = a * x[0] + d
+        return None if abs(v) > band else np.array([v])
+
+    m = Mesh(n, ((-box, box),), std, samples)
+    rows = chain_rows(m, range(m.cells), lambda c, dh: np.array(c), step)
+    return chain_mfpt(rows, m.cells, m.start((0.0,), 0.0))
+
+
+def test_toy_chain_converges_to_the_quadrature_mfpt():
+    """x' = x/2 + d, d ~ N(0, 1), absorbed outside |x| <= 2.5.  Reference: the
+    top eigenvalue of the integral operator on [-2.5, 2.5] by a 600-point
+    Gauss-Legendre Nystrom quadrature (MFPT 38.23 steps).  The chain errs by
+    about 12% at 9 vertices x 21 heights and 3% at 17 x 41 (the height
+    quadrature of the failure threshold is the larger error)."""
+    x, w = np.polynomial.legendre.leggauss(600)
+    x, w = 2.5 * x, 2.5 * w
+    K = w[None, :] * np.exp(-0.5 * (x[None, :] - 0.5 * x[:, None]) ** 2) / np.sqrt(2 * np.pi)
+    ref = 1.0 / (1.0 - np.max(np.abs(np.linalg.eigvals(K))))
+    assert ref == pytest.approx(38.23, abs=0.01)
+    coarse, fine = _toy_chain(9, 21), _toy_chain(17, 41)
+    e0, e1 = abs(coarse.mfpt_steps / ref - 1), abs(fine.mfpt_steps / ref - 1)
+    assert e1 < 0.05 and e1 < 0.5 * e0, (coarse.mfpt_steps, fine.mfpt_steps, ref)
+    assert fine.box_exit == 0.0 and fine.mfpt_box_exit_fails == fine.mfpt_steps
+    assert fine.from_start == pytest.approx(fine.mfpt_steps, rel=0.05)
+
+
+def test_landings_outside_the_box_are_counted():
+    """A box narrower than the failure band: landings beyond it are projected
+    (kept) and counted; counting them as failures bounds the MFPT from below."""
+    r = _toy_chain(9, 21, box=1.5)
+    assert 0 < r.box_exit < 1
+    assert r.mfpt_box_exit_fails < r.mfpt_steps
+    # the chain with exits as failures: about the toy walker absorbed at |x| > 1.5
+    assert r.mfpt_box_exit_fails < _toy_chain(9, 21).mfpt_steps / 3
 
 
 def test_markov_chain_mfpt_lies_in_the_monte_carlo_interval():
     """At 6 mm (1% of the leg; MFPT about 40 steps) with a coarse mesh (5
-    cells per axis of (b, c, dh), 125 cells, 24 heights per cell) the chain's
+    vertices per axis of (b, c) times 11 height nodes, 275 states) the chain's
     MFPT lies in the 95% interval of 40 seeded walks from the orbit."""
-    d = mfpt_study(Experiment.from_values({}), 0.006, mesh=5, samples=24, trials=40, cap=300)
+    d = mfpt_study(Experiment.from_values({}), 0.006, mesh=5, samples=11, trials=40, cap=300)
     mc = d["monte_carlo"]
     assert mc["capped"] == 0 and mc["trials"] == 40
     assert 20 <= mc["mean"] <= 200
     lo, hi = mc["ci95"]
     assert lo <= d["mfpt_steps"] <= hi, d
-    assert d["mesh_cells"] == 125 and 0 < d["lambda2"] < 1
+    assert d["mesh_cells"] == 275 and 0 < d["lambda2"] < 1
+    assert d["box_exit"] < 0.1 * (1 - d["lambda2"])  # the box holds the walks
 
 
 def test_passive_compass_gait_mfpt_and_its_chart():
@@ -73,7 +139,7 @@ def test_passive_compass_gait_mfpt_and_its_chart():
     r = loop.plant
     assert r.swing_foot_height(x[: r.n]) == pytest.approx(0.004, abs=1e-12)
     d = mfpt_study(Passive(), 0.005, mesh=3, samples=4, trials=10, cap=100)
-    assert d["controller"] == "passive" and d["mesh_cells"] == 3**4
+    assert d["controller"] == "passive" and d["mesh_cells"] == 3**3 * 4
     # its chain in the 4-D chart is not converged at such meshes (docs/terrain.md): only run
     assert d["monte_carlo"]["capped"] < 10 and 0 <= d["lambda2"] <= 1
     flat = mfpt_study(Passive(), 0.0, mesh=3, samples=1, trials=2, cap=30)
@@ -121,6 +187,5 @@ def test_transitions_on_two_dask_workers_equal_the_serial_ones():
     from discwalker.app.mfpt import transitions
 
     exp = Experiment.from_values({})
-    box = ((-0.03, 0.03), (-0.02, 0.02))
-    m = Mesh(3, tuple(np.linspace(a, b, 4) for a, b in box), 0.006)
-    assert transitions(exp, m, 3, workers=2) == transitions(exp, m, 3, workers=1)
+    m = Mesh(3, ((-0.03, 0.03), (-0.02, 0.02)), 0.006, 3)
+    assert transitions(exp, m, workers=2) == transitions(exp, m, workers=1)

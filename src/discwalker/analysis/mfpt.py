@@ -4,27 +4,55 @@
 Ground: foothold heights i.i.d. N(0, std^2) per step (:mod:`discwalker.closedloop.terrain`).
 A *failure* is whatever ends a ``simulate`` walk (every check of the closed loop).
 
-**The chain.**  The step-to-step state is the pre-impact state, written in
-the paper's chart ``y = (h_r, dh_r, b, c)``
-(:class:`~discwalker.analysis.poincare.ControlledSection`; for every
-controller: the chart is the paper's, not its law) plus the height ``dh``
-of the foothold it is about to strike (the guard is ``height = dh``, so
-``(y, dh)`` fixes the pre-impact state).  The mesh keeps
-``(b, c, dh)`` and puts the shape on its reference (``h_r = dh_r = 0``): with
-the paper's gains (``Kp = 300``, ``Kv = 40``) the shape error of a step has
-decayed by its end, and the momentum ``b`` and speed ``c`` carry what the
-ground did (this is the approximation the Monte Carlo check tests).
-The passive walker (no controller, no chart of its own) is meshed in the
-full pre-impact chart instead (:class:`PassiveChart`: ``(q_r, dq)``, ``q_N``
-from the foothold), with no approximation but a coarser mesh.
-Cells: ``n`` per axis on boxes that hold the Monte Carlo walks' states
-(between their 1% and 99% quantiles, widened; :mod:`discwalker.app.mfpt`);
-``dh`` cells are the ``n`` equal-probability bins of N(0, std^2).  From each
-cell centre ``samples`` next heights (:meth:`Mesh.dh_samples`, with their
-probabilities) give one-step simulations; each lands in the cell of its
-``(b', c', dh')`` (clamped to the box) or in the absorbing failure state.
+**The chain's state.**  The step-to-step state is the pre-impact state,
+written in a chart of the section, plus the height ``dh`` of the foothold
+it is about to strike (the guard is ``height = dh``, so ``(chart, dh)``
+fixes the pre-impact state).  Controlled walkers (:class:`PaperChart`): the
+paper's chart ``y = (h_r, dh_r, b, c)``
+(:class:`~discwalker.analysis.poincare.ControlledSection`; the paper's
+coordinates for every controller, not its law) with the shape on its
+reference (``h_r = dh_r = 0``): the mesh keeps ``(b, c, dh)``.  With the
+default gains (``Kp = 300``, ``Kv = 40``) the shape error of a step has
+decayed by its end (the Monte Carlo walks' ``|h_r| < 2e-3``); the momentum
+``b`` and speed ``c`` carry what the ground did.  The disc angle ``q_d`` is
+no coordinate of ``y``: the paper's and the time-indexed laws do not read
+it (it is cyclic), but the HZD law regulates it to ``h_d(q_N)``, so for
+HZD the chart puts it there (``disc_on_reference``; with ``q_d = 0``, as
+before, the next ``b`` of a one-step simulation was off by about 0.01, a
+fifth of a cell, and the HZD chain overestimated its MFPT).  The passive
+walker (no controller) is meshed in its full pre-impact chart
+(:class:`PassiveChart`: ``(q_r, dq)``, ``q_N`` from the foothold), with no
+approximation.
+
+**The mesh** (:class:`Mesh`): ``n`` vertices per chart axis, evenly on a box
+(:mod:`discwalker.app.mfpt` chooses it), times ``samples`` height nodes
+(:meth:`Mesh.dh_nodes`: ``samples`` equal-width bins of ``[-4 std, 4 std]``,
+the outer ones taking the tails, each its conditional median with its
+probability).  The height nodes are both the ``dh`` states and the
+quadrature of the next height, so a state's ``dh`` is always a node and is
+never rounded.  From each vertex and height node, one one-step simulation
+per next height ``dh'`` (``cells * samples`` simulations) lands at a chart
+point ``y'``, which is split among the ``2^d`` vertices of the box cell
+holding it with its multilinear (tensor-product barycentric) weights, each
+times the probability of ``dh'``, at height node ``dh'`` (Byl and
+Tedrake's interpolation; it reproduces a state linear in the chart
+exactly, where the nearest-vertex rounding used before moved every landing
+by up to half a cell, a bias that does not average out: a walker one
+half-cell from its orbit was put back on it).  A landing outside the box
+is projected onto it and *counted* (``box_exit``): the chain with those
+landings kept (``mfpt_steps``) and the same chain with them counted as
+failures (``mfpt_box_exit_fails``, a lower bound of the first: its
+transient matrix is smaller entry by entry) bracket what the box does;
+``box_exit`` is their probability per step in the quasi-stationary law
+(the left Perron vector of the transient matrix), to set against the
+failure probability per step ``1 - lambda_2``.
+
 ``lambda_2`` is the largest eigenvalue of the transient block (the
-absorbing state holds eigenvalue 1), ``MFPT = 1 / (1 - lambda_2)``; no reachable failure: unbounded.
+absorbing state holds eigenvalue 1), ``MFPT = 1 / (1 - lambda_2)``; no
+reachable failure: unbounded.  ``from_start``: the expected number of
+steps to absorption from the orbit's pre-impact point on flat ground
+(``(I - Q) t = 1``, interpolated like a landing), what the Monte Carlo
+walks from the orbit measure.
 
 **Monte Carlo.**  ``trials`` walks from the orbit on seeded terrain
 (``seed = base + trial``) until a failure or ``cap`` steps; the mean of the
@@ -47,70 +75,108 @@ from ..impact.plastic import impact_map
 from .poincare import ControlledSection
 
 
+def dh_nodes(std: float, samples: int) -> tuple[np.ndarray, np.ndarray]:
+    """Heights and their probabilities: ``samples`` equal-width bins of
+    ``[-4 std, 4 std]`` (the outer ones take the tails), each its
+    conditional median with its probability (a resolution in height of
+    ``8 std / samples``, the same everywhere, so a failure threshold is
+    resolved in the tails too; an odd ``samples`` has the node 0)."""
+    if std == 0:
+        return np.zeros(1), np.ones(1)
+    z = np.linspace(-4.0, 4.0, samples + 1)
+    z[0], z[-1] = -np.inf, np.inf
+    P = norm.cdf(z)
+    w = np.diff(P)
+    h = norm.ppf(0.5 * (P[:-1] + P[1:]))
+    w = w / w.sum()
+    return std * 0.5 * (h - h[::-1]), 0.5 * (w + w[::-1])  # symmetric: an odd middle is 0
+
+
+def multilinear(nodes, point) -> tuple[np.ndarray, np.ndarray, bool]:
+    """``(flat vertex indices, weights, outside)`` of ``point`` on the grid
+    ``nodes`` (one increasing array per axis, row-major flat index): the
+    ``2^d`` vertices of the cell holding it and their tensor-product linear
+    weights (non-negative, sum 1, reproduce every multilinear function
+    exactly).  ``outside``: the point lay outside the box and was projected
+    onto it first."""
+    idx, wts = [np.zeros(1, dtype=np.int64)], [np.ones(1)]
+    outside = False
+    for e, v in zip(nodes, point, strict=True):
+        n = e.size
+        if not e[0] <= v <= e[-1]:
+            outside = True
+            v = min(max(v, e[0]), e[-1])
+        k = int(np.clip(np.searchsorted(e, v, side="right") - 1, 0, n - 2))
+        t = (v - e[k]) / (e[k + 1] - e[k])
+        i, w = idx[-1], wts[-1]
+        idx.append((i[:, None] * n + np.array([k, k + 1])[None, :]).ravel())
+        wts.append((w[:, None] * np.array([1.0 - t, t])[None, :]).ravel())
+    i, w = idx[-1], wts[-1]
+    keep = w > 0
+    return i[keep], w[keep], outside
+
+
 @dataclass(frozen=True)
 class Mesh:
-    """Cells of the chart ``(coordinates..., dh)``: ``n`` per axis; ``edges``
-    (one array of ``n + 1`` per chart coordinate) and the terrain law ``std`` [m]."""
+    """The chain's states: ``n`` vertices per chart axis, evenly on ``box``
+    (``(lo, hi)`` per axis), times the ``samples`` height nodes of
+    N(0, ``std``^2) [m] (see the module docstring)."""
 
     n: int
-    edges: tuple
+    box: tuple
     std: float
+    samples: int
 
     @property
     def dims(self) -> int:
-        return len(self.edges)
-
-    @property
-    def cells(self) -> int:
-        return self.n**self.dims * self.n_dh
+        return len(self.box)
 
     @property
     def n_dh(self) -> int:
-        return self.n if self.std > 0 else 1
+        return self.samples if self.std > 0 else 1
 
-    def dh_bins(self) -> np.ndarray:
-        """Centres (median of each equal-probability bin) of the ``dh`` cells [m]."""
-        if self.std == 0:
-            return np.zeros(1)
-        return self.std * norm.ppf((np.arange(self.n) + 0.5) / self.n)
+    @property
+    def vertices(self) -> int:
+        return self.n**self.dims
 
-    def dh_samples(self, samples: int) -> tuple[np.ndarray, np.ndarray]:
-        """Next heights and their probabilities: ``samples`` equal-width bins
-        of ``[-4 std, 4 std]`` (the outer ones take the tails), each its
-        conditional median with its probability (a resolution in height of
-        ``8 std / samples``, the same everywhere, so the failure threshold is
-        resolved in the tails too)."""
-        if self.std == 0:
-            return np.zeros(1), np.ones(1)
-        z = np.linspace(-4.0, 4.0, samples + 1)
-        z[0], z[-1] = -np.inf, np.inf
-        P = norm.cdf(z)
-        w = np.diff(P)
-        return self.std * norm.ppf(0.5 * (P[:-1] + P[1:])), w / w.sum()
+    @property
+    def cells(self) -> int:
+        """Number of states (vertices times height nodes)."""
+        return self.vertices * self.n_dh
 
-    def centre(self, i: int) -> tuple:
-        """``(coordinates..., dh)`` of cell ``i``."""
-        i, idh = divmod(i, self.n_dh)
-        idx = []
-        for _ in range(self.dims):
-            i, k = divmod(i, self.n)
-            idx.append(k)
-        idx.reverse()
-        xs = [0.5 * (e[k] + e[k + 1]) for e, k in zip(self.edges, idx, strict=True)]
-        return (*(float(v) for v in xs), float(self.dh_bins()[idh]))
+    def nodes(self) -> tuple:
+        """The vertices' coordinates along each chart axis."""
+        return tuple(np.linspace(a, b, self.n) for a, b in self.box)
 
-    def index(self, *point) -> int:
-        """Cell of ``(coordinates..., dh)`` (clamped to the box)."""
-        *xs, dh = point
-        i = 0
-        for e, v in zip(self.edges, xs, strict=True):
-            i = i * self.n + int(np.clip(np.searchsorted(e, v) - 1, 0, self.n - 1))
-        if self.std == 0:
-            idh = 0
-        else:
-            u = norm.cdf(dh / self.std)
-            idh = int(np.clip(np.floor(u * self.n), 0, self.n - 1))
-        return i * self.n_dh + idh
+    def dh_nodes(self) -> tuple[np.ndarray, np.ndarray]:
+        """Height nodes [m] and their probabilities (:func:`dh_nodes`)."""
+        return dh_nodes(self.std, self.samples)
+
+    def state(self, i: int) -> tuple:
+        """``(coordinates..., dh)`` of state ``i``."""
+        v, j = divmod(i, self.n_dh)
+        xs = []
+        for e in reversed(self.nodes()):
+            v, k = divmod(v, self.n)
+            xs.append(float(e[k]))
+        return (*reversed(xs), float(self.dh_nodes()[0][j]))
+
+    def locate(self, coords, j: int) -> tuple[np.ndarray, np.ndarray, bool]:
+        """States and weights of chart point ``coords`` at height node ``j``
+        (:func:`multilinear`; ``outside``: projected onto the box)."""
+        v, w, out = multilinear(self.nodes(), coords)
+        return v * self.n_dh + j, w, out
+
+    def start(self, coords, dh: float = 0.0) -> list:
+        """``[(state, weight), ...]`` of ``(coords, dh)``, linear in ``dh`` too
+        between the two nearest nodes (the orbit's flat-ground point)."""
+        h = self.dh_nodes()[0]
+        i, w, _ = multilinear((h,), (dh,)) if h.size > 1 else (np.zeros(1, int), np.ones(1), 0)
+        out = []
+        for j, wj in zip(i, w, strict=True):
+            s, ws, _ = self.locate(coords, int(j))
+            out += [(int(a), float(b * wj)) for a, b in zip(s, ws, strict=True)]
+        return out
 
 
 def landing_qN(section: ControlledSection, dh: float) -> float:
@@ -135,28 +201,35 @@ def landing_qN(section: ControlledSection, dh: float) -> float:
 
 
 def pre_impact_state(
-    section: ControlledSection, b: float, c: float, dh: float, qN: float | None = None
+    section: ControlledSection,
+    b: float,
+    c: float,
+    dh: float,
+    qN: float | None = None,
+    q_d: float = 0.0,
 ) -> np.ndarray:
     """The pre-impact state with the shape on its reference, momentum error
     ``b``, speed error ``c``, the swing foot at height ``dh`` above the stance
     foot's ground line (where the reference shape puts it: ``qN``,
-    :func:`landing_qN` unless given)."""
+    :func:`landing_qN` unless given) and the disc at angle ``q_d``."""
     nr = section.plant.n_shape
     if qN is None:
         qN = landing_qN(section, dh)
     y = np.zeros(2 * nr + 2)
     y[2 * nr] = b
     y[2 * nr + 1] = c
-    q, dq = section.ctrl.state_from_y(y, qN)
+    q, dq = section.ctrl.state_from_y(y, qN, q_d=q_d)
     return np.r_[q, dq]
 
 
 class PaperChart:
     """The mesh chart ``(b, c)`` of a controlled walker (see module docstring)."""
 
-    def __init__(self, section: ControlledSection):
+    def __init__(self, section: ControlledSection, disc_on_reference: bool = False):
         self.section = section
-        self._landing = {}  # dh -> q_N: the landing point depends on dh only
+        #: put the disc angle on the gait's ``h_d(q_N)`` (a law that regulates it: HZD)
+        self.disc_on_reference = disc_on_reference
+        self._landing = {}  # dh -> (q_N, q_d): the landing point depends on dh only
 
     def names(self) -> list[str]:
         """Names of the chart coordinates."""
@@ -169,9 +242,38 @@ class PaperChart:
     def state(self, coords, dh: float) -> np.ndarray:
         """The pre-impact state of ``coords`` striking a foothold ``dh`` [m]."""
         if dh not in self._landing:
-            self._landing[dh] = landing_qN(self.section, dh)
-        qN = self._landing[dh]
-        return pre_impact_state(self.section, float(coords[0]), float(coords[1]), dh, qN)
+            qN = landing_qN(self.section, dh)
+            g = self.section.gait
+            q_d = float(np.ravel(g.disc_reference(qN))[0]) if self.disc_on_reference else 0.0
+            self._landing[dh] = qN, q_d
+        qN, q_d = self._landing[dh]
+        return pre_impact_state(self.section, float(coords[0]), float(coords[1]), dh, qN, q_d)
+
+
+class AxesChart:
+    """An affine chart ``u = M^-1 (y - centre)`` on top of a chart ``base``
+    (``y = centre + M u``): the mesh's axes along the principal axes of the
+    states the walks visit (:mod:`discwalker.app.mfpt`), so the box holds
+    them without empty corners (multilinear in ``u`` still reproduces every
+    function linear in ``y``)."""
+
+    def __init__(self, base, centre, M):
+        self.base = base
+        self.centre = np.asarray(centre, dtype=float)
+        self.M = np.asarray(M, dtype=float)
+        self._inv = np.linalg.inv(self.M)
+
+    def names(self) -> list[str]:
+        """``u1, u2, ...`` (the base chart's names are in ``base.names()``)."""
+        return [f"u{k + 1}" for k in range(self.M.shape[1])]
+
+    def coords(self, x_minus) -> np.ndarray:
+        """``u`` of a pre-impact state."""
+        return self._inv @ (self.base.coords(x_minus) - self.centre)
+
+    def state(self, coords, dh: float) -> np.ndarray:
+        """The pre-impact state of ``u = coords`` striking a foothold ``dh`` [m]."""
+        return self.base.state(self.centre + self.M @ np.asarray(coords, dtype=float), dh)
 
 
 class PassiveChart:
@@ -230,54 +332,123 @@ def one_step(loop, chart, x_minus, dh_next: float):
     return chart.coords(tr.steps[0].x_minus)
 
 
-def transition_rows(loop, chart, mesh: Mesh, cells, samples: int):
-    """Transitions of ``cells``: a list of ``(cell, [next cell or -1, ...],
-    [probability, ...])``."""
+def chain_rows(mesh: Mesh, cells, state, step, split: int = 6):
+    """Transitions of the states ``cells``: a list of ``(state, [next state
+    or -1 (failure), ...], [probability, ...], [outside, ...])``, one entry
+    per vertex of each landing's cell (``outside``: the landing was projected
+    onto the box).  ``state(coords, dh)``: the system's state at a mesh
+    point (``ValueError``: none, a failure); ``step(x, dh_next)``: the chart
+    coordinates after one step onto ``dh_next``, or ``None`` on a failure.
+    ``split``: bisections of a failure threshold between two neighbouring
+    next heights (0: none; see the module docstring)."""
     rows = []
-    nxt, wts = mesh.dh_samples(samples)
+    nxt, wts = mesh.dh_nodes()
+    z = np.linspace(-4.0, 4.0, nxt.size + 1)
+    mass = lambda a, b: float(abs(norm.cdf(b / mesh.std) - norm.cdf(a / mesh.std)))  # noqa: E731
     for i in cells:
-        *xs, dh = mesh.centre(i)
+        *xs, dh = mesh.state(i)
         try:
-            x = chart.state(xs, dh)
+            x = state(xs, dh)
         except ValueError:
-            rows.append((i, [-1] * len(nxt), list(wts)))
+            rows.append((i, [-1], [1.0], [False]))
             continue
-        out = []
-        for d in nxt:
-            s = one_step(loop, chart, x, float(d))
-            out.append(-1 if s is None else mesh.index(*s, float(d)))
-        rows.append((i, out, list(wts)))
+        land = [step(x, float(d)) for d in nxt]
+        # (landing or None, height node, probability) of each part of the next height's law
+        parts = [(s, k, float(w)) for k, (s, w) in enumerate(zip(land, wts, strict=True))]
+        for k in range(nxt.size - 1) if split else ():
+            if (land[k] is None) == (land[k + 1] is None):
+                continue
+            ok, bad = (k, k + 1) if land[k] is not None else (k + 1, k)
+            a, b = nxt[ok], nxt[bad]  # a lands, b fails: bisect the threshold
+            for _ in range(split):
+                m = 0.5 * (a + b)
+                if step(x, float(m)) is None:
+                    b = m
+                else:
+                    a = m
+            tau, edge = 0.5 * (a + b), mesh.std * z[k + 1]
+            q = mass(tau, edge)
+            if (tau - edge) * (nxt[ok] - edge) > 0:  # in the landing bin: its far part fails
+                parts += [(land[ok], ok, -q), (None, bad, q)]
+            else:  # in the failing bin: its near part lands, as its neighbour does
+                parts += [(None, bad, -q), (land[ok], ok, q)]  # (the bad node would fail)
+        outs, ps, flags = [], [], []
+        for s, k, w in parts:
+            if s is None:
+                outs.append(-1)
+                ps.append(w)
+                flags.append(False)
+                continue
+            js, ws, out = mesh.locate(s, k)
+            outs += [int(j) for j in js]
+            ps += [w * float(v) for v in ws]
+            flags += [bool(out)] * len(js)
+        rows.append((i, outs, ps, flags))
     return rows
+
+
+def transition_rows(loop, chart, mesh: Mesh, cells):
+    """:func:`chain_rows` of a walker: the state of ``chart``, one step of ``loop``
+    (:func:`one_step`)."""
+    return chain_rows(mesh, cells, chart.state, lambda x, d: one_step(loop, chart, x, d))
 
 
 @dataclass(frozen=True)
 class ChainResult:
     """``mfpt_steps`` = ``1 / (1 - lambda2)`` (``inf``: no reachable failure),
-    ``lambda2``, ``cells``, ``failure_fraction`` (of all sampled
-    transitions) and ``from_start``: the expected number of transitions
-    until absorption from the start cell (``(I - Q) t = 1``; what the Monte
-    Carlo walks from the orbit measure, where ``mfpt_steps`` is the
-    metastable rate once the start is forgotten)."""
+    ``lambda2``, ``cells``, ``failure_fraction`` (of all sampled one-step
+    simulations), ``from_start``: the expected number of transitions until
+    absorption from the start (``(I - Q) t = 1``; what the Monte Carlo walks
+    from the orbit measure, where ``mfpt_steps`` is the metastable rate once
+    the start is forgotten); ``box_exit``: the probability per step, in the
+    quasi-stationary law, of a landing outside the box (projected onto it);
+    ``mfpt_box_exit_fails``: the MFPT with those landings counted as
+    failures (a lower bound of ``mfpt_steps``)."""
 
     mfpt_steps: float
     lambda2: float
     cells: int
     failure_fraction: float
     from_start: float = float("inf")
+    box_exit: float = 0.0
+    mfpt_box_exit_fails: float = float("inf")
 
 
-def chain_mfpt(rows, n_cells: int, start: int) -> ChainResult:
-    """The Byl-Tedrake estimate from transition ``rows`` (see module docstring)."""
-    import scipy.sparse as sp
-    from scipy.sparse.csgraph import breadth_first_order
+def _perron(sub):
+    """Largest eigenvalue of the non-negative matrix ``sub`` and its left
+    eigenvector, normalised to a probability vector."""
     from scipy.sparse.linalg import eigs
 
-    I, J, V = [], [], []
+    if sub.shape[0] <= 2:
+        vals, vecs = np.linalg.eig(sub.toarray().T)
+        k = int(np.argmax(np.abs(vals)))
+        lam, v = float(np.abs(vals[k])), np.abs(np.real(vecs[:, k]))
+    else:
+        vals, vecs = eigs(sub.T.tocsc(), k=1, which="LM", tol=1e-12)
+        lam, v = float(np.abs(vals[0])), np.abs(np.real(vecs[:, 0]))
+    s = v.sum()
+    return min(lam, 1.0), (v / s if s > 0 else v)
+
+
+def chain_mfpt(rows, n_cells: int, start) -> ChainResult:
+    """The Byl-Tedrake estimate from transition ``rows`` (see the module
+    docstring; a row's fourth list, the ``outside`` flags, may be left out).
+    ``start``: a state, or ``[(state, weight), ...]``."""
+    import warnings
+
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import breadth_first_order
+    from scipy.sparse.linalg import spsolve
+
+    starts = [(int(start), 1.0)] if np.isscalar(start) else [(int(i), w) for i, w in start]
+    I, J, V, X = [], [], [], []
     fail = np.zeros(n_cells)
-    total = 0
-    nfail = 0
-    for i, outs, wts in rows:
-        for j, w in zip(outs, wts, strict=True):
+    exit_ = np.zeros(n_cells)
+    total = nfail = 0
+    for row in rows:
+        i, outs, wts = row[:3]
+        flags = row[3] if len(row) > 3 else [False] * len(outs)
+        for j, w, f in zip(outs, wts, flags, strict=True):
             total += 1
             if j < 0:
                 fail[i] += w
@@ -286,30 +457,35 @@ def chain_mfpt(rows, n_cells: int, start: int) -> ChainResult:
                 I.append(i)
                 J.append(j)
                 V.append(w)
+                X.append(bool(f))
+                exit_[i] += w if f else 0.0
+    V, X = np.array(V, dtype=float), np.array(X, dtype=bool)
     Q = sp.csr_matrix((V, (I, J)), shape=(n_cells, n_cells))
     Q.sum_duplicates()
-    reach = breadth_first_order(Q, start, directed=True, return_predecessors=False)
-    if fail[reach].sum() == 0.0:
-        return ChainResult(float("inf"), 1.0, n_cells, nfail / max(total, 1))
+    reach = np.unique(
+        np.concatenate(
+            [breadth_first_order(Q, s, directed=True, return_predecessors=False) for s, _ in starts]
+        )
+    )
+    frac = nfail / max(total, 1)
+    if fail[reach].sum() + exit_[reach].sum() == 0.0:
+        return ChainResult(float("inf"), 1.0, n_cells, frac)
     sub = Q[reach][:, reach]
-    if sub.shape[0] <= 2:
-        lam = float(np.max(np.abs(np.linalg.eigvals(sub.toarray()))))
-    else:
-        vals = eigs(sub.T.tocsc(), k=1, which="LM", return_eigenvectors=False, tol=1e-12)
-        lam = float(np.abs(vals[0]))
-    lam = min(lam, 1.0)
-    mfpt = float("inf") if lam >= 1.0 else 1.0 / (1.0 - lam)
-    from scipy.sparse.linalg import spsolve
+    lam, pi = _perron(sub)
+    pos = {int(s): k for k, s in enumerate(reach)}
 
-    k = int(np.nonzero(reach == start)[0][0])
+    def rate(lam_):
+        return float("inf") if lam_ >= 1.0 else 1.0 / (1.0 - lam_)
+
+    Qx = sp.csr_matrix((np.where(X, 0.0, V), (I, J)), shape=(n_cells, n_cells))[reach][:, reach]
+    lam_x, _ = _perron(Qx) if exit_[reach].sum() > 0 else (lam, None)
     A = (sp.identity(sub.shape[0], format="csc") - sub.tocsc()).tocsc()
-    import warnings
-
-    with warnings.catch_warnings():  # singular: a closed set of cells never fails
+    with warnings.catch_warnings():  # singular: a closed set of states never fails
         warnings.simplefilter("ignore")
         t = np.atleast_1d(spsolve(A, np.ones(sub.shape[0])))
-    t0 = float(t[k]) if np.isfinite(t[k]) and t[k] > 0 else float("inf")
-    return ChainResult(mfpt, lam, n_cells, nfail / max(total, 1), t0)
+    t0 = sum(w * t[pos[s]] for s, w in starts)
+    t0 = float(t0) if np.isfinite(t0) and t0 > 0 and lam < 1.0 else float("inf")
+    return ChainResult(rate(lam), lam, n_cells, frac, t0, float(pi @ exit_[reach]), rate(lam_x))
 
 
 @dataclass(frozen=True)

@@ -14,14 +14,19 @@ import numpy as np
 
 from ..errors import InputError
 
-#: the mesh box: centred on the orbit's pre-impact point (with an odd number
-#: of cells per axis the orbit is the centre of a cell), holding the Monte
-#: Carlo walks' states between these quantiles (the last states before a fall
-#: can lie far out: they would stretch the cells), widened by BOX_WIDEN of
-#: that range on each side; states outside go to the edge cells
+#: the mesh box (in the walks' principal axes, :func:`principal_axes`): the
+#: Monte Carlo walks' states between these quantiles and the orbit's
+#: pre-impact point (the last states before a fall can lie far out: they
+#: would stretch the cells), widened by BOX_WIDEN of that range on each side
+#: (the walks' states are skewed: a box centred on the orbit left half its
+#: vertices where no walk goes; the orbit is interpolated like any point);
+#: a landing outside is projected onto the box and counted (``box_exit``,
+#: ``mfpt_box_exit_fails``: :mod:`discwalker.analysis.mfpt`)
 BOX_QUANTILE = 0.01
 BOX_WIDEN = 0.25
-#: fewest cells per axis: the orbit must sit inside the mesh, not on its edge
+#: fewer walk states than this many per chart axis: the mesh keeps the chart's own axes
+MIN_STATES_PER_AXIS = 10
+#: fewest vertices per axis: the orbit must sit inside the mesh, not on its edge
 MIN_MESH = 3
 #: the passive walker Byl and Tedrake meshed: Goswami's compass gait on its slope
 PASSIVE_ROBOT = "compass_gait"
@@ -66,9 +71,14 @@ def _setup(walker):
     plant = exp.plant(model)
     ctrl = exp.controller(model, gait)
     loop = exp.closed_loop(plant, ctrl)
+    from ..control.controllers import HZDController
+
     chart = ctrl if isinstance(ctrl, PaperController) else PaperController(model, gait)
     section = ControlledSection(plant, chart)
-    return model.name, exp["controller"], loop, PaperChart(section), exp.initial_state(model, gait)
+    # the HZD law regulates the disc angle to h_d(q_N): its chart puts it there
+    disc = isinstance(ctrl, HZDController) and model.has_disc
+    pc = PaperChart(section, disc_on_reference=disc)
+    return model.name, exp["controller"], loop, pc, exp.initial_state(model, gait)
 
 
 def _from_dict(d):
@@ -81,7 +91,7 @@ def _from_dict(d):
 _WORKER_SETUPS: dict = {}
 
 
-def _chunk_rows(walker_dict, cells, mesh, samples):
+def _chunk_rows(walker_dict, cells, mesh, axes):
     import json
 
     from ..analysis.mfpt import transition_rows
@@ -90,27 +100,34 @@ def _chunk_rows(walker_dict, cells, mesh, samples):
     if key not in _WORKER_SETUPS:
         _WORKER_SETUPS[key] = _setup(_from_dict(walker_dict))
     _, _, loop, chart, _ = _WORKER_SETUPS[key]
-    return transition_rows(loop, chart, mesh, cells, samples)
+    return transition_rows(loop, _on_axes(chart, axes), mesh, cells)
 
 
-def transitions(walker, mesh, samples: int, workers: int = 1, loop=None, chart=None):
+def _on_axes(chart, axes):
+    from ..analysis.mfpt import AxesChart
+
+    return chart if axes is None else AxesChart(chart, *axes)
+
+
+def transitions(walker, mesh, workers: int = 1, loop=None, chart=None, axes=None):
     """Transition rows of every cell of ``mesh``
     (:func:`~discwalker.analysis.mfpt.transition_rows`), on ``workers`` Dask
-    processes when ``workers > 1``."""
+    processes when ``workers > 1``; ``axes = (centre, M)``: the mesh is in
+    the :class:`~discwalker.analysis.mfpt.AxesChart` of the walker's chart."""
     from ..analysis.mfpt import transition_rows
 
     cells = list(range(mesh.cells))
     if workers <= 1:
         if loop is None:
             _, _, loop, chart, _ = _setup(walker)
-        return transition_rows(loop, chart, mesh, cells, samples)
+        return transition_rows(loop, _on_axes(chart, axes), mesh, cells)
     from .sweeps import _client
 
     client, cluster = _client(workers, None)
     try:
         chunks = [cells[k :: workers * 4] for k in range(workers * 4)]
         futs = [
-            client.submit(_chunk_rows, walker.to_dict(), ch, mesh, samples, pure=False)
+            client.submit(_chunk_rows, walker.to_dict(), ch, mesh, axes, pure=False)
             for ch in chunks
         ]
         rows = [r for f in futs for r in f.result()]
@@ -121,12 +138,27 @@ def transitions(walker, mesh, samples: int, workers: int = 1, loop=None, chart=N
     return sorted(rows, key=lambda r: r[0])
 
 
+def principal_axes(states, y0) -> tuple[np.ndarray, np.ndarray]:
+    """``(centre, M)`` of the mesh's chart (:class:`~discwalker.analysis.mfpt.AxesChart`):
+    centred on the orbit's point ``y0``; ``M``'s columns the principal axes of
+    the walks' ``states`` (eigenvectors of their correlation matrix, scaled
+    back by each coordinate's spread), or the chart's own axes when there are
+    too few states or one coordinate does not vary."""
+    d = y0.size
+    sd = states.std(axis=0) if len(states) else np.zeros(d)
+    if len(states) < MIN_STATES_PER_AXIS * d or np.any(sd <= 1e-12 * (1 + np.abs(y0))):
+        return y0.copy(), np.eye(d)
+    _, V = np.linalg.eigh(np.corrcoef(states.T))
+    V = V[:, ::-1] * np.sign(V[np.argmax(np.abs(V), axis=0), range(d)])[::-1]
+    return y0.copy(), sd[:, None] * V
+
+
 def mfpt_study(
     walker,
     std: float,
     *,
     mesh: int = 5,
-    samples: int = 8,
+    samples: int = 9,
     trials: int = 100,
     cap: int = 500,
     seed: int = 0,
@@ -135,8 +167,9 @@ def mfpt_study(
     box=None,
 ) -> dict:
     """MFPT of ``walker`` (an Experiment's controller, or :class:`Passive`)
-    on N(0, std^2) footholds [m]: the chain (``mesh`` cells per axis of the
-    chart and of ``dh``, ``samples`` next heights per cell) and Monte Carlo
+    on N(0, std^2) footholds [m]: the chain (``mesh`` vertices per chart axis,
+    ``samples`` height nodes: the ``dh`` states and the next heights of each
+    state's one-step simulations; :class:`~discwalker.analysis.mfpt.Mesh`) and Monte Carlo
     (``trials`` walks capped at ``cap`` steps; reported when its mean is
     below ``monte_carlo_max``).  ``box``: the mesh box (``(lo, hi)`` per
     chart axis) instead of the one from the walks.  JSON-ready dict."""
@@ -147,7 +180,7 @@ def mfpt_study(
     if mesh < MIN_MESH:
         raise InputError(
             f"--mesh {mesh}: too coarse to hold the orbit inside the mesh (at least {MIN_MESH} "
-            "cells per axis)"
+            "vertices per axis)"
         )
     if samples < 1 or trials < 2 or cap < 1:
         raise InputError(
@@ -160,18 +193,20 @@ def mfpt_study(
     mc, states = monte_carlo(loop, chart, x0, std, trials, cap, seed)
     flat = loop.simulate(x0, steps=1, record=False)
     y0 = chart.coords(flat.steps[0].x_minus)
+    axes = None
     if box is None:
-        pts = states if len(states) else y0[None, :]
-        lo = np.minimum(np.quantile(pts, BOX_QUANTILE, axis=0), y0)
-        hi = np.maximum(np.quantile(pts, 1.0 - BOX_QUANTILE, axis=0), y0)
-        half = np.maximum(np.maximum(hi - y0, y0 - lo), 1e-6) * (1.0 + 2.0 * BOX_WIDEN)
-        lo, hi = y0 - half, y0 + half
+        axes = principal_axes(states, y0)
+        u = (states - y0) @ np.linalg.inv(axes[1]).T if len(states) else np.zeros((1, y0.size))
+        lo = np.minimum(np.quantile(u, BOX_QUANTILE, axis=0), 0.0)
+        hi = np.maximum(np.quantile(u, 1.0 - BOX_QUANTILE, axis=0), 0.0)
+        wide = np.maximum(hi - lo, 1e-6) * BOX_WIDEN
+        lo, hi, u0 = lo - wide, hi + wide, np.zeros(y0.size)
     else:
         lo, hi = (np.array(v, dtype=float) for v in zip(*box, strict=True))
-    m = Mesh(mesh, tuple(np.linspace(a, b, mesh + 1) for a, b in zip(lo, hi, strict=True)), std)
-    rows = transitions(walker, m, samples, workers, loop, chart)
-    start = m.index(*y0, 0.0)
-    ch = chain_mfpt(rows, m.cells, start)
+        u0 = y0
+    m = Mesh(mesh, tuple((float(a), float(b)) for a, b in zip(lo, hi, strict=True)), std, samples)
+    rows = transitions(walker, m, workers, loop, chart, axes)
+    ch = chain_mfpt(rows, m.cells, m.start(u0, 0.0))
     finite = lambda v: None if not np.isfinite(v) else float(v)  # noqa: E731
     out = {
         "robot": name,
@@ -180,11 +215,15 @@ def mfpt_study(
         "mfpt_steps": finite(ch.mfpt_steps),
         "lambda2": ch.lambda2,
         "mfpt_from_orbit": finite(ch.from_start),
+        "mfpt_box_exit_fails": finite(ch.mfpt_box_exit_fails),
+        "box_exit": ch.box_exit,
         "mesh_cells": m.cells,
         "mesh": {
             "per_axis": mesh,
             "samples_per_cell": samples,
+            "simulations": m.cells * m.n_dh,
             "chart": chart.names() + ["dh"],
+            "axes": None if axes is None else {"centre": axes[0].tolist(), "M": axes[1].tolist()},
             "box": [[float(a), float(b)] for a, b in zip(lo, hi, strict=True)],
             "failure_fraction": ch.failure_fraction,
         },
@@ -195,8 +234,9 @@ def mfpt_study(
     if std == 0:
         # flat ground: no chance enters; a stable loop walks for ever, an unstable one leaves
         if mc.capped == mc.steps.size:
-            out["mfpt_steps"] = out["mfpt_from_orbit"] = None
+            out["mfpt_steps"] = out["mfpt_from_orbit"] = out["mfpt_box_exit_fails"] = None
             out["lambda2"] = 1.0
         else:
-            out["mfpt_steps"] = out["mfpt_from_orbit"] = float(mc.steps.min())
+            first = float(mc.steps.min())
+            out["mfpt_steps"] = out["mfpt_from_orbit"] = out["mfpt_box_exit_fails"] = first
     return out

@@ -24,9 +24,14 @@ def register(sub) -> None:
         "--mesh",
         type=int,
         default=5,
-        help="cells per axis of the chart and of dh (odd: the orbit is a cell centre)",
+        help="vertices per chart axis (odd: the orbit is a vertex)",
     )
-    p.add_argument("--samples", type=int, default=8, help="terrain samples per cell")
+    p.add_argument(
+        "--samples",
+        type=int,
+        default=9,
+        help="foothold-height nodes: the dh states and the next heights per state (odd: 0 is one)",
+    )
     p.add_argument("--trials", type=int, default=100, help="Monte Carlo walks")
     p.add_argument("--cap", type=int, default=500, help="steps after which a walk stops")
     p.add_argument("--seed", type=int, default=0, help="first terrain seed of the walks")
