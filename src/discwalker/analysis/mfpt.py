@@ -4,62 +4,49 @@
 Ground: foothold heights i.i.d. N(0, std^2) per step (:mod:`discwalker.closedloop.terrain`).
 A *failure* is whatever ends a ``simulate`` walk (every check of the closed loop).
 
-**The chain's state.**  The step-to-step state is the pre-impact state,
-written in a chart of the section, plus the height ``dh`` of the foothold
-it is about to strike (the guard is ``height = dh``, so ``(chart, dh)``
-fixes the pre-impact state).  Controlled walkers (:class:`PaperChart`): the
-paper's chart ``y = (h_r, dh_r, b, c)``
-(:class:`~discwalker.analysis.poincare.ControlledSection`; the paper's
-coordinates for every controller, not its law) with the shape on its
-reference (``h_r = dh_r = 0``): the mesh keeps ``(b, c, dh)``.  With the
-default gains (``Kp = 300``, ``Kv = 40``) the shape error of a step has
-decayed by its end (the Monte Carlo walks' ``|h_r| < 2e-3``); the momentum
-``b`` and speed ``c`` carry what the ground did.  The disc angle ``q_d`` is
-no coordinate of ``y``: the paper's and the time-indexed laws do not read
-it (it is cyclic), but the HZD law regulates it to ``h_d(q_N)``, so for
-HZD the chart puts it there (``disc_on_reference``; with ``q_d = 0``, as
-before, the next ``b`` of a one-step simulation was off by about 0.01, a
-fifth of a cell, and the HZD chain overestimated its MFPT).  The passive
-walker (no controller) is meshed in its full pre-impact chart
-(:class:`PassiveChart`: ``(q_r, dq)``, ``q_N`` from the foothold), with no
-approximation.
+**The chain's state.**  The pre-impact state, in a chart of the section,
+plus the height ``dh`` of the foothold it is about to strike (the guard is
+``height = dh``, so ``(chart, dh)`` fixes the pre-impact state).  Controlled
+walkers (:class:`PaperChart`): the paper's chart ``y = (h_r, dh_r, b, c)``
+(:class:`~discwalker.analysis.poincare.ControlledSection`, for every
+controller) with the shape on its reference (``h_r = dh_r = 0``; with
+``Kp = 300``, ``Kv = 40`` the walks' ``|h_r| < 2e-3`` at impact): the mesh
+keeps ``(b, c, dh)``.  The disc angle ``q_d`` is no coordinate of ``y``: the
+paper's and the time-indexed laws do not read it, but HZD regulates it to
+``h_d(q_N)``, so its chart puts it there (``disc_on_reference``; at
+``q_d = 0`` a one-step simulation's next ``b`` was off by about 0.01).  The
+passive walker: its full pre-impact chart (:class:`PassiveChart`, ``(q_r,
+dq)``), no approximation.  :class:`AxesChart` turns a chart affinely onto
+the walks' principal axes (:mod:`discwalker.app.mfpt` chooses it and the box).
 
-**The mesh** (:class:`Mesh`): ``n`` vertices per chart axis, evenly on a box
-(:mod:`discwalker.app.mfpt` chooses it), times ``samples`` height nodes
-(:meth:`Mesh.dh_nodes`: ``samples`` equal-width bins of ``[-4 std, 4 std]``,
-the outer ones taking the tails, each its conditional median with its
-probability).  The height nodes are both the ``dh`` states and the
-quadrature of the next height, so a state's ``dh`` is always a node and is
-never rounded.  From each vertex and height node, one one-step simulation
-per next height ``dh'`` (``cells * samples`` simulations) lands at a chart
-point ``y'``, which is split among the ``2^d`` vertices of the box cell
-holding it with its multilinear (tensor-product barycentric) weights, each
-times the probability of ``dh'``, at height node ``dh'`` (Byl and
-Tedrake's interpolation; it reproduces a state linear in the chart
-exactly, where the nearest-vertex rounding used before moved every landing
-by up to half a cell, a bias that does not average out: a walker one
-half-cell from its orbit was put back on it).  A landing outside the box
-is projected onto it and *counted* (``box_exit``): the chain with those
-landings kept (``mfpt_steps``) and the same chain with them counted as
-failures (``mfpt_box_exit_fails``, a lower bound of the first: its
-transient matrix is smaller entry by entry) bracket what the box does;
-``box_exit`` is their probability per step in the quasi-stationary law
-(the left Perron vector of the transient matrix), to set against the
-failure probability per step ``1 - lambda_2``.
+**The mesh** (:class:`Mesh`): ``n`` vertices per chart axis, evenly on a
+box, times ``samples`` height nodes (:func:`dh_nodes`), which are both the
+states' ``dh`` and the quadrature of the next height (a state's ``dh`` is
+never rounded).  From each state one one-step simulation per next height
+``dh'`` lands at a chart point ``y'``, split among the ``2^d`` vertices of
+the box cell holding it with its multilinear (barycentric) weights times
+the probability of ``dh'``, at node ``dh'`` (Byl and Tedrake's
+interpolation, exact for a landing linear in the chart; the nearest-cell
+rounding used before moved every landing by up to half a cell).  Failure
+thresholds: where one next height fails and its neighbour lands, the
+threshold between them is bisected (``split`` one-step simulations) and the
+two bins are split there: the part of the landing bin beyond it fails, or
+the part of the failing bin before it lands as the neighbour does.  Without
+this a threshold inside a bin of width ``8 std / samples`` moved a whole
+bin's probability, and the chain's MFPT swung by a third between
+neighbouring ``samples``.  A landing outside the box is projected onto it
+and counted: ``mfpt_box_exit_fails`` is the chain with those landings as
+failures (a lower bound: its transient matrix is smaller entry by entry),
+``box_exit`` their probability per step in the quasi-stationary law (the
+left Perron vector), to set against the failure probability ``1 - lambda_2``.
 
 ``lambda_2`` is the largest eigenvalue of the transient block (the
 absorbing state holds eigenvalue 1), ``MFPT = 1 / (1 - lambda_2)``; no
 reachable failure: unbounded.  ``from_start``: the expected number of
 steps to absorption from the orbit's pre-impact point on flat ground
-(``(I - Q) t = 1``, interpolated like a landing), what the Monte Carlo
-walks from the orbit measure.
+(``(I - Q) t = 1``, interpolated like a landing), what the walks measure.
 
-**Monte Carlo.**  ``trials`` walks from the orbit on seeded terrain
-(``seed = base + trial``) until a failure or ``cap`` steps; the mean of the
-first-passage times (the number of the step on which a walk fails, counting
-from 1, as the chain counts its transitions) and its 95% interval (normal
-approximation of the mean; capped walks count as their cap, so the mean is
-a lower bound when any is capped).
+**Monte Carlo**: :mod:`discwalker.analysis.mfpt_walks`.
 """
 
 from __future__ import annotations
@@ -72,6 +59,7 @@ from scipy.stats import norm
 
 from ..closedloop.terrain import Terrain
 from ..impact.plastic import impact_map
+from .mfpt_walks import MonteCarloResult, monte_carlo  # noqa: F401 (re-exported)
 from .poincare import ControlledSection
 
 
@@ -486,54 +474,3 @@ def chain_mfpt(rows, n_cells: int, start) -> ChainResult:
     t0 = sum(w * t[pos[s]] for s, w in starts)
     t0 = float(t0) if np.isfinite(t0) and t0 > 0 and lam < 1.0 else float("inf")
     return ChainResult(rate(lam), lam, n_cells, frac, t0, float(pi @ exit_[reach]), rate(lam_x))
-
-
-@dataclass(frozen=True)
-class MonteCarloResult:
-    """``steps`` of each trial: the number of the step on which it fails,
-    counting from 1 (Byl and Tedrake's first-passage time, the chain's
-    absorption count); ``cap`` for a walk that completed ``cap`` steps."""
-
-    steps: np.ndarray
-    cap: int
-    capped: int
-
-    @property
-    def mean(self) -> float:
-        return float(np.mean(self.steps))
-
-    @property
-    def ci95(self) -> tuple[float, float]:
-        n = self.steps.size
-        if n < 2:
-            return -np.inf, np.inf
-        half = 1.959963984540054 * float(np.std(self.steps, ddof=1)) / np.sqrt(n)
-        return self.mean - half, self.mean + half
-
-    def to_dict(self) -> dict:
-        """JSON-ready ``mean``, ``ci95`` (two numbers), ``trials``, ``capped``."""
-        lo, hi = self.ci95
-        return {
-            "mean": self.mean,
-            "ci95": [float(lo), float(hi)],
-            "trials": int(self.steps.size),
-            "capped": int(self.capped),
-        }
-
-
-def monte_carlo(loop, chart, x0, std: float, trials: int, cap: int, seed: int = 0):
-    """``trials`` walks from ``x0`` on N(0, std^2) footholds (seed ``seed +
-    trial``) until a failure or ``cap`` steps.  Returns the result and the
-    pre-impact chart coordinates of every completed step (for the mesh box)."""
-    steps = np.zeros(trials)
-    capped = 0
-    states = []
-    for k in range(trials):
-        tr = loop.with_terrain(Terrain.normal(std, seed + k, cap)).simulate(
-            x0, steps=cap, record=False
-        )
-        steps[k] = len(tr.steps) if tr.status.ok else tr.status.step + 1
-        capped += int(tr.status.ok)
-        states.extend(chart.coords(s.x_minus) for s in tr.steps)
-    dims = len(chart.names())
-    return MonteCarloResult(steps, cap, capped), np.array(states).reshape(-1, dims)
