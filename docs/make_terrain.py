@@ -44,7 +44,7 @@ MESH = 5
 SAMPLES = 11
 #: the refinement check: (vertices per axis, height nodes), coarse to fine; the
 #: first is the table's mesh; the passive walker's chart has one axis more
-REFINE = ((MESH, SAMPLES), (5, 17), (7, 23))
+REFINE = ((MESH, SAMPLES), (7, 13), (9, 15))
 REFINE_PASSIVE = ((MESH, SAMPLES), (5, 15), (7, 11))
 #: Monte Carlo walks at the refinement point (the first TRIALS are the table's)
 REFINE_TRIALS = 200
@@ -304,6 +304,23 @@ def refine_text(res: dict) -> str:
             f"[{lo:.3g}, {hi:.3g}], and {'both lie' if inside else 'do not both lie'} in its "
             "interval."
         )
+    f = res["refinement"].get("passive")
+    if f:
+        lv = f["levels"]
+        lo, hi = f["monte_carlo"]["ci95"]
+        if not all(d["mfpt_steps"] and lo <= d["mfpt_steps"] <= hi for d in lv[-2:]):
+            m = lv[-1]["mesh"]
+            out.append(
+                "The passive walker's chain is not converged at the meshes runnable here: its "
+                f"chart has {len(m['chart']) - 1} axes, so {m['per_axis']} vertices per axis and "
+                f"{m['samples_per_cell']} heights are already {lv[-1]['mesh_cells']} states and "
+                f"{m['simulations']} one-step simulations, and its MFPT falls as the mesh is "
+                "refined, away from the walks' (box exits are no cause: see their column). "
+                "A one-step simulation from a walk's own pre-impact state reproduces the walk's "
+                "next state to round-off, but at a scuffing step (the legs nearly together) it "
+                "can report the impact impulse outside the friction cone where the walk goes "
+                "on: the two estimates do not yet apply the same checks there (open)."
+            )
     return " ".join(out)
 
 

@@ -68,7 +68,7 @@ def test_mesh_states_and_height_nodes():
     assert len(st) == 1 and m.state(st[0][0]) == (0.5, 0.0, 2.5, 0.0)
 
 
-def _toy_chain(n, samples, box=2.5, band=2.5, a=0.5, std=1.0):
+def _toy_chain(n, samples, box=2.5, band=2.5, a=0.5, std=1.0, split=6):
     """The 1-D toy walker x' = a x + d, d ~ N(0, std^2), failing when |x'| > band."""
 
     def step(x, d):
@@ -76,7 +76,7 @@ def _toy_chain(n, samples, box=2.5, band=2.5, a=0.5, std=1.0):
         return None if abs(v) > band else np.array([v])
 
     m = Mesh(n, ((-box, box),), std, samples)
-    rows = chain_rows(m, range(m.cells), lambda c, dh: np.array(c), step)
+    rows = chain_rows(m, range(m.cells), lambda c, dh: np.array(c), step, split)
     return chain_mfpt(rows, m.cells, m.start((0.0,), 0.0))
 
 
@@ -84,8 +84,9 @@ def test_toy_chain_converges_to_the_quadrature_mfpt():
     """x' = x/2 + d, d ~ N(0, 1), absorbed outside |x| <= 2.5.  Reference: the
     top eigenvalue of the integral operator on [-2.5, 2.5] by a 600-point
     Gauss-Legendre Nystrom quadrature (MFPT 38.23 steps).  The chain errs by
-    about 12% at 9 vertices x 21 heights and 3% at 17 x 41 (the height
-    quadrature of the failure threshold is the larger error)."""
+    about 2.7% at 9 vertices x 21 heights and 0.8% at 17 x 41 (0.2% at 33 x
+    81); without the threshold split the height quadrature's error is 3% at
+    17 x 41 (a threshold inside a bin moves the whole bin's probability)."""
     x, w = np.polynomial.legendre.leggauss(600)
     x, w = 2.5 * x, 2.5 * w
     K = w[None, :] * np.exp(-0.5 * (x[None, :] - 0.5 * x[:, None]) ** 2) / np.sqrt(2 * np.pi)
@@ -93,7 +94,8 @@ def test_toy_chain_converges_to_the_quadrature_mfpt():
     assert ref == pytest.approx(38.23, abs=0.01)
     coarse, fine = _toy_chain(9, 21), _toy_chain(17, 41)
     e0, e1 = abs(coarse.mfpt_steps / ref - 1), abs(fine.mfpt_steps / ref - 1)
-    assert e1 < 0.05 and e1 < 0.5 * e0, (coarse.mfpt_steps, fine.mfpt_steps, ref)
+    assert e1 < 0.015 and e1 < 0.5 * e0, (coarse.mfpt_steps, fine.mfpt_steps, ref)
+    assert abs(_toy_chain(17, 41, split=0).mfpt_steps / ref - 1) > 2 * e1
     assert fine.box_exit == 0.0 and fine.mfpt_box_exit_fails == fine.mfpt_steps
     assert fine.from_start == pytest.approx(fine.mfpt_steps, rel=0.05)
 

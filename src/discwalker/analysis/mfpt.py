@@ -42,9 +42,10 @@ left Perron vector), to set against the failure probability ``1 - lambda_2``.
 
 ``lambda_2`` is the largest eigenvalue of the transient block (the
 absorbing state holds eigenvalue 1), ``MFPT = 1 / (1 - lambda_2)``; no
-reachable failure: unbounded.  ``from_start``: the expected number of
-steps to absorption from the orbit's pre-impact point on flat ground
-(``(I - Q) t = 1``, interpolated like a landing), what the walks measure.
+reachable failure, or ``1 - lambda_2 <`` :data:`UNRESOLVED`: unbounded.
+``from_start``: the expected number of steps to absorption from the
+orbit's pre-impact point on flat ground (``(I - Q) t = 1``, interpolated
+like a landing), what the walks measure.
 
 **Monte Carlo**: :mod:`discwalker.analysis.mfpt_walks`.
 """
@@ -381,6 +382,11 @@ def transition_rows(loop, chart, mesh: Mesh, cells):
     return chain_rows(mesh, cells, chart.state, lambda x, d: one_step(loop, chart, x, d))
 
 
+#: a failure rate ``1 - lambda_2`` below this is round-off (the eigen-solver's
+#: tolerance is 1e-12): the MFPT is reported unbounded, not as 1e15 steps
+UNRESOLVED = 1e-10
+
+
 @dataclass(frozen=True)
 class ChainResult:
     """``mfpt_steps`` = ``1 / (1 - lambda2)`` (``inf``: no reachable failure),
@@ -463,7 +469,7 @@ def chain_mfpt(rows, n_cells: int, start) -> ChainResult:
     pos = {int(s): k for k, s in enumerate(reach)}
 
     def rate(lam_):
-        return float("inf") if lam_ >= 1.0 else 1.0 / (1.0 - lam_)
+        return float("inf") if lam_ >= 1.0 - UNRESOLVED else 1.0 / (1.0 - lam_)
 
     Qx = sp.csr_matrix((np.where(X, 0.0, V), (I, J)), shape=(n_cells, n_cells))[reach][:, reach]
     lam_x, _ = _perron(Qx) if exit_[reach].sum() > 0 else (lam, None)
@@ -472,5 +478,5 @@ def chain_mfpt(rows, n_cells: int, start) -> ChainResult:
         warnings.simplefilter("ignore")
         t = np.atleast_1d(spsolve(A, np.ones(sub.shape[0])))
     t0 = sum(w * t[pos[s]] for s, w in starts)
-    t0 = float(t0) if np.isfinite(t0) and t0 > 0 and lam < 1.0 else float("inf")
+    t0 = float(t0) if np.isfinite(t0) and 0 < t0 < 1 / UNRESOLVED else float("inf")
     return ChainResult(rate(lam), lam, n_cells, frac, t0, float(pi @ exit_[reach]), rate(lam_x))
