@@ -264,20 +264,22 @@ def values_from(res: dict) -> dict:
     rows = []
     for c, f in res["refinement"].items():
         mc, big = f["levels"][0]["monte_carlo"], f["monte_carlo"]
+        std = f"{f['roughness'] * 100:.3g}%"
         for k, d in enumerate(f["levels"]):
             m = d["mesh"]
             rows.append(
-                f"| {c if k == 0 else ''} | {f['roughness'] * 100 if k == 0 else 0:.3g}% | "
+                f"| {c if k == 0 else ''} | {std if k == 0 else ''} | "
                 f"{m['per_axis']} x {m['samples_per_cell']} ({d['mesh_cells']}, "
                 f"{m['simulations']}) | {_num(d['mfpt_steps'])} | {_num(d['mfpt_from_orbit'])} | "
                 f"{_num(d['mfpt_box_exit_fails'])} | {d['box_exit']:.1e} | "
                 + (f"{_mc_mean(mc)} {_ci(mc)} | {_mc_mean(big)} {_ci(big)} |" if k == 0 else " | |")
             )
         fine = f["levels"][-2:]
-        ok = [all(_within(d["mfpt_steps"], x) for d in fine) for x in (mc, big)]
+        yes = lambda key, x, fine=fine: "yes" if all(_within(d[key], x) for d in fine) else "no"  # noqa: E731
         rows.append(
-            f"| | | two finest within the interval of {mc['trials']} / {big['trials']} walks: "
-            f"**{'yes' if ok[0] else 'no'}** / **{'yes' if ok[1] else 'no'}** | | | | | | |"
+            f"| | | two finest within the interval of {mc['trials']} / {big['trials']} walks | "
+            f"**{yes('mfpt_steps', mc)}** / **{yes('mfpt_steps', big)}** | "
+            f"**{yes('mfpt_from_orbit', mc)}** / **{yes('mfpt_from_orbit', big)}** | | | | |"
         )
     v["refine_table"] = "\n".join(rows)
     v["refine_text"] = refine_text(res)
@@ -296,14 +298,26 @@ def refine_text(res: dict) -> str:
         if any(x is None for x in vals):
             out.append(f"{c}: the chain gives {shown} steps on the meshes above.")
             continue
+        orbit = [d["mfpt_from_orbit"] for d in f["levels"]]
         spread = (max(vals[-2:]) - min(vals[-2:])) / max(big["mean"], 1e-12)
         inside = all(lo <= x <= hi for x in vals[-2:])
+        inside_o = all(x is not None and lo <= x <= hi for x in orbit[-2:])
         out.append(
-            f"{c}: {shown} steps from coarse to fine; the two finest differ by "
+            f"**{c}**: the chain's MFPT {shown} steps from coarse to fine (from the orbit "
+            f"{', '.join(_num(x) for x in orbit)}); the two finest differ by "
             f"{100 * spread:.0f}% of the {big['trials']}-walk mean {big['mean']:.3g} "
-            f"[{lo:.3g}, {hi:.3g}], and {'both lie' if inside else 'do not both lie'} in its "
-            "interval."
+            f"[{lo:.3g}, {hi:.3g}]; they {'both lie' if inside else 'do not both lie'} in its "
+            f"interval, and from the orbit {'both do' if inside_o else 'they do not both'}."
         )
+        ex = f["levels"][-1]
+        if ex["box_exit"] > 0.05:
+            out.append(
+                f"Its box is no bound, though: {100 * ex['box_exit']:.0f}% of its landings per "
+                "step leave the box on the finest mesh (the walks' states wander in the paper's "
+                "chart, which is not what this law regulates), and counted as falls they give "
+                f"{_num(ex['mfpt_box_exit_fails'])} steps; the agreement rests on projecting "
+                "them back onto the box."
+            )
     f = res["refinement"].get("passive")
     if f:
         lv = f["levels"]

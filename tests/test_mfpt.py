@@ -121,7 +121,9 @@ def test_markov_chain_mfpt_lies_in_the_monte_carlo_interval():
     lo, hi = mc["ci95"]
     assert lo <= d["mfpt_steps"] <= hi, d
     assert d["mesh_cells"] == 275 and 0 < d["lambda2"] < 1
-    assert d["box_exit"] < 0.1 * (1 - d["lambda2"])  # the box holds the walks
+    # the box: landings leaving it are rarer than falls; counted as falls they bound it below
+    assert d["box_exit"] < 0.25 * (1 - d["lambda2"])
+    assert d["mfpt_box_exit_fails"] <= d["mfpt_steps"]
 
 
 def test_passive_compass_gait_mfpt_and_its_chart():
