@@ -397,7 +397,10 @@ class ChainResult:
     the start is forgotten); ``box_exit``: the probability per step, in the
     quasi-stationary law, of a landing outside the box (projected onto it);
     ``mfpt_box_exit_fails``: the MFPT with those landings counted as
-    failures (a lower bound of ``mfpt_steps``)."""
+    failures (a lower bound of ``mfpt_steps``); ``failing_states``: the share
+    of all states whose one-step simulations fail with probability >= 1/2
+    (a box mostly outside the walker's viable region: interpolating between
+    the walks' states and such vertices spreads failure onto the walks)."""
 
     mfpt_steps: float
     lambda2: float
@@ -406,6 +409,7 @@ class ChainResult:
     from_start: float = float("inf")
     box_exit: float = 0.0
     mfpt_box_exit_fails: float = float("inf")
+    failing_states: float = 0.0
 
 
 def _perron(sub):
@@ -462,8 +466,9 @@ def chain_mfpt(rows, n_cells: int, start) -> ChainResult:
         )
     )
     frac = nfail / max(total, 1)
+    dead = float(np.mean(fail >= 0.5))
     if fail[reach].sum() + exit_[reach].sum() == 0.0:
-        return ChainResult(float("inf"), 1.0, n_cells, frac)
+        return ChainResult(float("inf"), 1.0, n_cells, frac, failing_states=dead)
     sub = Q[reach][:, reach]
     lam, pi = _perron(sub)
     pos = {int(s): k for k, s in enumerate(reach)}
@@ -479,4 +484,5 @@ def chain_mfpt(rows, n_cells: int, start) -> ChainResult:
         t = np.atleast_1d(spsolve(A, np.ones(sub.shape[0])))
     t0 = sum(w * t[pos[s]] for s, w in starts)
     t0 = float(t0) if np.isfinite(t0) and 0 < t0 < 1 / UNRESOLVED else float("inf")
-    return ChainResult(rate(lam), lam, n_cells, frac, t0, float(pi @ exit_[reach]), rate(lam_x))
+    exits = float(pi @ exit_[reach])
+    return ChainResult(rate(lam), lam, n_cells, frac, t0, exits, rate(lam_x), dead)

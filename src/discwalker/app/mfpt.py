@@ -226,6 +226,7 @@ def mfpt_study(
             "axes": None if axes is None else {"centre": axes[0].tolist(), "M": axes[1].tolist()},
             "box": [[float(a), float(b)] for a, b in zip(lo, hi, strict=True)],
             "failure_fraction": ch.failure_fraction,
+            "failing_states": ch.failing_states,
         },
         "monte_carlo": None,
     }
