@@ -330,13 +330,19 @@ def refine_text(res: dict) -> str:
                 f"{m['samples_per_cell']} heights are already {lv[-1]['mesh_cells']} states and "
                 f"{m['simulations']} one-step simulations, and its MFPT falls as the mesh is "
                 "refined, away from the walks' (box exits are no cause: see their column).  "
-                "Its viable region is thin in that chart: "
+                "A likely cause: "
                 + ", ".join(f"{100 * d['mesh']['failing_states']:.0f}%" for d in lv)
-                + " of the states (coarse to fine) fail within one step with probability 1/2 "
-                "or more, so a landing near the walks' states is interpolated partly onto "
-                "vertices that fall, and the chain falls sooner than the walks do; a mesh fine "
-                "enough to resolve the region (or a chart fitted to it) is the "
-                "open fix.  "
+                + " of its states (coarse to fine) fall within one step with probability 1/2 or "
+                "more, so a landing near the walks' states is interpolated partly onto vertices "
+                "that fall; but the share is "
+                + ", ".join(
+                    f"{100 * g['levels'][-1]['mesh']['failing_states']:.0f}% for {k}"
+                    for k, g in res["refinement"].items()
+                    if k != "passive"
+                )
+                + " on their finest meshes, whose chains do converge, so this alone proves "
+                "nothing; a mesh fine enough to resolve its viable region, or a chart fitted "
+                "to it, is the open fix.  "
                 "A one-step simulation from a walk's own pre-impact state reproduces the walk's "
                 "next state to round-off, but at a scuffing step (the legs nearly together) it "
                 "can report the impact impulse outside the friction cone where the walk goes "
