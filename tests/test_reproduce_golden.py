@@ -1,21 +1,20 @@
-"""``discwalker reproduce`` gives the same key figures as before the refactor.
+"""``discwalker reproduce`` gives the same key figures as the recorded run.
 
 Golden copy: ``tests/data/reproduce_golden.json`` (its ``_source`` says where
-it came from: commit 9d3e478, ``discwalker reproduce``).  Tolerance: 1e-10
-relative to ``max(1, |golden|)``, i.e. 1e-10 absolute for the small figures
-(eigenvalues, residual shape errors, disc speeds) and 1e-10 relative for the
-large ones (torques).
+it came from).  Tolerance: 1e-10 relative to ``max(1, |golden|)``, i.e. 1e-10
+absolute for the small figures (eigenvalues, residual shape errors, disc
+speeds) and 1e-10 relative for the large ones (torques).
 
-How far that is honestly reproducible (measured on the development machine,
-December 2026): bit for bit across processes, fresh compile caches and
-numba's CPU target (``NUMBA_CPU_NAME=generic``), so 1e-10 holds with margin.
-It does *not* hold across BLAS builds: the gait design (an SLSQP optimizer,
-``gait/design.py``) stops up to ~5e-5 away in period and 2 N m in peak torque
-under another OpenBLAS kernel (``OPENBLAS_CORETYPE=Prescott`` or
-``Sandybridge``) or OpenBLAS's single-thread path (``OPENBLAS_NUM_THREADS=1``;
-2, 4 and 16 threads agree), and every later figure follows the gait.  The
-test therefore states that condition in its failure message rather than
-widening the tolerance to hide it.
+How far that is honestly reproducible: everything after the gait design is
+this project's compiled code (no BLAS in the loop), bit for bit across
+processes, fresh compile caches and numba's CPU target; the Poincare analysis
+adds LAPACK round-off (1e-15).  The design itself (SLSQP) is not: its stopping
+point moves with the BLAS build's rounding (7.5e-6 in period between an Intel
+and an AMD machine, more with one BLAS thread) and every later figure follows
+it.  The reproduction therefore runs on the shipped reference gait
+(``app/gait_cache.py``, "Reference gaits"; a fresh design is compared with it
+in ``tests/test_gait_cache.py``), and the figures hold to 1e-10 on any
+machine.  ``--no-cache`` would redesign and is not what this test runs.
 """
 
 from __future__ import annotations
@@ -29,9 +28,8 @@ GOLDEN = Path(__file__).parent / "data" / "reproduce_golden.json"
 TOL = 1e-10
 
 CONDITION = (
-    "(the golden figures hold bit for bit on x86-64 with scipy-openblas's Haswell/SkylakeX "
-    "kernels and more than one BLAS thread; another BLAS kernel or OPENBLAS_NUM_THREADS=1 "
-    "moves the gait design by ~1e-5 and everything after it; see the module docstring)"
+    "(on the shipped reference gait of compass_disc: a difference here is a change of the code "
+    "after the design, or of the reference gait itself; see the module docstring)"
 )
 
 
