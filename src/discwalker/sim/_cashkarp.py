@@ -36,6 +36,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from ._pointers import address
+
 N_CK = 6  # stages
 #: stage abscissae c_2..c_6 (c_1 = 0)
 C2, C3, C4, C5, C6 = 1 / 5, 3 / 10, 3 / 5, 1.0, 7 / 8
@@ -56,7 +58,7 @@ TABLEAU_B = np.array([B1, 0.0, B3, B4, 0.0, B6])
 TABLEAU_BS = np.array([BS1, 0.0, BS3, BS4, BS5, BS6])
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def ck_step(fun, t, y, f, h, K, data, ynew, ytmp):
     """One Cash-Karp 5 step of size ``h`` from ``(t, y)`` with ``f = f(t, y)``:
     fills the stages ``K[0:6]`` (5 new evaluations of ``fun``) and ``ynew``."""
@@ -64,21 +66,21 @@ def ck_step(fun, t, y, f, h, K, data, ynew, ytmp):
     for i in range(n):
         K[0, i] = f[i]
         ytmp[i] = y[i] + h * (A21 * f[i])
-    fun(t + C2 * h, ytmp.ctypes, K[1].ctypes, data.ctypes)
+    fun(t + C2 * h, address(ytmp, 0), address(K, 1 * n), address(data, 0))
     for i in range(n):
         ytmp[i] = y[i] + h * (A31 * K[0, i] + A32 * K[1, i])
-    fun(t + C3 * h, ytmp.ctypes, K[2].ctypes, data.ctypes)
+    fun(t + C3 * h, address(ytmp, 0), address(K, 2 * n), address(data, 0))
     for i in range(n):
         ytmp[i] = y[i] + h * (A41 * K[0, i] + A42 * K[1, i] + A43 * K[2, i])
-    fun(t + C4 * h, ytmp.ctypes, K[3].ctypes, data.ctypes)
+    fun(t + C4 * h, address(ytmp, 0), address(K, 3 * n), address(data, 0))
     for i in range(n):
         ytmp[i] = y[i] + h * (A51 * K[0, i] + A52 * K[1, i] + A53 * K[2, i] + A54 * K[3, i])
-    fun(t + C5 * h, ytmp.ctypes, K[4].ctypes, data.ctypes)
+    fun(t + C5 * h, address(ytmp, 0), address(K, 4 * n), address(data, 0))
     for i in range(n):
         ytmp[i] = y[i] + h * (
             A61 * K[0, i] + A62 * K[1, i] + A63 * K[2, i] + A64 * K[3, i] + A65 * K[4, i]
         )
-    fun(t + C6 * h, ytmp.ctypes, K[5].ctypes, data.ctypes)
+    fun(t + C6 * h, address(ytmp, 0), address(K, 5 * n), address(data, 0))
     for i in range(n):
         ynew[i] = y[i] + h * (B1 * K[0, i] + B3 * K[2, i] + B4 * K[3, i] + B6 * K[5, i])
 

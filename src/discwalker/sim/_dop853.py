@@ -18,6 +18,7 @@ import numpy as np
 from numba import njit
 
 from . import _dop853_coefficients as _c
+from ._pointers import address
 
 N_STAGES = _c.N_STAGES  # 12
 N_STAGES_EXT = _c.N_STAGES_EXTENDED  # 16
@@ -57,7 +58,7 @@ def select_initial_step(fun, t0, y0, f0, t_bound, max_step, rtol, atol, data, y1
     h0 = min(h0, interval)
     for i in range(n):
         y1[i] = y0[i] + h0 * f0[i]
-    fun(t0 + h0, y1.ctypes, f1.ctypes, data.ctypes)
+    fun(t0 + h0, address(y1, 0), address(f1, 0), address(data, 0))
     d2 = 0.0
     for i in range(n):
         sc = atol + abs(y0[i]) * rtol
@@ -82,13 +83,13 @@ def rk_step(fun, t, y, f, h, K, data, ynew, ytmp):
             for j in range(s):
                 acc += A[s, j] * K[j, i]
             ytmp[i] = y[i] + h * acc
-        fun(t + C[s] * h, ytmp.ctypes, K[s].ctypes, data.ctypes)
+        fun(t + C[s] * h, address(ytmp, 0), address(K, s * n), address(data, 0))
     for i in range(n):
         acc = 0.0
         for j in range(N_STAGES):
             acc += B[j] * K[j, i]
         ynew[i] = y[i] + h * acc
-    fun(t + h, ynew.ctypes, K[N_STAGES].ctypes, data.ctypes)
+    fun(t + h, address(ynew, 0), address(K, N_STAGES * n), address(data, 0))
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -123,7 +124,7 @@ def dense_coefficients(fun, t_old, h, y_old, y_new, f_new, K, data, F, ytmp):
             for j in range(s):
                 acc += A[s, j] * K[j, i]
             ytmp[i] = y_old[i] + h * acc
-        fun(t_old + C[s] * h, ytmp.ctypes, K[s].ctypes, data.ctypes)
+        fun(t_old + C[s] * h, address(ytmp, 0), address(K, s * n), address(data, 0))
     for i in range(n):
         dy = y_new[i] - y_old[i]
         F[0, i] = dy

@@ -60,6 +60,7 @@ from ._dop853 import (
     rk_step,
     select_initial_step,
 )
+from ._pointers import address
 
 # run status codes (mirrored in hybrid.py)
 ST_T_END = 0
@@ -77,7 +78,7 @@ EPS = np.finfo(np.float64).eps
 @njit(cache=True, nogil=True, error_model="numpy")
 def _g_at(guard, t, t_old, h, F, y_old, ybuf, data):
     dense_eval(F, y_old, (t - t_old) / h, ybuf)
-    return guard(t, ybuf.ctypes, data.ctypes)
+    return guard(t, address(ybuf, 0), address(data, 0))
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -138,9 +139,11 @@ def locate_event(guard, t_old, h, F, y_old, g_old, g_new, data, ybuf):
     return xcur
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _record(monitor, t, x, data, out_row, stats, first, T, X, OUT, npts, record):
-    code = monitor(t, x.ctypes, data.ctypes, out_row.ctypes, stats.ctypes, first)
+    code = monitor(
+        t, address(x, 0), address(data, 0), address(out_row, 0), address(stats, 0), first
+    )
     if record:
         T[npts] = t
         X[npts, :] = x
@@ -259,13 +262,13 @@ def run_hybrid(
     status = ST_T_END
 
     if t_next <= t:
-        t_next = sample(t, y.ctypes, data.ctypes)  # a sample at the start
-    flow(t, y.ctypes, f.ctypes, data.ctypes)
+        t_next = sample(t, address(y, 0), address(data, 0))  # a sample at the start
+    flow(t, address(y, 0), address(f, 0), address(data, 0))
     code, npts = _record(monitor, t, y, data, out_row, stats, first0, T, X, OUT, npts, record)
     if code != 0:
         x_final[:] = y
         return ST_MONITOR, code, npts, nev, t, h_init, 0, t_next
-    g_old = guard(t, y.ctypes, data.ctypes)
+    g_old = guard(t, address(y, 0), address(data, 0))
     if h_init > 0:
         h_abs = h_init
     else:
@@ -295,15 +298,15 @@ def run_hybrid(
                     ok = False
             if ok:
                 t_new = t_next
-                g_new = guard(t_new, ynew.ctypes, data.ctypes)
+                g_new = guard(t_new, address(ynew, 0), address(data, 0))
                 short = not (g_old > 0.0 and g_new <= 0.0)
         if short:
             # ---- accepted, ending at the sample: the time event ----
             steps += 1
             y[:] = ynew
             t = t_next
-            t_next = sample(t, y.ctypes, data.ctypes)
-            flow(t, y.ctypes, f.ctypes, data.ctypes)
+            t_next = sample(t, address(y, 0), address(data, 0))
+            flow(t, address(y, 0), address(f, 0), address(data, 0))
             g_old = g_new  # the guard at this (t, x), not changed by the sample
             code, npts = _record(monitor, t, y, data, out_row, stats, 0, T, X, OUT, npts, record)
             if code != 0:
@@ -327,13 +330,13 @@ def run_hybrid(
         if not finite:
             status = ST_NONFINITE
             break
-        g_new = guard(t_new, ynew.ctypes, data.ctypes)
+        g_new = guard(t_new, address(ynew, 0), address(data, 0))
         fired = False
         if g_old > 0.0 and g_new <= 0.0:
             dense_coefficients(flow, t, h, y, ynew, K[N_STAGES], K, data, F, ytmp)
             te = locate_event(guard, t, h, F, y, g_old, g_new, data, ybuf)
             dense_eval(F, y, (te - t) / h, ybuf)
-            if armed(te, ybuf.ctypes, data.ctypes) > 0.0:
+            if armed(te, address(ybuf, 0), address(data, 0)) > 0.0:
                 fired = True
         if not fired:
             t = t_new
@@ -344,8 +347,10 @@ def run_hybrid(
             if t >= t_next:
                 # ---- time event: the sample at exactly t_next ----
                 t = t_next
-                t_next = sample(t, y.ctypes, data.ctypes)
-                flow(t, y.ctypes, f.ctypes, data.ctypes)  # g_old is still the guard here
+                t_next = sample(t, address(y, 0), address(data, 0))
+                flow(
+                    t, address(y, 0), address(f, 0), address(data, 0)
+                )  # g_old is still the guard here
             code, npts = _record(monitor, t, y, data, out_row, stats, 0, T, X, OUT, npts, record)
             if code != 0:
                 status = ST_MONITOR
@@ -358,7 +363,7 @@ def run_hybrid(
             y[:] = ybuf
             status = ST_MONITOR
             break
-        code = reset(t, ybuf.ctypes, xplus.ctypes, data.ctypes, info.ctypes)
+        code = reset(t, address(ybuf, 0), address(xplus, 0), address(data, 0), address(info, 0))
         EV_T[nev] = t
         EV_XM[nev, :] = ybuf
         EV_XP[nev, :] = xplus
@@ -371,13 +376,13 @@ def run_hybrid(
             status = ST_RESET
             break
         y[:] = xplus
-        flow(t, y.ctypes, f.ctypes, data.ctypes)
+        flow(t, address(y, 0), address(f, 0), address(data, 0))
         h_abs = select_initial_step(flow, t, y, f, t_end, max_step, rtol, atol, data, ytmp, f1)
         code, npts = _record(monitor, t, y, data, out_row, stats, 1, T, X, OUT, npts, record)
         if code != 0:
             status = ST_MONITOR
             break
-        g_old = guard(t, y.ctypes, data.ctypes)
+        g_old = guard(t, address(y, 0), address(data, 0))
         if nev >= max_events:
             status = ST_MAX_EVENTS
             break
@@ -399,7 +404,7 @@ def integrate_plain(flow, x0, t0, t_end, data, rtol, atol, max_step, T, X):
     f = np.empty(n)
     f1 = np.empty(n)
     t = t0
-    flow(t, y.ctypes, f.ctypes, data.ctypes)
+    flow(t, address(y, 0), address(f, 0), address(data, 0))
     h_abs = select_initial_step(flow, t, y, f, t_end, max_step, rtol, atol, data, ytmp, f1)
     T[0] = t
     X[0, :] = y
