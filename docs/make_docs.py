@@ -149,6 +149,37 @@ def scaled_robot(base, total_mass: float, leg_length: float):
     )
 
 
+#: the scaled walkers' gaits, designed once (see :func:`scaled_gait`)
+SCALED_GAITS = ROOT / "docs" / "gaits"
+
+
+def scaled_gait(robot, settings, total_mass: float, leg_length: float):
+    """The gait of a scaled walker: kept in ``docs/gaits/`` once designed, like
+    the presets' reference gaits (``discwalker.app.gait_cache``: SLSQP's
+    stopping point depends on the machine's BLAS rounding, and the scaled
+    walker's design can end in another local optimum on another machine), so
+    this page's numbers are the same on every machine.  Delete the file to
+    redesign (a changed robot or settings redesigns by itself)."""
+    from discwalker.errors import InputError
+    from discwalker.gait.design import design_gait
+    from discwalker.gait.gait import Gait
+
+    path = SCALED_GAITS / f"scaled_{total_mass:g}kg_{leg_length:g}m.json"
+    if path.exists():
+        try:
+            g = Gait.load(path)
+            g.check_robot(robot)
+            want = json.loads(json.dumps(settings.to_dict()))
+            if {k: g.to_dict()["settings"].get(k) for k in want} == want:
+                return g
+        except InputError:
+            pass
+    g = design_gait(robot, settings)
+    SCALED_GAITS.mkdir(exist_ok=True)
+    g.save(path)
+    return g
+
+
 def _objects(out: Path):
     """Experiment, model, the reproduction's gait (loaded from its gait.json) and controller."""
     from discwalker.app.experiment import Experiment
@@ -302,7 +333,6 @@ def gains_values(out: Path) -> dict:
     from discwalker.app.gains import ROBUSTNESS_GAMMAS, ROBUSTNESS_LEVELS
     from discwalker.closedloop.loop import ClosedLoop
     from discwalker.control.controllers import PaperController
-    from discwalker.gait.design import design_gait
 
     exp, model, gait, ctrl = _objects(out)
     v = {}
@@ -317,7 +347,7 @@ def gains_values(out: Path) -> dict:
             label = f"**`compass_disc`: {total:g} kg, {length:g} m legs**"
         else:
             r = scaled_robot(model, total, length)
-            g = design_gait(r, exp.design_settings())
+            g = scaled_gait(r, exp.design_settings(), total, length)
             c = PaperController(r, g, beta0=ctrl.beta0, gamma=ctrl.gamma, kp=ctrl.kp, kv=ctrl.kv)
             label = f"{total:g} kg, {length:g} m legs"
         psi = G.psi_T(c)

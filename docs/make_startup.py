@@ -6,8 +6,8 @@
 Every ``{{name}}`` of the template is a number or a status line computed here
 (:func:`compute`): ``discwalker simulate`` from its default rest posture
 (:func:`discwalker.app.runs.run_walk`, 50 steps) for ``torso_disc`` at the
-gains of the template (``gamma`` = 0.01 and 0.001, about the scaling rule's
-0.00104 of docs/gains.md, the default ``gamma = auto``) and for
+gains of the template (``gamma`` = 0.01 and the scaling rule's
+of docs/gains.md, the default ``gamma = auto``) and for
 ``compass_disc`` at the paper's gains, and for the kneed ``rabbit_disc`` at
 ``gamma = auto`` (the scaling rule's value): with the start-up rule (the default),
 without it on real ground, and without it on ideal ground (the friction that
@@ -32,7 +32,7 @@ TARGET = "docs/start-up.md"
 #: the runs: (key, robot, gamma); every other option at its default
 CASES = (
     ("t01", "torso_disc", 0.01),
-    ("t001", "torso_disc", 0.001),
+    ("tauto", "torso_disc", "auto"),
     ("c", "compass_disc", 0.35),
     ("r", "rabbit_disc", "auto"),
 )

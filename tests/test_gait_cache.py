@@ -6,7 +6,7 @@ machines and BLAS builds measured while recording them (module docstring of
 5.8e-5 relative (OpenBLAS's single-thread path).  A fresh design on any
 machine must come within a few times that of the shipped one; a change of the
 design code that moves the design further fails here (then re-record:
-``python -m discwalker.app.gait_cache --record``, and regenerate the documents).
+``python -m discwalker.app.record_gaits``, and regenerate the documents).
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 from discwalker.app import gait_cache as gc
+from discwalker.app import record_gaits as rg
 from discwalker.app.experiment import Experiment
 
 #: relative agreement of a fresh design with its reference (see module docstring)
@@ -24,10 +25,10 @@ DESIGN_SPREAD = 3e-4
 
 
 def test_every_reference_gait_is_found_for_its_request_and_none_is_orphaned():
-    requests = gc.reference_requests()
+    requests = rg.reference_requests()
     keys = {gc.reference_key(m, st) for m, st in requests}
     files = {p.stem for p in gc.REFERENCE_DIR.glob("*.json")}
-    assert files == keys, (files ^ keys, "re-record: python -m discwalker.app.gait_cache --record")
+    assert files == keys, (files ^ keys, "re-record: python -m discwalker.app.record_gaits")
     for model, st in requests:
         ref = gc.reference_gait(model, st)
         assert ref is not None

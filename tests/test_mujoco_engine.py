@@ -152,8 +152,17 @@ def test_without_the_band_rule_the_swing_foot_strikes_at_midstance_and_the_walk_
     loop, tr, samples = walk(band_filter=False)
     band = 0.1 * loop.plant.params.leg.length
     assert not tr.status.ok
-    assert tr.steps and all(abs(s.step_length) < band for s in tr.steps)
     assert not samples.filtered.any()
+    # after the swing foot lifts off, its first contact is at midstance (inside
+    # the band) with a hard strike (measured: 181 N at 3.7 mm behind the stance
+    # foot), and every touchdown counted before the failure was one of those
+    contact = np.abs(samples.swing_grf[:, 1]) > 1.0
+    lift = int(np.argmax(~contact & (tr.t > 0.005)))
+    strike = lift + int(np.argmax(contact[lift:]))
+    assert contact[strike] and strike > lift
+    assert abs(tr.swing_ahead[strike]) < band
+    assert np.abs(samples.swing_grf[strike:, 1]).max() > 50.0
+    assert all(abs(s.step_length) < band for s in tr.steps)
 
 
 def test_step_bookkeeping_equals_the_rigid_reset():

@@ -425,7 +425,7 @@ class Experiment:
         return memo[key][1]
 
     def gamma_line(self, gait) -> str:
-        """``gamma = 0.00104 (scaling rule, docs/gains.md)``: the value used and
+        """``gamma = 0.000593 (scaling rule, docs/gains.md)``: the value used and
         its source, as the commands print it."""
         from ..analysis.gains import PAPER_TOLERANCE
 

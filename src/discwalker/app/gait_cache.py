@@ -21,7 +21,7 @@ it, so the documents, the golden reproduction and the borderline tests
 would hold on one machine only.  The designs of the presets with their
 default settings (and the paper's robot's HZD gait) are therefore recorded
 once and shipped in ``app/reference_gaits/`` (``python -m
-discwalker.app.gait_cache --record`` rewrites them): :func:`cached_gait`
+discwalker.app.record_gaits`` rewrites them): :func:`cached_gait`
 returns the reference gait of a request it covers, keyed by the robot's full
 description and the settings alone (not the code: a change of the design
 code that moves a design is caught by ``tests/test_gait_cache.py``, which
@@ -137,53 +137,3 @@ def gait_figure(gait, stem) -> list:
     for f in files:
         shutil.copyfile(f, cached.with_suffix(Path(f).suffix))
     return files
-
-
-def reference_requests():
-    """``(model, settings)`` of every shipped reference gait: each preset with
-    its default design settings (as ``Experiment`` makes them), and the
-    paper's robot's gait designed for HZD (``app.claims.hzd_gait``)."""
-    import dataclasses
-
-    from ..description import preset_names
-    from .claims import HZD_SLOPE_MAX
-    from .experiment import Experiment
-
-    out = []
-    for name in preset_names():
-        exp = Experiment.from_values({"robot": name})
-        model = exp.model()
-        if model.n < 3:  # a passive walker without actuators: nothing to design
-            continue
-        out.append((model, exp.design_settings()))
-    exp = Experiment.from_values({"robot": "compass_disc"})
-    st = dataclasses.replace(exp.design_settings(), zd_slope_max=HZD_SLOPE_MAX)
-    out.append((exp.model(), st))
-    return out
-
-
-def record_reference_gaits(log=print) -> list[Path]:
-    """Design every reference request on this machine and write the reference
-    gaits (``--record``)."""
-    from ..gait.design import design_gait
-
-    REFERENCE_DIR.mkdir(exist_ok=True)
-    for old in REFERENCE_DIR.glob("*.json"):
-        old.unlink()
-    files = []
-    for model, st in reference_requests():
-        log(f"designing the reference gait of {model.name} ({st.to_dict()}) ...")
-        gait = design_gait(model, st)
-        path = REFERENCE_DIR / f"{reference_key(model, st)}.json"
-        path.write_text(json.dumps(gait.to_dict(), indent=1) + "\n")
-        files.append(path)
-    return files
-
-
-if __name__ == "__main__":
-    import sys
-
-    if sys.argv[1:] != ["--record"]:
-        raise SystemExit("usage: python -m discwalker.app.gait_cache --record")
-    for f in record_reference_gaits():
-        print(f"wrote {f}")
