@@ -71,7 +71,7 @@ def test_torso_disc_gets_the_rule_and_a_number_overrides_it():
     assert ctrl.gamma == pytest.approx(G.suggested_gamma(ctrl, 0.05), rel=1e-10)
     assert ctrl.gamma == pytest.approx(4.5 * np.log(20.0) / G.psi_T(ctrl), rel=1e-12)
     assert exp.gamma(gait)[1] == "scaling rule"
-    assert 3e-4 < ctrl.gamma < 2e-3  # about 0.000593 (reference gait): 590 times less than the paper's
+    assert 3e-4 < ctrl.gamma < 2e-3  # about 0.000593 (reference gait): 1/590 of the paper's
     assert exp.gamma_line(gait) == f"gamma = {ctrl.gamma:.3g} (scaling rule, docs/gains.md)"
     # the default contracts b by 20x per step on the closed form's orbit
     assert np.exp(-ctrl.gamma / ctrl.beta0 * G.psi_T(ctrl)) == pytest.approx(0.05, rel=1e-9)
