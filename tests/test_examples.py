@@ -7,6 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
@@ -34,7 +35,10 @@ def test_poincare_example_numeric_equals_closed_form():
     out = run("poincare_eigenvalues.py")
     num = re.search(r"numeric\s*: \[(.*?)\]", out, re.S).group(1)
     cf = re.search(r"closed form : \[(.*?)\]", out, re.S).group(1)
-    assert num.split() == cf.split()  # equal to the 6 printed decimals
+    # equal to the 6 printed decimals (numerically: a round-off eigenvalue
+    # prints as "0." or "-0." depending on the LAPACK build)
+    a, b = (np.array([float(v) for v in x.split()]) for x in (num, cf))
+    assert a.shape == b.shape and np.abs(a - b).max() <= 1.5e-6, (num, cf)
 
 
 def test_passive_example_is_stable():
