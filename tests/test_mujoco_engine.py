@@ -28,12 +28,12 @@ import pytest
 
 import discwalker as dw
 from conftest import robot
+from discwalker.app.experiment import Experiment
 from discwalker.closedloop import layout as L
 from discwalker.closedloop.loop import ClosedLoop
 from discwalker.closedloop.mujoco_engine import MujocoEngine, MujocoLoop, load_sample_kernels
 from discwalker.control.controllers import PaperController
 from discwalker.description import MujocoSettings, to_mjcf
-from discwalker.gait.design import design_gait
 from discwalker.impact import relabel_matrix
 
 STEPS = 30
@@ -42,7 +42,9 @@ FROM_REST = np.r_[0.0, np.radians(-20), np.radians(-10), 0.0, 0.0, 0.0]  # q_d, 
 
 @functools.cache
 def gait():
-    return design_gait(robot("compass_disc"), step_angle=np.radians(12))
+    # the shipped reference gait (app/gait_cache.py): the same on every machine
+    e = Experiment.from_values({})
+    return e.gait(e.model())
 
 
 @functools.cache
