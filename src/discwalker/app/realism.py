@@ -304,10 +304,14 @@ def _table(study: dict) -> list[str]:
             f"| {fmt_m(r['without_motors'])} | {fmt_m(r['with_motors'])} |"
         )
     lines += ["", "Share of seeds that walk, per level:", ""]
+
+    def shares(d: dict) -> str:
+        return ", ".join(f"{level}: {share:.2g}" for level, share in d.items())
+
     for k, r in res.items():
         lines.append(
-            f"* {k}: IMU {r['imu_share']}; encoders {r['encoder_share']}; "
-            f"latency {r['delay_share']}"
+            f"* {k}: IMU {shares(r['imu_share'])}; encoders {shares(r['encoder_share'])}; "
+            f"latency {shares(r['delay_share'])}"
         )
     return lines
 
