@@ -106,6 +106,19 @@ def compute(workers: int = 1, log=print) -> dict:
     from discwalker.app.mfpt import mfpt_study
     from discwalker.app.terrain import terrain_limits
 
+    def study(c, std, mesh, samples):
+        """The chain and the Monte Carlo walks of walker ``c`` at ``std`` [m]."""
+        return mfpt_study(
+            _walker(c),
+            std,
+            mesh=mesh,
+            samples=samples,
+            trials=TRIALS,
+            cap=CAP,
+            workers=workers,
+            monte_carlo_max=np.inf,
+        )
+
     t0 = time.perf_counter()
     res = {
         "settings": {
@@ -136,16 +149,7 @@ def compute(workers: int = 1, log=print) -> dict:
         for r in ROUGHNESS:
             std = r * res["legs"][c]
             log(f"mfpt {c} std {std * 1000:.3g} mm ...")
-            d = mfpt_study(
-                _walker(c),
-                std,
-                mesh=MESH,
-                samples=SAMPLES,
-                trials=TRIALS,
-                cap=CAP,
-                workers=workers,
-                monte_carlo_max=np.inf,
-            )
+            d = study(c, std, MESH, SAMPLES)
             d["roughness"] = r
             res["mfpt"][c].append(d)
     # refinement: at the roughness where every walk fell and the mean is largest
@@ -161,18 +165,7 @@ def compute(workers: int = 1, log=print) -> dict:
         levels = [d0]
         for n, k in (REFINE_PASSIVE if c == "passive" else REFINE)[1:]:
             log(f"refined mesh {c} std {d0['terrain_std'] * 1000:.3g} mm: {n} x {k} ...")
-            levels.append(
-                mfpt_study(
-                    _walker(c),
-                    d0["terrain_std"],
-                    mesh=n,
-                    samples=k,
-                    trials=TRIALS,
-                    cap=CAP,
-                    workers=workers,
-                    monte_carlo_max=np.inf,
-                )
-            )
+            levels.append(study(c, d0["terrain_std"], n, k))
         _, _, loop, chart, x0 = _setup(_walker(c))
         mc, _ = monte_carlo(loop, chart, x0, d0["terrain_std"], REFINE_TRIALS, CAP, 0)
         res["refinement"][c] = {

@@ -29,11 +29,16 @@ from discwalker.errors import InputError
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def make_docs():
-    spec = importlib.util.spec_from_file_location("make_docs", ROOT / "docs" / "make_docs.py")
+def generator(name: str):
+    """The document generator ``docs/<name>.py`` as a module."""
+    spec = importlib.util.spec_from_file_location(name, ROOT / "docs" / f"{name}.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
+
+
+def make_docs():
+    return generator("make_docs")
 
 
 @pytest.fixture(scope="module")
@@ -166,12 +171,7 @@ def test_generated_files_follow_their_templates(generated_file, template):
 
 # ---- docs/mujoco.md, docs/sampled-control.md, docs/realism.md ---------------------
 def make_engine_docs():
-    spec = importlib.util.spec_from_file_location(
-        "make_engine_docs", ROOT / "docs" / "make_engine_docs.py"
-    )
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return generator("make_engine_docs")
 
 
 def test_engine_documents_are_what_their_stored_runs_give(tmp_path):
@@ -211,10 +211,7 @@ def _json_default(o):
 
 # ---- docs/terrain.md ---------------------------------------------------------
 def make_terrain():
-    spec = importlib.util.spec_from_file_location("make_terrain", ROOT / "docs" / "make_terrain.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return generator("make_terrain")
 
 
 def test_terrain_page_is_what_its_stored_runs_give():
@@ -255,10 +252,7 @@ def test_terrain_json_is_the_codes():
 
 # ---- docs/pushes.md ----------------------------------------------------------
 def make_pushes():
-    spec = importlib.util.spec_from_file_location("make_pushes", ROOT / "docs" / "make_pushes.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return generator("make_pushes")
 
 
 def test_pushes_page_is_what_its_stored_runs_give():

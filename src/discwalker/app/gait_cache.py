@@ -45,17 +45,17 @@ from ..gait.gait import Gait
 DESIGN_SOURCES = ("description", "dynamics", "impact", "gait")
 
 
-def gait_key(model, settings) -> str:
-    """Cache key of the gait of ``model`` designed with ``settings``."""
+def _key(model, settings, **extra) -> str:
     blob = json.dumps(
-        {
-            "robot": model.params.to_dict(),
-            "settings": settings.to_dict(),
-            "code": source_fingerprint(DESIGN_SOURCES),
-        },
+        {"robot": model.params.to_dict(), "settings": settings.to_dict(), **extra},
         sort_keys=True,
     )
     return f"{model.structure.key}_{hashlib.sha256(blob.encode()).hexdigest()[:20]}"
+
+
+def gait_key(model, settings) -> str:
+    """Cache key of the gait of ``model`` designed with ``settings``."""
+    return _key(model, settings, code=source_fingerprint(DESIGN_SOURCES))
 
 
 #: the shipped designs (module docstring)
@@ -65,10 +65,7 @@ REFERENCE_DIR = Path(__file__).parent / "reference_gaits"
 def reference_key(model, settings) -> str:
     """Key of the reference gait of ``model`` with ``settings``: the robot's
     full description and the settings, not the code."""
-    blob = json.dumps(
-        {"robot": model.params.to_dict(), "settings": settings.to_dict()}, sort_keys=True
-    )
-    return f"{model.structure.key}_{hashlib.sha256(blob.encode()).hexdigest()[:20]}"
+    return _key(model, settings)
 
 
 def reference_gait(model, settings) -> Gait | None:

@@ -13,23 +13,31 @@ def _loop(exp):
     return exp, model, loop, exp.initial_state(model, gait)
 
 
-def terrain_limits(exp, *, steps: int = 30, resolution: float = 2.5e-4, h_max: float = 0.1):
-    """The largest single step up and down ``exp``'s controller survives from
-    its orbit (``from_orbit``; bisection to ``resolution`` [m]) as a JSON-ready dict."""
-    from ..analysis.terrain import step_limit
-
+def _limits(exp, limit, steps: int, resolution: float, extra: dict, **bounds) -> dict:
+    """``limit`` (:func:`~discwalker.analysis.terrain.step_limit` or
+    :func:`~discwalker.analysis.terrain.tilt_limit`) up and down from
+    ``exp``'s orbit, with the run's settings, as a JSON-ready dict."""
     exp, model, loop, x0 = _loop(exp)
     out = {
         "robot": model.name,
         "controller": exp["controller"],
         "ideal_ground": bool(exp["ideal_ground"]),
+        **extra,
         "steps": steps,
         "resolution": resolution,
     }
     for direction in ("up", "down"):
-        lim = step_limit(loop, x0, direction, steps=steps, h_max=h_max, resolution=resolution)
+        lim = limit(loop, x0, direction, steps=steps, resolution=resolution, **bounds)
         out[direction] = lim.to_dict()
     return out
+
+
+def terrain_limits(exp, *, steps: int = 30, resolution: float = 2.5e-4, h_max: float = 0.1):
+    """The largest single step up and down ``exp``'s controller survives from
+    its orbit (``from_orbit``; bisection to ``resolution`` [m]) as a JSON-ready dict."""
+    from ..analysis.terrain import step_limit
+
+    return _limits(exp, step_limit, steps, resolution, {}, h_max=h_max)
 
 
 def tilt_limits(exp, *, steps: int = 30, resolution: float = 2.5e-4, s_max: float = 0.4):
@@ -39,16 +47,4 @@ def tilt_limits(exp, *, steps: int = 30, resolution: float = 2.5e-4, s_max: floa
     JSON-ready dict (``tilt: true``; the limits' ``angle`` [rad], down > 0)."""
     from ..analysis.terrain import tilt_limit
 
-    exp, model, loop, x0 = _loop(exp)
-    out = {
-        "robot": model.name,
-        "controller": exp["controller"],
-        "ideal_ground": bool(exp["ideal_ground"]),
-        "tilt": True,
-        "steps": steps,
-        "resolution": resolution,
-    }
-    for direction in ("up", "down"):
-        lim = tilt_limit(loop, x0, direction, steps=steps, s_max=s_max, resolution=resolution)
-        out[direction] = lim.to_dict()
-    return out
+    return _limits(exp, tilt_limit, steps, resolution, {"tilt": True}, s_max=s_max)
