@@ -12,9 +12,15 @@ takes ~1200 DOP853 steps of ~17 ms for 30 steps, 12 evaluations of the law
 each; sampled at 1 kHz every step is cut at the next sample (~21 500 steps):
 one evaluation of the law per sample (more law evaluations than the
 continuous loop makes: a floor above 1x) plus one Cash-Karp 5 step of the
-plant (5 new, cheap evaluations), the monitor and the guard.  A cheaper law
-speeds both loops but the continuous one more, so the ratio rises: the
-absolute times are printed too.
+plant (5 new evaluations of the plant alone under the held torques,
+``held_accel``), the guard and the monitor.  Measured per sample on the
+development machine (a compiled harness): the law ~1.0 us, the Cash-Karp
+step ~0.46 us (0.07 us a plant evaluation), the guard ~0.07 us, the monitor
+~0.13 us.  A cheaper law speeds both loops but the continuous one more, so
+the ratio rises: the absolute times are printed too.  With a law of cost
+``L`` and a per-sample overhead ``c`` the ratio is about
+``21.5 (L + c) / (14.4 L + 4)`` (times in us, counts in thousands): with
+``c`` at 0.7 us it stays at or below 2 only while ``L`` is at least ~1 us.
 """
 
 from __future__ import annotations

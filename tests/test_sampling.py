@@ -208,3 +208,34 @@ def test_cli_bad_sampling_input_exits_2_with_one_line(args, needle):
     lines = [ln for ln in res.stderr.splitlines() if ln.startswith("discwalker: error")]
     assert res.returncode == 2 and len(lines) == 1 and "Traceback" not in res.stderr, res.stderr
     assert needle in lines[0], lines[0]
+
+
+def test_the_flow_between_samples_is_the_plant_under_the_held_torques():
+    """The sampled flow's lean path (``_glue.tmpl``, ``held_accel``: no memo,
+    no law) equals the plant's own dynamics under the held torques,
+    ``D^-1 (B u - C dq - G)``, and is bit-identical to the general ``accel``
+    path it short-cuts."""
+    import ctypes
+
+    e, m, g, c, x0 = setup()
+    loop = ClosedLoop(m, c.blocks(), checks=e.checks(), sampling=Sampling(1000.0))
+    hs = loop.hybrid_system(0.0)
+    data = hs.data.copy()
+    mod = loop.loop
+    rng = np.random.default_rng(12)
+    osm = int(data[mod.H_SAMPLED])
+    ptr = lambda a: a.ctypes.data_as(ctypes.POINTER(ctypes.c_double))  # noqa: E731
+    for _ in range(5):
+        x = x0 + rng.normal(0.0, 0.1, x0.size)
+        u = rng.normal(0.0, 2.0, m.n - 1)
+        data[osm + mod.SM_U_HOLD : osm + mod.SM_U_HOLD + m.n - 1] = u
+        dx = np.empty_like(x)
+        hs.flow.ctypes(0.3, ptr(x), ptr(dx), ptr(data))
+        q, dq = x[: m.n], x[m.n :]
+        rhs = np.r_[u, 0.0] - m.coriolis_matrix(q, dq) @ dq - m.gravity_vector(q)
+        np.testing.assert_allclose(dx[m.n :], np.linalg.solve(m.mass_matrix(q), rhs), atol=1e-10)
+        np.testing.assert_array_equal(dx[: m.n], dq)
+        d2 = data.copy()
+        mod.accel(0.3, x, d2)
+        w = int(d2[mod.H_SCRATCH]) + mod.W_DDQ
+        np.testing.assert_array_equal(dx[m.n :], d2[w : w + m.n])
