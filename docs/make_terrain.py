@@ -43,7 +43,13 @@ SAMPLES = 11
 #: the refinement check: (vertices per axis, height nodes), coarse to fine; the
 #: first is the table's mesh; the passive walker's chart has one axis more
 REFINE = ((MESH, SAMPLES), (7, 13), (9, 15))
-REFINE_PASSIVE = ((MESH, SAMPLES), (5, 15), (7, 11))
+#: the passive walker: ``--mesh N`` is N vertices on the most stretched of its
+#: return map's singular axes (``app.mfpt.passive_per_axis``: 17 is 17 x 8 x 3)
+#: at the walks' quantiles (``app.mfpt.passive_nodes``); its table mesh and
+#: refinement (the height nodes kept: the threshold split resolves them, and
+#: 33 x 16 x 5 vertices are already 319k one-step simulations)
+PASSIVE_MESH = 17
+REFINE_PASSIVE = ((PASSIVE_MESH, SAMPLES), (25, SAMPLES), (33, SAMPLES))
 #: Monte Carlo walks at the refinement point (the first TRIALS are the table's)
 REFINE_TRIALS = 200
 #: Monte Carlo: walks per point and their cap [steps]
@@ -138,6 +144,7 @@ def compute(workers: int = 1, log=print) -> dict:
         "settings": {
             "roughness": list(ROUGHNESS),
             "mesh": MESH,
+            "passive_mesh": PASSIVE_MESH,
             "samples": SAMPLES,
             "refine": [list(r) for r in REFINE],
             "refine_passive": [list(r) for r in REFINE_PASSIVE],
@@ -163,7 +170,7 @@ def compute(workers: int = 1, log=print) -> dict:
         for r in ROUGHNESS:
             std = r * res["legs"][c]
             log(f"mfpt {c} std {std * 1000:.3g} mm ...")
-            d = study(c, std, MESH, SAMPLES)
+            d = study(c, std, PASSIVE_MESH if c == "passive" else MESH, SAMPLES)
             d["roughness"] = r
             res["mfpt"][c].append(d)
     # refinement: at the roughness where every walk fell and the mean is largest
@@ -220,6 +227,34 @@ def _within(chain, mc) -> bool:
     return lo <= chain <= hi or (mc["capped"] > 0 and chain >= lo)
 
 
+def _axes(per_axis) -> str:
+    """A mesh's vertex counts: ``5`` (per axis) or ``17x8x3``."""
+    return "x".join(str(k) for k in per_axis) if isinstance(per_axis, list) else str(per_axis)
+
+
+def _passive_levels(res: dict) -> str:
+    from discwalker.app.mfpt import passive_per_axis
+
+    s = res["settings"]
+    return ", ".join(
+        f"{n} ({'x'.join(str(k) for k in passive_per_axis(n))}) x {k}"
+        for n, k in s["refine_passive"]
+    )
+
+
+def passive_converged(res: dict) -> bool:
+    """The passive walker's chain from the orbit on the two finest meshes, both
+    inside the interval of the refinement's walks (what the walks measure)."""
+    f = res["refinement"].get("passive")
+    if not f:
+        return False
+    lo, hi = f["monte_carlo"]["ci95"]
+    return all(
+        d["mfpt_from_orbit"] is not None and lo <= d["mfpt_from_orbit"] <= hi
+        for d in f["levels"][-2:]
+    )
+
+
 def values_from(res: dict) -> dict:
     """The template's values from the runs' json."""
     s = res["settings"]
@@ -227,7 +262,10 @@ def values_from(res: dict) -> dict:
         "mesh": s["mesh"],
         "samples": s["samples"],
         "refine_levels": ", ".join(f"{n} x {k}" for n, k in s["refine"]),
-        "refine_passive": ", ".join(f"{n} x {k}" for n, k in s["refine_passive"]),
+        "refine_passive": _passive_levels(res),
+        "passive_mesh": f"{s.get('passive_mesh', s['mesh'])}",
+        "passive_per_axis": _axes(res["mfpt"]["passive"][0]["mesh"]["per_axis"]),
+        "passive_figure": passive_figure_text(res),
         "refine_trials": s["refine_trials"],
         "trials": s["trials"],
         "cap": s["cap"],
@@ -277,7 +315,7 @@ def values_from(res: dict) -> dict:
             m = d["mesh"]
             rows.append(
                 f"| {c if k == 0 else ''} | {std if k == 0 else ''} | "
-                f"{m['per_axis']} x {m['samples_per_cell']} ({d['mesh_cells']}, "
+                f"{_axes(m['per_axis'])} x {m['samples_per_cell']} ({d['mesh_cells']}, "
                 f"{m['simulations']}) | {_num(d['mfpt_steps'])} | {_num(d['mfpt_from_orbit'])} | "
                 f"{_num(d['mfpt_box_exit_fails'])} | {d['box_exit']:.1e} | "
                 + (f"{_mc_mean(mc)} {_ci(mc)} | {_mc_mean(big)} {_ci(big)} |" if k == 0 else " | |")
@@ -328,26 +366,63 @@ def refine_text(res: dict) -> str:
             )
     f = res["refinement"].get("passive")
     if f:
-        lv = f["levels"]
-        vals = [d["mfpt_steps"] or np.inf for d in lv]
-        falling = all(b < a for a, b in zip(vals[:-1], vals[1:], strict=True))
-        lo, hi = f["monte_carlo"]["ci95"]
-        if not all(d["mfpt_steps"] and lo <= d["mfpt_steps"] <= hi for d in lv[-2:]):
-            m = lv[-1]["mesh"]
-            out.append(
-                "The passive walker's chain is not converged at the meshes runnable here: its "
-                f"chart has {len(m['chart']) - 1} axes, so {m['per_axis']} vertices per axis and "
-                f"{m['samples_per_cell']} heights are already {lv[-1]['mesh_cells']} states and "
-                f"{m['simulations']} one-step simulations, and its MFPT "
-                + ("falls" if falling else "does not settle")
-                + " as the mesh is refined, away from the walks' (box exits are no cause: see "
-                "their column).  " + _passive_why(res)
-            )
+        out.append(_passive_text(res))
     return " ".join(out)
 
 
-def _passive_why(res: dict) -> str:
-    """What is known of the passive walker's unconverged chain, and that both
+def _passive_text(res: dict) -> str:
+    """The passive walker's refinement: converged or not, and why, from the numbers."""
+    f = res["refinement"]["passive"]
+    lv = f["levels"]
+    big = f["monte_carlo"]
+    lo, hi = big["ci95"]
+    orbit = [d["mfpt_from_orbit"] for d in lv]
+    rate = [d["mfpt_steps"] for d in lv]
+    m = lv[-1]["mesh"]
+    mesh = (
+        "Its mesh lies on the singular axes of its flat-ground return map "
+        "(`analysis.mfpt.singular_axes`), most stretched first, with each axis's vertices at "
+        "evenly spaced quantiles of the walks' states along it (`app.mfpt.passive_nodes`; "
+        f"{m['walks']} walks place it), so the cells are small where the chain's mass is and "
+        "along the direction that stretches their error.  "
+    )
+    if passive_converged(res):
+        gap = abs(orbit[-1] - orbit[-2]) / max(big["mean"], 1e-12)
+        lower = all(r is not None and o is not None and r < o for r, o in zip(rate, orbit))
+        return (
+            "**passive** (see its rows): from the orbit its chain gives "
+            f"{', '.join(_num(x) for x in orbit)} steps from coarse to fine, the two finest "
+            f"{100 * gap:.0f}% of the walks' mean apart and both in the {big['trials']}-walk "
+            f"interval [{lo:.3g}, {hi:.3g}].  "
+            + mesh
+            + (
+                "Its MFPT once the start is forgotten ("
+                + ", ".join(_num(x) for x in rate)
+                + ") is lower than from the orbit: the orbit's point is safer than the "
+                "quasi-stationary law of states; the walks measure the latter only after "
+                "they have forgotten their start.  "
+                if lower
+                else ""
+            )
+            + _passive_why(res, converged=True)
+        )
+    vals = [x or np.inf for x in rate]
+    falling = all(b < a for a, b in zip(vals[:-1], vals[1:], strict=True))
+    return (
+        "The passive walker's chain is not converged at the meshes runnable here: from the "
+        f"orbit it gives {', '.join(_num(x) for x in orbit)} steps from coarse to fine "
+        f"({_axes(m['per_axis'])} vertices and {m['samples_per_cell']} heights are already "
+        f"{lv[-1]['mesh_cells']} states and {m['simulations']} one-step simulations), its MFPT "
+        + ("falls" if falling else "does not settle")
+        + f" as the mesh is refined, and the two finest do not both lie in the walks' interval "
+        f"[{lo:.3g}, {hi:.3g}] (box exits are no cause: see their column).  "
+        + mesh
+        + _passive_why(res, converged=False)
+    )
+
+
+def _passive_why(res: dict, converged: bool) -> str:
+    """Why the passive walker's chain needs its own mesh, and that both
     estimates apply the same checks: sentences."""
     lv = res["refinement"]["passive"]["levels"]
     pm = res.get("passive_map")
@@ -356,12 +431,14 @@ def _passive_why(res: dict) -> str:
         mods = sorted({f"{np.hypot(*e):.2g}" for e in pm["eigenvalues"]}, reverse=True)
         sv = pm["singular_values"]
         out.append(
-            "Its flat-ground return map at the orbit (`analysis.mfpt.return_map_jacobian`, "
-            f"chart `({', '.join(pm['chart'])})`) contracts (eigenvalues of modulus "
-            f"{', '.join(mods)}) but is strongly non-normal: its singular values are "
-            f"{', '.join(f'{v:.2g}' for v in sv)}, so one direction of a pre-impact state "
-            f"is stretched {sv[0]:.0f}-fold in one step (and so is a landing's "
-            "interpolation error along it) while another barely matters.  "
+            "Why it needs this: its flat-ground return map at the orbit "
+            f"(`analysis.mfpt.return_map_jacobian`, chart `({', '.join(pm['chart'])})`) "
+            f"contracts (eigenvalues of modulus {', '.join(mods)}) but is strongly "
+            f"non-normal: its singular values are {', '.join(f'{v:.2g}' for v in sv)}, so "
+            f"a landing's interpolation error along the first axis is stretched "
+            f"{sv[0]:.0f}-fold in one step (numerical diffusion that shortens the chain's "
+            "walks), while along the last it is erased; evenly spaced vertices on the walks' "
+            "principal axes, the controlled walkers' mesh, mix these directions.  "
         )
     out.append(
         ", ".join(f"{100 * d['mesh']['failing_states']:.0f}%" for d in lv)
@@ -372,10 +449,14 @@ def _passive_why(res: dict) -> str:
             for k, g in res["refinement"].items()
             if k != "passive"
         )
-        + ", whose chains converge, so the share alone proves nothing): a landing near the "
-        "walks' states is interpolated partly onto vertices that fall.  A mesh that "
-        "resolves the passive walker's viable region in all its directions, or a chart "
-        "fitted to it, is the open fix.  Both estimates apply the same failure checks: "
+        + ").  "
+        + (
+            ""
+            if converged
+            else "A mesh that resolves the passive walker's viable region in all its "
+            "directions is the open fix.  "
+        )
+        + "Both estimates apply the same failure checks: "
         "from every pre-impact state of 12 seeded walks the one-step simulation fails "
         "exactly where the walk fails and else lands on the walk's next state to 1e-8 "
         "(`tests/test_mfpt_walks.py`); a walk that fails at an impact (the passive "
@@ -384,6 +465,23 @@ def _passive_why(res: dict) -> str:
         "falling on the step that impact closes."
     )
     return "".join(out)
+
+
+def passive_figure_text(res: dict) -> str:
+    """The figure's caption on the passive walker: sentences."""
+    m = res["mfpt"]["passive"][0]["mesh"]
+    if passive_converged(res):
+        return (
+            "The passive walker is drawn from its walks only: its chain (in the table, on "
+            f"{_axes(m['per_axis'])} vertices of its own mesh, below) needs the finer meshes "
+            "of the refinement table to agree with its walks."
+        )
+    return (
+        "The passive walker is drawn from its walks only: its chain lives in a "
+        f"{len(m['chart']) - 1}-dimensional chart (plus `dh`), and at the meshes runnable "
+        "here it is not converged (the refinement table below), so its chain values in the "
+        "table are not estimates of its MFPT."
+    )
 
 
 def conclusion(res: dict) -> str:

@@ -205,3 +205,72 @@ def test_transitions_on_two_dask_workers_equal_the_serial_ones():
     exp = Experiment.from_values({})
     m = Mesh(3, ((-0.03, 0.03), (-0.02, 0.02)), 0.006, 3)
     assert transitions(exp, m, workers=2) == transitions(exp, m, workers=1)
+
+
+def test_rectilinear_mesh_locates_points_and_reproduces_linear_functions():
+    """Uneven per-axis vertices: every vertex is its own state, a point in a
+    cell is split among that cell's vertices (found by bisection on the uneven
+    nodes, checked against a brute-force search) and an affine function of
+    the chart is reproduced exactly."""
+    nodes = ([-1.0, -0.2, 0.0, 0.05, 2.0], [0.0, 0.9, 1.0], [-3.0, -1.0])
+    m = Mesh.rectilinear(nodes, 0.002, 3)
+    assert m.per_axis == (5, 3, 2) and m.box == ((-1.0, 2.0), (0.0, 1.0), (-3.0, -1.0))
+    assert [e.tolist() for e in m.nodes()] == [list(e) for e in nodes]
+    for i in range(m.cells):
+        *xs, dh = m.state(i)
+        j = int(np.argmin(np.abs(m.dh_nodes()[0] - dh)))
+        s, w, _ = m.locate(xs, j)
+        assert s.tolist() == [i] and w.tolist() == [1.0]
+    rng = np.random.default_rng(5)
+    a = np.array([1.5, -2.0, 0.25])
+    for _ in range(40):
+        p = np.array([rng.uniform(e[0], e[-1]) for e in nodes])
+        s, w, out = m.locate(p, 1)
+        pts = np.array([m.state(int(k))[:3] for k in s])
+        assert not out and np.all(w >= 0) and w.sum() == pytest.approx(1, abs=1e-14)
+        assert w @ (pts @ a) == pytest.approx(p @ a, abs=1e-12)
+        for ax, e in enumerate(nodes):  # the cell holding p, by brute force
+            k = max(k for k in range(len(e) - 1) if e[k] <= p[ax])
+            assert set(pts[:, ax]) <= {e[k], e[k + 1]}
+    with pytest.raises(ValueError, match="strictly increasing"):
+        Mesh.rectilinear(([0.0, 0.0, 1.0], [0.0, 1.0]), 0.002, 3)
+    with pytest.raises(ValueError, match="nodes span"):
+        Mesh((2, 2), ((0, 1), (0, 2)), 0.002, 3, ((0.0, 1.0), (0.0, 1.0)))
+
+
+def test_quantile_nodes_and_the_passive_vertex_rule():
+    """Inner vertices at the states' quantiles (dense where they are dense),
+    the ends the widened box around them and the orbit; too few states: even."""
+    from discwalker.app.mfpt import BOX_WIDEN, passive_per_axis, quantile_nodes
+
+    v = np.random.default_rng(1).exponential(1.0, 4000) + 0.5  # skewed, all > 0
+    e = quantile_nodes(v, 9, q=0.01)
+    lo, hi = 0.0, np.quantile(v, 0.99)  # the orbit's 0 is in the box
+    assert e[0] == pytest.approx(lo - BOX_WIDEN * (hi - lo))
+    assert e[-1] == pytest.approx(hi + BOX_WIDEN * (hi - lo))
+    np.testing.assert_allclose(e[1:-1], np.quantile(v, np.linspace(0.01, 0.99, 9)[1:-1]))
+    assert np.diff(e)[1] < np.diff(e)[-2]  # denser near the mode than in the tail
+    even = quantile_nodes(v[:20], 9)
+    np.testing.assert_allclose(np.diff(even), np.diff(even)[0])
+    assert passive_per_axis(17) == (17, 8, 3) and passive_per_axis(33) == (33, 16, 5)
+    assert passive_per_axis(3) == (3, 3, 2)
+
+
+def test_singular_axes_of_the_passive_return_map():
+    """The passive walker's mesh axes: orthonormal, the right singular vectors
+    of its flat-ground return map's Jacobian, most stretched first: the map
+    sends axis k to sigma_k times a unit vector (sigma_1 > 10 > 1 > sigma_3,
+    the non-normality docs/terrain.md states; the eigenvalues have modulus < 1)."""
+    from discwalker.analysis.mfpt import return_map_jacobian, singular_axes
+    from discwalker.app.mfpt import Passive, _setup
+
+    _, _, loop, chart, x0 = _setup(Passive())
+    y0 = chart.coords(loop.simulate(x0, steps=1, record=False).steps[0].x_minus)
+    centre, M, s = singular_axes(loop, chart, y0)
+    J, eig, sv = return_map_jacobian(loop, chart, y0)
+    np.testing.assert_allclose(centre, y0)
+    np.testing.assert_allclose(M.T @ M, np.eye(3), atol=1e-12)
+    assert np.all(np.diff(s) < 0) and s[0] > 10 and s[1] < 1 and s[2] < 0.01
+    np.testing.assert_allclose(s, sv, rtol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(J @ M, axis=0), s, rtol=1e-9)
+    assert np.all(np.abs(eig) < 1)

@@ -113,15 +113,44 @@ def multilinear(nodes, point) -> tuple[np.ndarray, np.ndarray, bool]:
 class Mesh:
     """The chain's states: ``n`` vertices per chart axis (or one count per
     axis, a tuple), evenly on ``box`` (``(lo, hi)`` per axis), times the
-    ``samples`` height nodes of N(0, ``std``^2) [m] (see the module docstring)."""
+    ``samples`` height nodes of N(0, ``std``^2) [m] (see the module docstring).
+    ``axis_nodes``: the vertices' coordinates along each axis instead (a
+    rectilinear mesh, one increasing tuple per axis; ``n`` and ``box`` must
+    be their counts and ends: :meth:`rectilinear` builds one)."""
 
     n: int | tuple
     box: tuple
     std: float
     samples: int
+    axis_nodes: tuple | None = None
 
     def __post_init__(self):
-        self.per_axis  # noqa: B018 (checks one count per axis)
+        per = self.per_axis
+        if self.axis_nodes is None:
+            return
+        if len(self.axis_nodes) != self.dims:
+            raise ValueError(f"mesh: {len(self.axis_nodes)} node arrays for {self.dims} axes")
+        for k, (e, m, (a, b)) in enumerate(zip(self.axis_nodes, per, self.box, strict=True)):
+            e = np.asarray(e, dtype=float)
+            if e.size != m or e.size < 2 or not np.all(np.diff(e) > 0):
+                raise ValueError(
+                    f"mesh axis {k}: {e.size} nodes (want {m} >= 2, strictly increasing)"
+                )
+            if (e[0], e[-1]) != (float(a), float(b)):
+                raise ValueError(f"mesh axis {k}: nodes span {e[0]}..{e[-1]}, box {a}..{b}")
+
+    @classmethod
+    def rectilinear(cls, axis_nodes, std: float, samples: int) -> Mesh:
+        """A mesh with the vertex coordinates ``axis_nodes`` (one increasing
+        array per chart axis)."""
+        nodes = tuple(tuple(float(v) for v in np.asarray(e, dtype=float)) for e in axis_nodes)
+        return cls(
+            tuple(len(e) for e in nodes),
+            tuple((e[0], e[-1]) for e in nodes),
+            std,
+            samples,
+            nodes,
+        )
 
     @property
     def dims(self) -> int:
@@ -151,6 +180,8 @@ class Mesh:
 
     def nodes(self) -> tuple:
         """The vertices' coordinates along each chart axis."""
+        if self.axis_nodes is not None:
+            return tuple(np.asarray(e, dtype=float) for e in self.axis_nodes)
         per = self.per_axis
         return tuple(np.linspace(a, b, k) for (a, b), k in zip(self.box, per, strict=True))
 
@@ -364,6 +395,29 @@ def return_map_jacobian(loop, chart, coords, eps: float = 1e-6):
 
     J = np.column_stack([(f(c + eps * e) - f(c - eps * e)) / (2 * eps) for e in np.eye(d)])
     return J, np.linalg.eigvals(J), np.linalg.svd(J, compute_uv=False)
+
+
+def singular_axes(loop, chart, y0, eps: float = 1e-6):
+    """``(centre, M, singular values)`` of an :class:`AxesChart` on ``chart``
+    centred on the orbit's pre-impact point ``y0``, whose axes (``M``'s
+    orthonormal columns) are the right singular vectors of the flat-ground
+    return map's Jacobian there (:func:`return_map_jacobian`), the most
+    stretched first (each signed so its largest component is positive).
+
+    Why: a strongly non-normal map (the passive compass gait's singular
+    values are about 32, 0.6 and 0.002 while its eigenvalues have modulus
+    0.6 or less) stretches a landing's interpolation error along its first
+    right singular vector some 30-fold in one step and erases it along the
+    last; on these axes a mesh can be fine along the first and coarse along
+    the last (``u_k`` maps to ``sigma_k`` times a unit step: the error each
+    axis sends into the next landing), where the walks' principal axes mix
+    them."""
+    y0 = np.asarray(y0, dtype=float)
+    J, _, _ = return_map_jacobian(loop, chart, y0, eps)
+    _, s, Vt = np.linalg.svd(J)
+    V = Vt.T
+    V = V * np.sign(V[np.argmax(np.abs(V), axis=0), range(V.shape[1])])
+    return y0.copy(), V, s
 
 
 def chain_rows(mesh: Mesh, cells, state, step, split: int = 6):

@@ -30,6 +30,15 @@ MIN_STATES_PER_AXIS = 10
 MIN_MESH = 3
 #: the passive walker Byl and Tedrake meshed: Goswami's compass gait on its slope
 PASSIVE_ROBOT = "compass_gait"
+#: the passive walker's mesh (:func:`passive_nodes`): on the singular axes of
+#: its return map (:func:`~discwalker.analysis.mfpt.singular_axes`), each
+#: axis's vertices at evenly spaced quantiles of the walks' states along it
+#: between these two (the ends: the box of :data:`BOX_WIDEN`)
+PASSIVE_QUANTILE = 0.005
+#: the passive walker's mesh is placed by at least this many walks' states
+#: (the first ``trials`` are the reported Monte Carlo walks, the rest run for
+#: the mesh only): 20 walks' few hundred states leave its quantiles noisy
+PASSIVE_MESH_WALKS = 200
 
 
 @dataclass(frozen=True)
@@ -153,6 +162,55 @@ def principal_axes(states, y0) -> tuple[np.ndarray, np.ndarray]:
     return y0.copy(), sd[:, None] * V
 
 
+def passive_per_axis(n: int) -> tuple:
+    """Vertices on the passive walker's three singular axes for ``--mesh n``:
+    ``n`` along the most stretched one, ``(n + 1) // 2 - 1`` (at least 3) along the
+    second and ``(n + 1) // 8 + 1`` (at least 2) along the last (17: (17, 8, 3);
+    33: (33, 16, 5)).  Why these ratios: the interpolation error an axis sends
+    into the next landing scales with its cell width times its singular value
+    (about 32, 0.6, 0.002); measured at 0.4% of the leg, the chain moved
+    mostly with the first two axes' resolution and hardly with the third's
+    (docs/terrain.md)."""
+    return (n, max(MIN_MESH, (n + 1) // 2 - 1), max(2, (n + 1) // 8 + 1))
+
+
+def quantile_nodes(values, k: int, q: float = PASSIVE_QUANTILE, widen: float = BOX_WIDEN):
+    """``k`` vertex coordinates along one axis: the ends those of the box
+    (the ``q`` and ``1 - q`` quantiles of ``values``, the orbit's 0 included,
+    widened by ``widen`` of their range on each side), the inner ones at
+    evenly spaced quantiles of ``values`` between ``q`` and ``1 - q``: the
+    cells are small where the walks' states are dense (a landing's
+    interpolation error is small where the chain's mass is).  Too few
+    distinct values (flat ground): evenly spaced."""
+    v = np.asarray(values, dtype=float)
+    lo = min(float(np.quantile(v, q)), 0.0) if v.size else 0.0
+    hi = max(float(np.quantile(v, 1.0 - q)), 0.0) if v.size else 0.0
+    wide = max(hi - lo, 1e-6) * widen
+    lo, hi = lo - wide, hi + wide
+    even = np.linspace(lo, hi, k)
+    if v.size < MIN_STATES_PER_AXIS * k:
+        return even
+    e = np.quantile(v, np.linspace(q, 1.0 - q, k))
+    e[0], e[-1] = lo, hi
+    return e if np.all(np.diff(e) > 1e-9 * (hi - lo)) else even
+
+
+def passive_nodes(states, y0, centre, M, n: int) -> tuple:
+    """The passive walker's rectilinear mesh on the axes ``(centre, M)``
+    (:func:`~discwalker.analysis.mfpt.singular_axes`): per axis
+    :func:`quantile_nodes` of the walks' ``states`` with
+    :func:`passive_per_axis` ``(n)`` vertices."""
+    u = (
+        (np.atleast_2d(states) - centre) @ np.linalg.inv(M).T
+        if len(states)
+        else np.zeros((0, y0.size))
+    )
+    per = passive_per_axis(n)
+    if len(per) != y0.size:  # another passive robot: n on the first axis, 3 on the others
+        per = (n, *([MIN_MESH] * (y0.size - 1)))
+    return tuple(quantile_nodes(u[:, k], per[k]) for k in range(y0.size))
+
+
 def mfpt_study(
     walker,
     std: float,
@@ -167,7 +225,10 @@ def mfpt_study(
     box=None,
 ) -> dict:
     """MFPT of ``walker`` (an Experiment's controller, or :class:`Passive`)
-    on N(0, std^2) footholds [m]: the chain (``mesh`` vertices per chart axis,
+    on N(0, std^2) footholds [m]: the chain (``mesh`` vertices per chart axis
+    evenly on the walks' principal axes for a controlled walker; for
+    :class:`Passive`, :func:`passive_per_axis` ``(mesh)`` vertices at the
+    walks' quantiles on the return map's singular axes, :func:`passive_nodes`;
     ``samples`` height nodes: the ``dh`` states and the next heights of each
     state's one-step simulations; :class:`~discwalker.analysis.mfpt.Mesh`) and Monte Carlo
     (``trials`` walks capped at ``cap`` steps; reported when its mean is
@@ -191,10 +252,22 @@ def mfpt_study(
         raise InputError(f"--workers {workers}: must be >= 1")
     name, controller, loop, chart, x0 = _setup(walker)
     mc, states = monte_carlo(loop, chart, x0, std, trials, cap, seed)
+    walks = trials
+    if isinstance(walker, Passive) and box is None and trials < PASSIVE_MESH_WALKS:
+        more = PASSIVE_MESH_WALKS - trials
+        _, extra = monte_carlo(loop, chart, x0, std, more, cap, seed + trials)
+        states, walks = np.vstack([states, extra]), PASSIVE_MESH_WALKS
     flat = loop.simulate(x0, steps=1, record=False)
     y0 = chart.coords(flat.steps[0].x_minus)
-    axes = None
-    if box is None:
+    axes = nodes = None
+    if box is None and isinstance(walker, Passive):
+        from ..analysis.mfpt import singular_axes
+
+        centre, M, _ = singular_axes(loop, chart, y0)
+        axes = (centre, M)
+        nodes = passive_nodes(states, y0, centre, M, mesh)
+        u0 = np.zeros(y0.size)
+    elif box is None:
         axes = principal_axes(states, y0)
         u = (states - y0) @ np.linalg.inv(axes[1]).T if len(states) else np.zeros((1, y0.size))
         lo = np.minimum(np.quantile(u, BOX_QUANTILE, axis=0), 0.0)
@@ -204,7 +277,12 @@ def mfpt_study(
     else:
         lo, hi = (np.array(v, dtype=float) for v in zip(*box, strict=True))
         u0 = y0
-    m = Mesh(mesh, tuple((float(a), float(b)) for a, b in zip(lo, hi, strict=True)), std, samples)
+    if nodes is not None:
+        m = Mesh.rectilinear(nodes, std, samples)
+        lo, hi = (np.array(v) for v in zip(*m.box, strict=True))
+    else:
+        box_ = tuple((float(a), float(b)) for a, b in zip(lo, hi, strict=True))
+        m = Mesh(mesh, box_, std, samples)
     rows = transitions(walker, m, workers, loop, chart, axes)
     ch = chain_mfpt(rows, m.cells, m.start(u0, 0.0))
     finite = lambda v: None if not np.isfinite(v) else float(v)  # noqa: E731
@@ -219,12 +297,14 @@ def mfpt_study(
         "box_exit": ch.box_exit,
         "mesh_cells": m.cells,
         "mesh": {
-            "per_axis": mesh,
+            "per_axis": mesh if m.axis_nodes is None else list(m.per_axis),
+            "nodes": None if m.axis_nodes is None else [list(e) for e in m.axis_nodes],
             "samples_per_cell": samples,
             "simulations": m.cells * m.n_dh,
             "chart": chart.names() + ["dh"],
             "axes": None if axes is None else {"centre": axes[0].tolist(), "M": axes[1].tolist()},
             "box": [[float(a), float(b)] for a, b in zip(lo, hi, strict=True)],
+            "walks": walks if box is None else 0,
             "failure_fraction": ch.failure_fraction,
             "failing_states": ch.failing_states,
         },
