@@ -388,7 +388,8 @@ def _passive_text(res: dict) -> str:
     )
     if passive_converged(res):
         gap = abs(orbit[-1] - orbit[-2]) / max(big["mean"], 1e-12)
-        lower = all(r is not None and o is not None and r < o for r, o in zip(rate, orbit))
+        pairs = zip(rate, orbit, strict=True)
+        lower = all(r is not None and o is not None and r < o for r, o in pairs)
         return (
             "**passive** (see its rows): from the orbit its chain gives "
             f"{', '.join(_num(x) for x in orbit)} steps from coarse to fine, the two finest "
