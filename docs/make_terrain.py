@@ -337,6 +337,8 @@ def refine_text(res: dict) -> str:
     """What the refinement table shows, walker by walker: sentences."""
     out = []
     for c, f in res["refinement"].items():
+        if c == "passive":  # its own sentences: _passive_text
+            continue
         vals = [d["mfpt_steps"] for d in f["levels"]]
         big = f["monte_carlo"]
         lo, hi = big["ci95"]
@@ -383,8 +385,8 @@ def _passive_text(res: dict) -> str:
         "Its mesh lies on the singular axes of its flat-ground return map "
         "(`analysis.mfpt.singular_axes`), most stretched first, with each axis's vertices at "
         "evenly spaced quantiles of the walks' states along it (`app.mfpt.passive_nodes`; "
-        f"{m['walks']} walks place it), so the cells are small where the chain's mass is and "
-        "along the direction that stretches their error.  "
+        f"{m.get('walks', '?')} walks place it), so the cells are small where the chain's "
+        "mass is and along the direction that stretches their error.  "
     )
     if passive_converged(res):
         gap = abs(orbit[-1] - orbit[-2]) / max(big["mean"], 1e-12)
@@ -400,8 +402,7 @@ def _passive_text(res: dict) -> str:
                 "Its MFPT once the start is forgotten ("
                 + ", ".join(_num(x) for x in rate)
                 + ") is lower than from the orbit: the orbit's point is safer than the "
-                "quasi-stationary law of states; the walks measure the latter only after "
-                "they have forgotten their start.  "
+                "chain's quasi-stationary law of states.  "
                 if lower
                 else ""
             )
@@ -437,27 +438,24 @@ def _passive_why(res: dict, converged: bool) -> str:
             f"contracts (eigenvalues of modulus {', '.join(mods)}) but is strongly "
             f"non-normal: its singular values are {', '.join(f'{v:.2g}' for v in sv)}, so "
             f"a landing's interpolation error along the first axis is stretched "
-            f"{sv[0]:.0f}-fold in one step (numerical diffusion that shortens the chain's "
-            "walks), while along the last it is erased; evenly spaced vertices on the walks' "
-            "principal axes, the controlled walkers' mesh, mix these directions.  "
+            f"{sv[0]:.0f}-fold in one step (numerical diffusion), while along the last it "
+            "is erased; evenly spaced vertices on the walks' principal axes, the controlled "
+            "walkers' mesh, mix these directions.  "
+        )
+    if not converged:
+        out.append(
+            ", ".join(f"{100 * d['mesh']['failing_states']:.0f}%" for d in lv)
+            + " of its states (coarse to fine) fall within one step with probability 1/2 or "
+            "more (for the controlled walkers on their finest meshes: "
+            + ", ".join(
+                f"{100 * g['levels'][-1]['mesh']['failing_states']:.0f}% for {k}"
+                for k, g in res["refinement"].items()
+                if k != "passive"
+            )
+            + ").  A finer mesh along the first two axes is the open fix.  "
         )
     out.append(
-        ", ".join(f"{100 * d['mesh']['failing_states']:.0f}%" for d in lv)
-        + " of its states (coarse to fine) fall within one step with probability 1/2 or "
-        "more (for the controlled walkers on their finest meshes: "
-        + ", ".join(
-            f"{100 * g['levels'][-1]['mesh']['failing_states']:.0f}% for {k}"
-            for k, g in res["refinement"].items()
-            if k != "passive"
-        )
-        + ").  "
-        + (
-            ""
-            if converged
-            else "A mesh that resolves the passive walker's viable region in all its "
-            "directions is the open fix.  "
-        )
-        + "Both estimates apply the same failure checks: "
+        "Both estimates apply the same failure checks: "
         "from every pre-impact state of 12 seeded walks the one-step simulation fails "
         "exactly where the walk fails and else lands on the walk's next state to 1e-8 "
         "(`tests/test_mfpt_walks.py`); a walk that fails at an impact (the passive "
