@@ -47,9 +47,12 @@ REFINE = ((MESH, SAMPLES), (7, 13), (9, 15))
 #: return map's singular axes (``app.mfpt.passive_per_axis``: 17 is 17 x 8 x 3)
 #: at the walks' quantiles (``app.mfpt.passive_nodes``); its table mesh and
 #: refinement (the height nodes kept: the threshold split resolves them, and
-#: 33 x 16 x 5 vertices are already 319k one-step simulations)
+#: 49 x 16 x 3 vertices are already 285k one-step simulations)
 PASSIVE_MESH = 17
-REFINE_PASSIVE = ((PASSIVE_MESH, SAMPLES), (25, SAMPLES), (33, SAMPLES))
+REFINE_PASSIVE = ((PASSIVE_MESH, SAMPLES), (33, SAMPLES), (49, SAMPLES))
+#: the walks' mean remaining steps once they have walked this many (the
+#: metastable MFPT, once the start is forgotten, that ``1 / (1 - lambda_2)`` estimates)
+RESIDUAL_AFTER = 10
 #: Monte Carlo walks at the refinement point (the first TRIALS are the table's)
 REFINE_TRIALS = 200
 #: Monte Carlo: walks per point and their cap [steps]
@@ -119,6 +122,18 @@ def passive_map() -> dict:
         "eigenvalues": [[float(e.real), float(e.imag)] for e in eig],
         "singular_values": [float(v) for v in sv],
     }
+
+
+def residual(steps, after: int) -> dict:
+    """The walks that walked more than ``after`` steps: their number and the mean
+    (with its 95% interval) of the steps they walked after that."""
+    r = np.asarray(steps, dtype=float)
+    r = r[r > after] - after
+    if r.size < 2:
+        return {"after": after, "walks": int(r.size), "mean": None, "ci95": None}
+    half = 1.959963984540054 * float(np.std(r, ddof=1)) / np.sqrt(r.size)
+    m = float(r.mean())
+    return {"after": after, "walks": int(r.size), "mean": m, "ci95": [m - half, m + half]}
 
 
 def compute(workers: int = 1, log=print) -> dict:
@@ -193,6 +208,7 @@ def compute(workers: int = 1, log=print) -> dict:
             "roughness": d0["roughness"],
             "levels": levels,
             "monte_carlo": mc.to_dict(),
+            "residual": residual(mc.steps, RESIDUAL_AFTER),
         }
     res["passive_map"] = passive_map()
     res["wall_s"] = time.perf_counter() - t0
@@ -406,6 +422,7 @@ def _passive_text(res: dict) -> str:
                 if lower
                 else ""
             )
+            + _residual_text(f)
             + _passive_why(res, converged=True)
         )
     vals = [x or np.inf for x in rate]
@@ -420,6 +437,24 @@ def _passive_text(res: dict) -> str:
         f"[{lo:.3g}, {hi:.3g}] (box exits are no cause: see their column).  "
         + mesh
         + _passive_why(res, converged=False)
+    )
+
+
+def _residual_text(f: dict) -> str:
+    """The walks' remaining steps after ``RESIDUAL_AFTER`` against the chain's MFPT
+    (``1 / (1 - lambda_2)``, the start forgotten) on the two finest meshes: a sentence."""
+    r = f.get("residual")
+    if not r or r["mean"] is None:
+        return ""
+    lo, hi = r["ci95"]
+    fine = [d["mfpt_steps"] for d in f["levels"][-2:]]
+    inside = all(x is not None and lo <= x <= hi for x in fine)
+    return (
+        f"A check of that rate from the walks alone: the {r['walks']} walks that walked more "
+        f"than {r['after']} steps walked {r['mean']:.3g} [{lo:.3g}, {hi:.3g}] more on average, "
+        f"and the chain's MFPT on the two finest meshes ({', '.join(_num(x) for x in fine)}) "
+        + ("lies" if inside else "does not lie")
+        + " in that interval.  "
     )
 
 

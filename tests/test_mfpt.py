@@ -252,8 +252,7 @@ def test_quantile_nodes_and_the_passive_vertex_rule():
     assert np.diff(e)[1] < np.diff(e)[-2]  # denser near the mode than in the tail
     even = quantile_nodes(v[:20], 9)
     np.testing.assert_allclose(np.diff(even), np.diff(even)[0])
-    assert passive_per_axis(17) == (17, 8, 3) and passive_per_axis(33) == (33, 16, 5)
-    assert passive_per_axis(3) == (3, 3, 2)
+    assert passive_per_axis(17) == (17, 8, 3) and passive_per_axis(49) == (49, 16, 3)
 
 
 def test_singular_axes_of_the_passive_return_map():

@@ -17,12 +17,15 @@ paper's and the time-indexed laws do not read it, but HZD regulates it to
 ``q_d = 0`` a one-step simulation's next ``b`` was off by about 0.01).  The
 passive walker: its full pre-impact chart (:class:`PassiveChart`, ``(q_r,
 dq)``), no approximation.  :class:`AxesChart` turns a chart affinely onto
-the walks' principal axes (:mod:`discwalker.app.mfpt` chooses it and the box).
+the walks' principal axes or the return map's singular axes
+(:mod:`discwalker.app.mfpt` chooses them and the box).
 
 **The mesh** (:class:`Mesh`): ``n`` vertices per chart axis, evenly on a
-box, times ``samples`` height nodes (:func:`dh_nodes`), which are both the
-states' ``dh`` and the quadrature of the next height (a state's ``dh`` is
-never rounded).  From each state one one-step simulation per next height
+box (or given per axis: a rectilinear mesh; the passive walker's, on the
+return map's singular axes, :func:`singular_axes`), times ``samples``
+height nodes (:func:`dh_nodes`), which are both the states' ``dh`` and
+the quadrature of the next height (a state's ``dh`` is never rounded).
+From each state one one-step simulation per next height
 ``dh'`` lands at a chart point ``y'``, split among the ``2^d`` vertices of
 the box cell holding it with its multilinear (barycentric) weights times
 the probability of ``dh'``, at node ``dh'`` (Byl and Tedrake's

@@ -1,5 +1,7 @@
 """The MFPT study of a walker on rough ground (:mod:`discwalker.analysis.mfpt`):
-Monte Carlo walks, the mesh box from them, the one-step transitions (on Dask
+Monte Carlo walks, the mesh from them (a controlled walker's: evenly on the
+walks' principal axes; the passive walker's: at the walks' quantiles on its
+return map's singular axes, :func:`passive_nodes`), the one-step transitions (on Dask
 with ``workers > 1``, in chunks of cells, like :mod:`discwalker.app.sweeps`),
 the chain's estimate.  A walker is an
 :class:`~discwalker.app.experiment.Experiment` (a controlled robot from its
@@ -164,14 +166,15 @@ def principal_axes(states, y0) -> tuple[np.ndarray, np.ndarray]:
 
 def passive_per_axis(n: int) -> tuple:
     """Vertices on the passive walker's three singular axes for ``--mesh n``:
-    ``n`` along the most stretched one, ``(n + 1) // 2 - 1`` (at least 3) along the
-    second and ``(n + 1) // 8 + 1`` (at least 2) along the last (17: (17, 8, 3);
-    33: (33, 16, 5)).  Why these ratios: the interpolation error an axis sends
-    into the next landing scales with its cell width times its singular value
-    (about 32, 0.6, 0.002); measured at 0.4% of the leg, the chain moved
-    mostly with the first two axes' resolution and hardly with the third's
-    (docs/terrain.md)."""
-    return (n, max(MIN_MESH, (n + 1) // 2 - 1), max(2, (n + 1) // 8 + 1))
+    ``n`` along the most stretched one, ``n // 4 + 4`` along the second and 3
+    along the last (17: (17, 8, 3); 33: (33, 12, 3); 49: (49, 16, 3)).  Why:
+    the interpolation error an axis sends into the next landing scales with
+    its cell width times its singular value (about 32, 0.6, 0.002 for the
+    compass gait); measured at 0.4% of the leg, the chain from the orbit moved
+    mostly with the first axis's resolution, less with the second's (33
+    vertices on the first: 16.2 steps with 7 on the second, 15.9 with 15) and
+    hardly with the third's (3 vertices: the walks' median and the box's ends)."""
+    return (n, n // 4 + 4, 3)
 
 
 def quantile_nodes(values, k: int, q: float = PASSIVE_QUANTILE, widen: float = BOX_WIDEN):
