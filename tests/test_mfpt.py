@@ -155,7 +155,12 @@ def test_passive_compass_gait_mfpt_and_its_chart():
     r = loop.plant
     assert r.swing_foot_height(x[: r.n]) == pytest.approx(0.004, abs=1e-12)
     d = mfpt_study(Passive(), 0.005, mesh=3, samples=4, trials=10, cap=100)
-    assert d["controller"] == "passive" and d["mesh_cells"] == 3**3 * 4
+    assert d["controller"] == "passive" and d["mesh_cells"] == 3 * 4 * 3 * 4
+    m = d["mesh"]  # its own mesh: per-axis vertices at the walks' quantiles (200 walks)
+    assert m["per_axis"] == [3, 4, 3] and m["walks"] == 200 and m["simulations"] == 36 * 4 * 4
+    for e, (a, b) in zip(m["nodes"], m["box"], strict=True):
+        assert e[0] == a < 0.0 < b == e[-1] and np.all(np.diff(e) > 0)
+    np.testing.assert_allclose(np.array(m["axes"]["M"]).T @ m["axes"]["M"], np.eye(3), atol=1e-12)
     # its chain in the 4-D chart is not converged at such meshes (docs/terrain.md): only run
     assert d["monte_carlo"]["capped"] < 10 and 0 <= d["lambda2"] <= 1
     flat = mfpt_study(Passive(), 0.0, mesh=3, samples=1, trials=2, cap=30)
