@@ -24,7 +24,9 @@ def register(sub) -> None:
         "--mesh",
         type=int,
         default=5,
-        help="vertices per chart axis (odd: the orbit is a vertex)",
+        help="vertices per chart axis (odd: the orbit is a vertex); passive: N on the most "
+        "stretched axis of its return map, N // 4 + 4 and 3 on the others, at the walks' "
+        "quantiles",
     )
     p.add_argument(
         "--samples",
