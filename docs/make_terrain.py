@@ -413,6 +413,7 @@ def _passive_text(res: dict) -> str:
             f"{', '.join(_num(x) for x in orbit)} steps from coarse to fine, the two finest "
             f"{100 * gap:.0f}% of the walks' mean apart and both in the {big['trials']}-walk "
             f"interval [{lo:.3g}, {hi:.3g}].  "
+            + _trend(orbit)
             + mesh
             + (
                 "Its MFPT once the start is forgotten ("
@@ -438,6 +439,19 @@ def _passive_text(res: dict) -> str:
         + mesh
         + _passive_why(res, converged=False)
     )
+
+
+def _trend(vals) -> str:
+    """Whether chain values still move with the mesh: a sentence (or none)."""
+    a, b, c = vals[-3:]
+    if all(x is not None for x in (a, b, c)) and (a - b) * (b - c) > 0:
+        way = "fall" if c < b else "rise"
+        return (
+            f"They still {way} as the mesh is refined (by {abs(a - b):.2g}, then "
+            f"{abs(b - c):.2g} steps), so this is agreement within the walks' interval, not "
+            "a settled value.  "
+        )
+    return ""
 
 
 def _residual_text(f: dict) -> str:
@@ -506,9 +520,9 @@ def passive_figure_text(res: dict) -> str:
     m = res["mfpt"]["passive"][0]["mesh"]
     if passive_converged(res):
         return (
-            "The passive walker is drawn from its walks only: its chain (in the table, on "
-            f"{_axes(m['per_axis'])} vertices of its own mesh, below) needs the finer meshes "
-            "of the refinement table to agree with its walks."
+            "The passive walker is drawn from its walks only: its chain values in the table "
+            f"are on its table mesh ({_axes(m['per_axis'])} vertices of its own mesh), which "
+            "the refinement table below shows too coarse for it."
         )
     return (
         "The passive walker is drawn from its walks only: its chain lives in a "
