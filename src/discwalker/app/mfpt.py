@@ -235,8 +235,13 @@ def mfpt_study(
     ``samples`` height nodes: the ``dh`` states and the next heights of each
     state's one-step simulations; :class:`~discwalker.analysis.mfpt.Mesh`) and Monte Carlo
     (``trials`` walks capped at ``cap`` steps; reported when its mean is
-    below ``monte_carlo_max``).  ``box``: the mesh box (``(lo, hi)`` per
-    chart axis) instead of the one from the walks.  JSON-ready dict."""
+    below ``monte_carlo_max``; the passive walker's mesh is placed by at
+    least :data:`PASSIVE_MESH_WALKS` walks, the first ``trials`` of them the
+    reported ones).  ``box``: the mesh box (``(lo, hi)`` per chart axis,
+    evenly meshed in the walker's own chart) instead of the one from the
+    walks.  JSON-ready dict ("mesh": "per_axis" the ``mesh`` argument or the
+    passive walker's counts, "nodes" its vertex coordinates per axis or
+    ``None``, "walks" the walks that placed the mesh)."""
     from ..analysis.mfpt import Mesh, chain_mfpt, monte_carlo
 
     if not (np.isfinite(std) and std >= 0):
