@@ -52,8 +52,8 @@ like a landing), what the walks measure.
 
 **Monte Carlo**: :mod:`discwalker.analysis.mfpt_walks`.
 
-Length: about 530 lines, one algorithm (charts, mesh, one-step simulations,
-the chain's rows, its eigen-solve, the return map's Jacobian), each part
+Length: about 590 lines, one algorithm (charts, mesh, one-step simulations,
+the chain's rows, its eigen-solve, the return map's Jacobian and singular axes), each part
 short; the Monte Carlo side is its own module.
 """
 
