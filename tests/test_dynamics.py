@@ -238,3 +238,20 @@ def test_only_the_pinocchio_comparisons_skip_without_it():
     rc, out = pytest_run("-rs", "-k", k, block=True)
     n_pin = sum("against_pinocchio" in i or "matches_pinocchio" in i for i in ids)
     assert rc == 0 and f"{2 * len(PRESETS)} passed, {n_pin} skipped" in out, out
+
+
+def test_the_first_use_notice_sees_numbas_cache():
+    """``load_generated`` says "compiling ... (first use only)" only when numba
+    has no cached code of the module: its index files are in
+    ``NUMBA_CACHE_DIR`` (where ``import discwalker`` points numba), not next
+    to the source (the check looked only there, so the notice was printed on
+    every run)."""
+    from discwalker.dynamics import codegen
+
+    r = robot("compass_gait")
+    r.mass_matrix(np.zeros(r.n))  # compiled (or loaded) and cached now
+    mod = r.kernels
+    directory = Path(mod.__file__).parent
+    assert os.environ.get("NUMBA_CACHE_DIR")
+    assert codegen._numba_cached(mod.__name__, directory)
+    assert not codegen._numba_cached(mod.__name__ + "_none", directory)

@@ -37,6 +37,14 @@ def cli(*args, **kw):
     )
 
 
+#: the interrupted sweeps: long enough (320 rows, ~4 s on the development
+#: machine) that a loaded machine's polling cannot miss the window between the
+#: first rows and the end (80 rows took under a second: a run could finish
+#: before the test's Ctrl-C)
+BASIN_LONG = [a if a != "10x8" else "20x16" for a in BASIN]
+LONG_TOTAL = 320
+
+
 def rows_in(path):
     if not path.exists():
         return 0
@@ -84,7 +92,7 @@ def test_basin_killed_halfway_and_resumed_equals_the_uninterrupted_sweep(tmp_pat
 
 def test_interrupted_sweep_exits_130_and_keeps_its_results(tmp_path):
     out = tmp_path / "b"
-    args = [*BASIN, "--out", str(out)]
+    args = [*BASIN_LONG, "--out", str(out)]
     proc = subprocess.Popen(
         [sys.executable, "-m", "discwalker.cli", *args],
         stdout=subprocess.PIPE,
@@ -99,7 +107,7 @@ def test_interrupted_sweep_exits_130_and_keeps_its_results(tmp_path):
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err
     assert "interrupted" in err and "Traceback" not in err
-    assert 10 <= rows_in(db) < 80
+    assert 10 <= rows_in(db) < LONG_TOTAL
     res = cli(*args, "--resume")
     assert res.returncode == 0, res.stderr
 
@@ -109,7 +117,7 @@ def test_ctrl_c_in_a_terminal_interrupts_quietly(tmp_path):
     the Dask scheduler, nannies and workers): one clean line, no tracebacks,
     the store kept and resumable."""
     out = tmp_path / "b"
-    args = [*BASIN, "--out", str(out)]
+    args = [*BASIN_LONG, "--out", str(out)]
     proc = subprocess.Popen(
         [sys.executable, "-m", "discwalker.cli", *args],
         stdout=subprocess.PIPE,

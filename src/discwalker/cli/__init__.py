@@ -15,6 +15,7 @@ import argparse
 import atexit
 import os
 import re
+import signal
 import sys
 import threading
 
@@ -144,8 +145,12 @@ def console() -> None:
     state, module by module) takes about 0.3 s.  By then every file is
     closed, so the process runs its atexit handlers, flushes its streams and
     leaves with ``os._exit``, unless another thread still runs (a normal
-    exit joins it)."""
+    exit joins it).  A Ctrl-C after the command has returned (while the
+    interpreter closes a Dask cluster's leftovers or runs the atexit
+    handlers) is ignored: the command's own exit code stands, not a death
+    by SIGINT."""
     code = main()
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     if threading.active_count() == 1:
         atexit._run_exitfuncs()  # noqa: SLF001 - what a normal exit would run
         for stream in (sys.stdout, sys.stderr):

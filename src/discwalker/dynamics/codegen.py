@@ -666,13 +666,24 @@ def load_generated(name: str, make_text, what: str = "") -> ModuleType:
         with os.fdopen(fd, "w") as f:
             f.write(text)
         os.replace(tmp, path)
-    if not any(directory.glob("__pycache__/*.nbi")):
+    if not _numba_cached(name, directory):
         from ..progress import notice
 
         notice(f"compiling {what or name} with numba (first use only; this takes a while)")
     mod = _import_file(name, path)
     _LOADED[name] = mod
     return mod
+
+
+def _numba_cached(name: str, directory: Path) -> bool:
+    """Whether numba has cached compiled code of the generated module ``name``:
+    its index files (``*.nbi``) in ``NUMBA_CACHE_DIR`` (where
+    :func:`configure_numba_cache` points numba: one folder per module,
+    ``<name>_<hash of its path>``) or next to the source (``__pycache__``)."""
+    if any(directory.glob("__pycache__/*.nbi")):
+        return True
+    root = os.environ.get("NUMBA_CACHE_DIR")
+    return bool(root) and any(Path(root).glob(f"{name}_*/*.nbi"))
 
 
 def load_kernels(structure) -> ModuleType:
