@@ -46,13 +46,44 @@ LONG_TOTAL = 320
 
 
 def rows_in(path):
+    """Rows stored so far (0 before the store exists); a read that fails (the
+    store being created) is retried, never read as 0 rows for good."""
     if not path.exists():
         return 0
-    try:
-        with sqlite3.connect(path, timeout=1) as db:
-            return db.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
-    except sqlite3.OperationalError:
-        return 0
+    for _ in range(50):
+        try:
+            db = sqlite3.connect(f"file:{path}?mode=ro", uri=True, timeout=5)
+            try:
+                return db.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
+            finally:
+                db.close()
+        except sqlite3.OperationalError:
+            time.sleep(0.05)
+    return 0
+
+
+def _as_from_a_terminal():
+    """The child starts with SIGINT at its default, unblocked, whatever the
+    test runner's own disposition and mask (a process started from a
+    terminal has them so; an inherited "ignore" would make the CLI deaf to
+    the Ctrl-C these tests send)."""
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+def interrupt_after_rows(proc, db, rows, killpg=False):
+    """Wait for ``rows`` stored rows, then Ctrl-C; returns ``(stderr, how)``,
+    ``how`` saying when the Ctrl-C went (for a failure's message)."""
+    t0 = time.time()
+    while rows_in(db) < rows and time.time() - t0 < 300 and proc.poll() is None:
+        time.sleep(0.02)
+    how = f"Ctrl-C at {rows_in(db)} rows, {time.time() - t0:.1f} s, exited before: {proc.poll()}"
+    if killpg:
+        os.killpg(proc.pid, signal.SIGINT)
+    else:
+        proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    return err, how
 
 
 def store_rows(path):
@@ -98,14 +129,11 @@ def test_interrupted_sweep_exits_130_and_keeps_its_results(tmp_path):
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        preexec_fn=_as_from_a_terminal,
     )
     db = out / "sweep.sqlite"
-    deadline = time.time() + 120
-    while rows_in(db) < 10 and time.time() < deadline and proc.poll() is None:
-        time.sleep(0.02)
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=120)
-    assert proc.returncode == 130, err
+    err, how = interrupt_after_rows(proc, db, 10)
+    assert proc.returncode == 130, (how, err)
     assert "interrupted" in err and "Traceback" not in err
     assert 10 <= rows_in(db) < LONG_TOTAL
     res = cli(*args, "--resume")
@@ -124,14 +152,11 @@ def test_ctrl_c_in_a_terminal_interrupts_quietly(tmp_path):
         stderr=subprocess.PIPE,
         text=True,
         start_new_session=True,
+        preexec_fn=_as_from_a_terminal,
     )
     db = out / "sweep.sqlite"
-    deadline = time.time() + 120
-    while rows_in(db) < 10 and time.time() < deadline and proc.poll() is None:
-        time.sleep(0.02)
-    os.killpg(proc.pid, signal.SIGINT)
-    _, err = proc.communicate(timeout=120)
-    assert proc.returncode == 130, err
+    err, how = interrupt_after_rows(proc, db, 10, killpg=True)
+    assert proc.returncode == 130, (how, err)
     lines = [
         ln
         for ln in err.splitlines()
