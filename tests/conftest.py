@@ -41,6 +41,17 @@ def robot(name: str) -> dw.Robot:
     return dw.load_robot(name)
 
 
+@functools.cache
+def designed(name: str, degrees: float):
+    """A fresh design (SLSQP, not the gait cache) of preset ``name`` at a step
+    angle of ``degrees``, done once per test session: the modules that need
+    compass_disc's 12-degree gait share it (a design takes about 6 s; a Gait
+    is frozen)."""
+    from discwalker.gait.design import design_gait
+
+    return design_gait(robot(name), step_angle=np.radians(degrees))
+
+
 @pytest.fixture
 def read_only_dir(tmp_path):
     """A directory nobody may write to: mode 555, or for root (who writes

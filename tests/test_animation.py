@@ -16,6 +16,7 @@ import pytest
 from PIL import Image
 
 import discwalker as dw
+from conftest import designed, robot
 from discwalker.analysis.passive import find_passive_cycle
 from discwalker.closedloop.loop import Checks, ClosedLoop
 from discwalker.errors import InputError
@@ -41,10 +42,10 @@ def passive():
 @pytest.fixture(scope="module")
 def disc_walk():
     from discwalker.control.controllers import PaperController
-    from discwalker.gait.design import design_gait, nominal_velocity
+    from discwalker.gait.design import nominal_velocity
 
-    r2 = dw.load_robot("compass_disc")
-    g = design_gait(r2, step_angle=np.radians(12))
+    r2 = robot("compass_disc")
+    g = designed("compass_disc", 12)
     Q, DQ = nominal_velocity(r2, g, [g.q_plus])
     tr2 = ClosedLoop(r2, PaperController(r2, g).blocks()).simulate(np.r_[Q[0], DQ[0]], steps=2)
     assert tr2.status.ok

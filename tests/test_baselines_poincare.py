@@ -16,7 +16,7 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import linear_sum_assignment
 
-from conftest import robot
+from conftest import designed, robot
 from discwalker.analysis import zero_dynamics as ZD
 from discwalker.analysis.closed_form import closed_form_jacobian
 from discwalker.analysis.fixed_points import newton
@@ -30,15 +30,14 @@ from discwalker.analysis.poincare import (
 from discwalker.closedloop.loop import Checks, ClosedLoop
 from discwalker.control.controllers import HZDController, PaperController, TimeController
 from discwalker.control.plant_errors import apply_plant_error
-from discwalker.gait.design import design_gait, nominal_velocity
+from discwalker.gait.design import nominal_velocity
 
 ERROR = "masses=+10%,inertias=-10%"  # the claims table's model error
 
 
 @functools.cache
 def gait():
-    r = robot("compass_disc")
-    return design_gait(r, step_angle=np.radians(12))
+    return designed("compass_disc", 12)
 
 
 def hzd(k: float = 1.0) -> HZDController:

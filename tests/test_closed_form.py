@@ -13,7 +13,7 @@ import functools
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from conftest import robot
+from conftest import designed, robot
 from discwalker.analysis import closed_form as CF
 from discwalker.analysis.poincare import (
     ControlledSection,
@@ -23,14 +23,13 @@ from discwalker.analysis.poincare import (
 )
 from discwalker.closedloop.loop import Checks, ClosedLoop
 from discwalker.control.controllers import PaperController
-from discwalker.gait.design import design_gait
 from discwalker.impact import delta_omega, delta_omega_derivative
 
 
 @functools.cache
 def ctrl():
     r = robot("compass_disc")
-    return PaperController(r, design_gait(r, step_angle=np.radians(12)))  # paper's gains
+    return PaperController(r, designed("compass_disc", 12))  # paper's gains
 
 
 @functools.cache
@@ -191,7 +190,7 @@ def test_passive_eigenvalues_agree_on_both_sections():
 def test_vector_shape_torso_robot_closed_form_matches_numeric():
     # q_r = (q_r, q_t): Kp, Kv matrices, the shape block of Phi by expm
     r = robot("torso_disc")
-    c = PaperController(r, design_gait(r, step_angle=np.radians(10)), gamma=0.01)
+    c = PaperController(r, designed("torso_disc", 10), gamma=0.01)
     cyc = controlled_cycle(r, c)
     cf = CF.closed_form_jacobian(r, c).corrected
     assert cf.shape == (6, 6) and cyc.spectral_radius < 1

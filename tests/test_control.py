@@ -11,7 +11,7 @@ import functools
 import numpy as np
 import pytest
 
-from conftest import robot
+from conftest import designed, robot
 from discwalker.analysis.metrics import converged_at, walk_metrics
 from discwalker.closedloop import layout as L
 from discwalker.closedloop.loop import ClosedLoop
@@ -19,14 +19,14 @@ from discwalker.control import _kernels as CK
 from discwalker.control.controllers import HZDController, PaperController, TimeController
 from discwalker.control.plant_errors import apply_plant_error, error_factors, sign_combinations
 from discwalker.errors import InputError
-from discwalker.gait.design import design_gait, nominal_velocity
+from discwalker.gait.design import nominal_velocity
 
 REST = np.r_[0.0, np.radians(-20), np.radians(-10), 0.0, 0.0, 0.0]  # paper, sec. 5
 
 
 @functools.cache
 def gait():
-    return design_gait(robot("compass_disc"), step_angle=np.radians(12))
+    return designed("compass_disc", 12)
 
 
 def on_orbit():
@@ -189,7 +189,7 @@ def test_control_law_vn_makes_c_decay_at_beta0_between_impacts():
 def test_torso_robot_recovers_with_gains_scaled_to_its_momentum():
     # the 35 kg torso walker needs a smaller gamma than the paper's (docs/gains.md)
     r = robot("torso_disc")
-    g = design_gait(r, step_angle=np.radians(10))
+    g = designed("torso_disc", 10)
     ctrl = PaperController(r, g, gamma=0.01, kp=np.diag([300.0, 200.0]), kv=40.0)
     Q, DQ = nominal_velocity(r, g, [g.q_plus])
     x = np.r_[Q[0], DQ[0]]

@@ -499,7 +499,9 @@ def test_simulate_interrupted_keeps_the_walk_so_far(signals, tmp_path, warm):
     """One Ctrl-C, two (the second while the walk is being written), or
     SIGTERM: the command stops, prints no result, writes the walk so far to
     --out marked 'interrupted', says so, and exits 128 + the first signal."""
-    for delay in (3.0, 8.0, 25.0):  # until the signal lands in the walk
+    # until the signal lands in the walk; a short walk is written in seconds
+    # (writing takes about 1 s per 300 steps, and the walk runs ~800 steps/s)
+    for delay in (0.5, 3.0, 25.0):
         out = tmp_path / f"walk{delay:g}"
         proc = start("simulate", "--steps", "200000", "--out", out)
         assert wait_for(lambda out=out: (out / dwfiles.LOCK_NAME).exists(), proc)
@@ -529,7 +531,7 @@ def test_simulate_interrupted_keeps_the_walk_so_far(signals, tmp_path, warm):
 
 
 def test_simulate_without_out_interrupted_prints_nothing(warm):
-    for delay in (4.0, 10.0, 25.0):
+    for delay in (1.0, 4.0, 25.0):  # after ~2 s of start-up, until it lands in the walk
         proc = start("simulate", "--steps", "200000", "--json")
         time.sleep(delay + 2.0)
         press(proc)

@@ -13,12 +13,11 @@ import pytest
 from matplotlib.colors import BoundaryNorm, to_hex
 from PIL import Image
 
-import discwalker as dw
+from conftest import designed, robot
 from discwalker.closedloop.loop import ClosedLoop
 from discwalker.closedloop.trajectory import WalkStatus
 from discwalker.control.controllers import PaperController
 from discwalker.errors import InputError
-from discwalker.gait.design import design_gait
 from discwalker.viz import figures
 from discwalker.viz.figures import basin_figure, walk_figures
 from discwalker.viz.style import plt
@@ -30,8 +29,8 @@ STEPS = 7
 def from_rest():
     """compass_disc from the paper's start from rest (a 3-step transient, the
     first step's mean disc speed about -80 rad/s, later ones near 0)."""
-    r = dw.load_robot("compass_disc")
-    g = design_gait(r, step_angle=np.radians(12))
+    r = robot("compass_disc")
+    g = designed("compass_disc", 12)
     loop = ClosedLoop(r, PaperController(r, g, beta0=4.5, gamma=0.35).blocks())
     x0 = np.r_[0.0, np.radians(-20), np.radians(-10), 0, 0, 0]
     tr = loop.simulate(x0, steps=STEPS)

@@ -11,7 +11,7 @@ import pytest
 from scipy.integrate import quad
 
 import discwalker as dw
-from conftest import robot
+from conftest import designed, robot
 from discwalker.closedloop.loop import ClosedLoop
 from discwalker.control.controllers import PaperController
 from discwalker.gait import _kernels as K
@@ -32,6 +32,8 @@ CASES = [
 
 @functools.cache
 def gait(name, deg, mean_disc_speed=0.0):
+    if mean_disc_speed == 0.0:  # the default: the session's design (conftest)
+        return designed(name, deg)
     return design_gait(robot(name), step_angle=np.radians(deg), mean_disc_speed=mean_disc_speed)
 
 

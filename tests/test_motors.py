@@ -11,12 +11,12 @@ import numpy as np
 import pytest
 
 import discwalker as dw
+from conftest import designed, robot
 from discwalker.closedloop import layout as L
 from discwalker.closedloop.loop import ClosedLoop
 from discwalker.control.controllers import PaperController
 from discwalker.description.params import Limits, Motor
 from discwalker.errors import InputError
-from discwalker.gait.design import design_gait
 
 
 def test_motor_fields_are_validated_and_contradictions_refused(tmp_path):
@@ -45,8 +45,8 @@ def test_motor_fields_are_validated_and_contradictions_refused(tmp_path):
 
 
 def loop_and_start(motors):
-    r = dw.load_robot("compass_disc")
-    g = design_gait(r, step_angle=np.radians(12))
+    r = robot("compass_disc")
+    g = designed("compass_disc", 12)
     loop = ClosedLoop(r, PaperController(r, g).blocks(), motors=motors)
     x0 = np.r_[0.0, np.radians(-20), np.radians(-10), 0, 0, 0]
     return r, loop, x0

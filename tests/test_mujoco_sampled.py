@@ -20,14 +20,13 @@ import sys
 import numpy as np
 import pytest
 
-from conftest import robot
+from conftest import designed, robot
 from discwalker.closedloop import layout as L
 from discwalker.closedloop.loop import ClosedLoop, motors_block
 from discwalker.closedloop.mujoco_engine import MujocoEngine, MujocoLoop
 from discwalker.closedloop.sampling import Noise, Sampling
 from discwalker.control.controllers import PaperController
 from discwalker.errors import InputError
-from discwalker.gait.design import design_gait
 
 FROM_REST = np.r_[0.0, np.radians(-20), np.radians(-10), 0.0, 0.0, 0.0]  # q_d, q_r, q_N
 STEPS = 8
@@ -35,7 +34,7 @@ STEPS = 8
 
 @functools.cache
 def gait():
-    return design_gait(robot("compass_disc"), step_angle=np.radians(12))
+    return designed("compass_disc", 12)
 
 
 def mj_walk(sampling=None, rate=1000.0, motors=False, steps=STEPS, x0=FROM_REST):

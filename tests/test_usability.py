@@ -209,7 +209,12 @@ def test_ctrl_c_during_a_long_simulate_writes_the_walk_so_far(tmp_path):
         stderr=subprocess.PIPE,
         text=True,
     )
-    time.sleep(8)  # past the start-up (imports, cached kernels and gait): in the solver
+    # past the start-up (imports, cached kernels and gait): --out is made as
+    # the walk starts; a second of walking is some hundred steps to write
+    t0 = time.time()
+    while not out.exists() and proc.poll() is None and time.time() - t0 < 240:
+        time.sleep(0.02)
+    time.sleep(1.5)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=300)
     assert proc.returncode == 130, err
