@@ -235,6 +235,18 @@ def test_mechanical_covariance_prediction_is_the_dense_one():
     P = P0.copy()
     E.predict_covariance_mechanical(P, A[n : 2 * n, : 2 * n], T, n, 2.0, 1e-3, np.empty((ne, ne)))
     assert np.allclose(P, dense, rtol=1e-12, atol=1e-12)
+    # a cyclic coordinate (the disc's: its angle and speed enter no
+    # acceleration) is left out of the sums: the same result
+    A[n : 2 * n, [0, n]] = 0.0
+    PHI = np.eye(ne) + T * A
+    dense = PHI @ P0 @ PHI.T + Q
+    for cyclic in (-1, 0):
+        P = P0.copy()
+        E.predict_covariance_mechanical(
+            P, A[n : 2 * n, : 2 * n], T, n, 2.0, 1e-3, np.empty((ne, ne)), cyclic
+        )
+        assert np.allclose(P, dense, rtol=1e-12, atol=1e-12), cyclic
+        assert np.array_equal(P, P.T)
     P = P0.copy()
     E.predict_covariance_linear(P, A, T, Q, np.empty((ne, ne)))
     assert np.allclose(P, dense, rtol=1e-12, atol=1e-12)

@@ -82,6 +82,19 @@ def model_accel(q, dq, u, pm, arm, D, Hb, ddq):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
+def speed_accel(q, dq, u, pm, D, Hb, ddq):
+    """:func:`model_accel` with ``D`` already holding the mass matrix at ``q``
+    with the armature (``solve_mass`` only reads it): a change of the speeds
+    alone (the speed columns of ``df/dx``)."""
+    bias(q, dq, pm, Hb)
+    for i in range(NQ):
+        ddq[i] = -Hb[i]
+    for i in range(NU):
+        ddq[i] += u[i]
+    solve_mass(D, ddq)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
 def imu_force(q, dq, ddq, pm, row, JP, JD, kinematics=True):
     """The specific force the accelerometer at the hip reads in its body's
     (forward, up) axes: the hip's acceleration ``J_hip ddq + dJ_hip/dt dq``
@@ -429,7 +442,10 @@ def ekf_predict(e, pm, u, arm, use_acc):
         for i in range(NX):
             xt[i] = x[i]
         xt[j] += h
-        model_accel(xt[0:NQ], xt[NQ:NX], u, pm, arm, D, Hb, k2[NQ:NX])
+        if j < NQ:
+            model_accel(xt[0:NQ], xt[NQ:NX], u, pm, arm, D, Hb, k2[NQ:NX])
+        else:  # D (with the armature) is flow_of's at x: q is unchanged
+            speed_accel(xt[0:NQ], xt[NQ:NX], u, pm, D, Hb, k2[NQ:NX])
         for i in range(NQ):
             A[NQ + i, j] = (k2[NQ + i] - k1[NQ + i]) / h
         if use_acc:
@@ -453,7 +469,9 @@ def ekf_predict(e, pm, u, arm, use_acc):
         x[i] = xt[i]
     for i in range(NE):
         x0[i] = x[i]
-    predict_covariance_mechanical(P, A[NQ:NX, 0:NX], T, NQ, e[EK_Q_ACC], e[EK_Q_BIAS], T1)
+    predict_covariance_mechanical(
+        P, A[NQ:NX, 0:NX], T, NQ, e[EK_Q_ACC], e[EK_Q_BIAS], T1, 0 if CYCLIC == 1 else -1
+    )
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -480,15 +498,19 @@ def gyro_filter(e):
     for j in range(NQ):
         w += e[ro + j] * x[NQ + j]
     x[IG] = a * x[IG] + (1.0 - a) * w
-    # P <- M P M^T: only row and column IG change; pm_ = (M P)[IG, :]
+    # P <- M P M^T: only row and column IG change; pm_ = (M P)[IG, :]; M's
+    # row IG is nonzero on the speeds and IG only
     for j in range(NE):
         s = 0.0
-        for k in range(NE):
-            s += mrow[k] * P[k, j]
-        pm_[j] = s
+        for k in range(NQ, NX):
+            if mrow[k] != 0.0:
+                s += mrow[k] * P[k, j]
+        pm_[j] = s + mrow[IG] * P[IG, j]
     s = 0.0
-    for k in range(NE):
-        s += pm_[k] * mrow[k]
+    for k in range(NQ, NX):
+        if mrow[k] != 0.0:
+            s += pm_[k] * mrow[k]
+    s += pm_[IG] * mrow[IG]
     for j in range(NE):
         P[IG, j] = pm_[j]
         P[j, IG] = pm_[j]

@@ -20,6 +20,7 @@ from discwalker.control._sensors import (
     sense,
 )
 from discwalker.sim import signatures as sig
+from discwalker.sim._pointers import address
 
 # isort: split
 # <structure>: replaced, for each robot structure, by its constants, the
@@ -61,7 +62,7 @@ def rigid_truth(t, x, data):
     w = int(data[H_SCRATCH])
     op = int(data[H_PLANT])
     pp = data[op : op + NP]
-    J = data[w + W_J : w + W_J + 2 * NPTS * NQ].reshape((NPTS, 2, NQ))
+    J = carray(address(data, w + W_J), (NPTS, 2, NQ))  # views without the reshape helper
     point_jacobians(x[0:NQ], pp, J)
     vx = 0.0
     vz = 0.0
@@ -97,8 +98,8 @@ def sense_and_estimate(t, x, data):
         seed_noise(s[SN_SEED])
     label = sensor_clock(data)
     orl = int(data[H_RELABEL])
-    R = data[orl : orl + NQ * NQ].reshape((NQ, NQ))
-    U = data[o + SM_U_RELABEL : o + SM_U_RELABEL + NU * NU].reshape((NU, NU))
+    R = carray(address(data, orl), (NQ, NQ))  # views without the reshape helper
+    U = carray(address(data, o + SM_U_RELABEL), (NU, NU))
     sense(s, x, R, first)
     if first:
         estimator_start(e, x)

@@ -175,38 +175,55 @@ def transition(A, T, PHI, tmp):
         PHI[i, i] += 1.0
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
-def predict_covariance_mechanical(P, Av, T, n, q_acc, q_bias, tmp):
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def predict_covariance_mechanical(P, Av, T, n, q_acc, q_bias, tmp, cyclic=-1):
     """``P <- PHI P PHI^T + Q`` with ``PHI = I + T A`` for the EKF's ``A`` of a
     mechanical system and its noise ``Q`` (:func:`white_acceleration_noise`):
     the state ``(q, dq, z)`` (``n``, ``n`` and the rest: states without
     dynamics, the gyro's bias first), ``dq/dt = dq`` and ``d(dq)/dt`` of rows
-    ``Av`` (``n x 2 n``: ``d ddq / d(q, dq)``), so ``PHI P`` changes only the
-    rows of ``q`` and ``dq`` and ``(PHI P) PHI^T`` the same columns
-    (:func:`predict_covariance_linear`'s result at a fraction of its
-    operations; the tests compare them).  ``tmp``: workspace of ``P``'s
-    shape."""
+    ``Av`` (``n x 2 n``: ``d ddq / d(q, dq)``), so ``PHI`` changes only the
+    rows of ``q`` and ``dq`` (:func:`predict_covariance_linear`'s result at a
+    fraction of its operations; the tests compare them).  ``cyclic >= 0``: the
+    coordinate whose angle and speed enter no acceleration (the balanced
+    disc's: ``Av``'s columns ``cyclic`` and ``n + cyclic`` are zero), left out
+    of the sums (only exact zeros are).
+
+    ``P`` is symmetric, so ``W = (PHI P)^T = P PHI^T`` and ``(PHI P PHI^T)^T =
+    PHI W``: both products combine whole rows (contiguous, vectorized), and
+    each entry is the same sum in the same order as the textbook's ``(PHI P)
+    PHI^T``; the result is symmetrized by the mean of its two triangles.
+    ``tmp``: workspace of ``P``'s shape (``W``)."""
     ne = P.shape[0]
     m = 2 * n
+    skip = n + cyclic if cyclic >= 0 else -1  # the cyclic speed's column
+    # W[j, i] = (PHI P)[i, j], row j from row j of P
     for j in range(ne):
         for i in range(n):
-            tmp[i, j] = P[i, j] + T * P[n + i, j]
+            tmp[j, i] = P[j, i] + T * P[j, n + i]
         for i in range(n):
             s = 0.0
             for k in range(m):
-                s += Av[i, k] * P[k, j]
-            tmp[n + i, j] = P[n + i, j] + T * s
+                if k != cyclic and k != skip:
+                    s += Av[i, k] * P[j, k]
+            tmp[j, n + i] = P[j, n + i] + T * s
         for i in range(m, ne):
-            tmp[i, j] = P[i, j]
-    for i in range(ne):
-        for j in range(n):
-            P[i, j] = tmp[i, j] + T * tmp[i, n + j]
-        for j in range(n):
-            s = 0.0
-            for k in range(m):
-                s += Av[j, k] * tmp[i, k]
-            P[i, n + j] = tmp[i, n + j] + T * s
-        for j in range(m, ne):
+            tmp[j, i] = P[j, i]
+    # P <- PHI W = (PHI P PHI^T)^T, row by row
+    for i in range(n):
+        for j in range(ne):
+            P[i, j] = tmp[i, j] + T * tmp[n + i, j]
+    for i in range(n):
+        for j in range(ne):
+            P[n + i, j] = 0.0
+        for k in range(m):
+            if k != cyclic and k != skip:
+                a = Av[i, k]
+                for j in range(ne):
+                    P[n + i, j] += a * tmp[k, j]
+        for j in range(ne):
+            P[n + i, j] = tmp[n + i, j] + T * P[n + i, j]
+    for i in range(m, ne):
+        for j in range(ne):
             P[i, j] = tmp[i, j]
     for i in range(ne):
         for j in range(i + 1, ne):
@@ -222,7 +239,24 @@ def predict_covariance_mechanical(P, Av, T, n, q_acc, q_bias, tmp):
         P[m, m] += q_bias * T
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def rank_one_downdate(x, P, ph, innovation, S):
+    """The update of a scalar measurement of innovation variance ``S`` and
+    ``ph = P h``: ``x <- x + ph innovation / S`` and ``P <- P - ph ph^T / S``
+    on the upper triangle, mirrored.  (The divisions, one per entry, are most
+    of an update's time; a gain ``K = ph / S`` first would save them but
+    round differently, and a walk's records then move by far more than the
+    round-off: the sampled closed loop amplifies it, docs/estimation.md.)"""
+    ne = x.shape[0]
+    for i in range(ne):
+        x[i] += ph[i] * innovation / S
+    for i in range(ne):
+        c = ph[i]
+        for j in range(ne):
+            P[i, j] = P[i, j] - c * ph[j] / S
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def scalar_update_rows(x, P, i0, i1, innovation, r, gate, ph):
     """:func:`scalar_update` for ``h = e_i0`` (``i1 < 0``) or ``h = e_i0 + e_i1``
     (an encoder, or the gyro's filter state plus its bias) without the
@@ -239,13 +273,7 @@ def scalar_update_rows(x, P, i0, i1, innovation, r, gate, ph):
         return False
     for i in range(ne):
         ph[i] = P[i, i0] + (P[i, i1] if i1 >= 0 else 0.0)
-    for i in range(ne):
-        x[i] += ph[i] * innovation / S
-    for i in range(ne):
-        for j in range(i, ne):
-            v = P[i, j] - ph[i] * ph[j] / S
-            P[i, j] = v
-            P[j, i] = v
+    rank_one_downdate(x, P, ph, innovation, S)
     return True
 
 
@@ -315,21 +343,23 @@ def white_acceleration_noise(Q, n, q_acc, q_bias, T):
     Q[2 * n, 2 * n] = q_bias * T
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def scalar_update(x, P, h, innovation, r, gate, ph):
     """The Kalman update by one scalar measurement ``z = h . x + v``,
     ``v ~ N(0, r)``, of innovation ``z - h . x`` (the caller's: a nonlinear
     measurement passes ``z - h(x0) - H (x - x0)``): ``S = h P h^T + r``,
     ``K = P h / S``, ``x <- x + K innovation``, ``P <- P - K h P`` (kept
-    symmetric).  Measurements with independent noise, processed one by one,
-    give the batch update's result.  ``gate > 0``: an innovation with
+    symmetric: :func:`rank_one_downdate`; the product ``P h`` skips ``h``'s
+    zeros).  Measurements with independent noise, processed one by one, give
+    the batch update's result.  ``gate > 0``: an innovation with
     ``innovation^2 > gate S`` is rejected (returns False, nothing changed).
     ``ph``: workspace of ``x``'s length."""
     ne = x.shape[0]
     for i in range(ne):
         s = 0.0
         for j in range(ne):
-            s += P[i, j] * h[j]
+            if h[j] != 0.0:  # h is sparse: a few of the state's entries
+                s += P[i, j] * h[j]
         ph[i] = s
     S = r
     for i in range(ne):
@@ -338,13 +368,7 @@ def scalar_update(x, P, h, innovation, r, gate, ph):
         return False
     if gate > 0.0 and innovation * innovation > gate * S:
         return False
-    for i in range(ne):
-        x[i] += ph[i] * innovation / S
-    for i in range(ne):
-        for j in range(i, ne):
-            v = P[i, j] - ph[i] * ph[j] / S
-            P[i, j] = v
-            P[j, i] = v
+    rank_one_downdate(x, P, ph, innovation, S)
     return True
 
 
