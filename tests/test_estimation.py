@@ -9,6 +9,7 @@ import functools
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,7 +17,7 @@ import scipy.linalg
 
 from discwalker.app.experiment import Experiment
 from discwalker.closedloop import layout as L
-from discwalker.closedloop.loop import ClosedLoop, load_estimator
+from discwalker.closedloop.loop import ClosedLoop, load_estimator, load_trig
 from discwalker.closedloop.sampling import Sampling
 from discwalker.closedloop.sensing import Estimator, Sensing, parse_sensing
 from discwalker.control import _estimator as E
@@ -29,6 +30,7 @@ from discwalker.description.sensors import (
     Gyro,
     SensorSuite,
 )
+from discwalker.dynamics.codegen import load_kernels
 from discwalker.errors import InputError
 from discwalker.gait.orbit import nominal_velocity
 from discwalker.impact.plastic import impact_map, relabel_matrix
@@ -266,6 +268,44 @@ def test_the_gate_rejects_an_outlier_and_leaves_the_estimate_alone():
     assert np.all(x == 0) and np.all(P == np.eye(2) * 1e-2)
     assert E.scalar_update(x, P, h, 0.1, 1e-2, 25.0, np.empty(2))
     assert x[0] == pytest.approx(0.05)
+
+
+@pytest.mark.parametrize("robot", ["compass_disc", "torso_disc"])
+def test_kernels_that_share_their_sines_equal_the_generated_ones_to_the_last_bit(robot):
+    """The EKF's prediction and the rigid engine's sensors evaluate the
+    ``*_t`` variants of the generated kernels (closedloop/trig.py): the same
+    arithmetic on a table of sines and cosines, so the same bits as the
+    kernels on random states, and no sine left in them."""
+    from discwalker.closedloop.trig import TRIG_KERNELS
+
+    e = Experiment.from_values({"robot": robot})
+    m = e.model()
+    kern, trig = load_kernels(m.structure), load_trig(m)
+    n = m.n
+    rng = np.random.default_rng(11)
+    tr = np.empty(trig.NTRIG)
+    slot = E.estimator_layout(n).slice("trig")
+    assert 0 < trig.NTRIG <= slot.stop - slot.start
+    for _ in range(50):
+        q, dq = rng.uniform(-3, 3, n), rng.uniform(-20, 20, n)
+        trig.trig_values(q, tr)
+        for name in TRIG_KERNELS:
+            shape = {
+                "mass_matrix": (n, n),
+                "bias": (n,),
+                "point_jacobians": (kern.NPOINTS, 2, n),
+                "point_jdot_dq": (kern.NPOINTS, 2),
+                "com_kinematics": (2, n + 1),
+            }[name]
+            a, b = np.full(shape, np.nan), np.full(shape, np.nan)
+            with_dq = name in ("bias", "point_jdot_dq", "com_kinematics")
+            args = (q, dq) if with_dq else (q,)
+            getattr(kern, name)(*args, m.p, a)
+            getattr(trig, name + "_t")(*args, tr, m.p, b)
+            assert np.array_equal(a, b), (name, a - b)
+    src = Path(trig.__file__).read_text()
+    body = src[src.index("def mass_matrix_t") :]
+    assert "math.sin(" not in body and "math.cos(" not in body
 
 
 # -------------------------------------------------------------- impact reset
@@ -558,8 +598,6 @@ def test_cli_walk_writes_the_estimation_error(tmp_path):
 
 
 def test_robot_format_lists_every_sensor_field():
-    from pathlib import Path
-
     from discwalker.description.sensors import SENSOR_INFO
 
     text = (Path(__file__).parents[1] / "docs" / "robot-format.md").read_text()
@@ -609,8 +647,6 @@ def test_the_stored_estimator_study_is_what_the_code_computes():
     """One stored walk of docs/estimation.json recomputed (about a second):
     the EKF's RMS errors with the ordinary parts, paper's controller from the
     orbit, rigid engine, seed 0."""
-    from pathlib import Path
-
     from discwalker.app.estimation import RATE, _walk
 
     stored = json.loads((Path(__file__).parents[1] / "docs" / "estimation.json").read_text())

@@ -66,14 +66,15 @@ def mat(e, o, rows, cols):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def model_accel(q, dq, u, pm, arm, D, Hb, ddq):
+def model_accel(q, dq, u, pm, arm, D, Hb, ddq, tr):
     """The model's swing-phase accelerations under the torques ``u``
     (``D ddq + H = B u``, the motors' armature ``arm`` on D's actuated
-    diagonal) into ``ddq``; ``D``, ``Hb``: workspace."""
-    mass_matrix(q, pm, D)
+    diagonal) into ``ddq``; ``D``, ``Hb``: workspace; ``tr``: the sines and
+    cosines at ``q`` (``trig_values``, :mod:`discwalker.closedloop.trig`)."""
+    mass_matrix_t(q, tr, pm, D)
     for i in range(NU):
         D[i, i] += arm[i]
-    bias(q, dq, pm, Hb)
+    bias_t(q, dq, tr, pm, Hb)
     for i in range(NQ):
         ddq[i] = -Hb[i]
     for i in range(NU):
@@ -82,11 +83,12 @@ def model_accel(q, dq, u, pm, arm, D, Hb, ddq):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def speed_accel(q, dq, u, pm, D, Hb, ddq):
+def speed_accel(q, dq, u, pm, D, Hb, ddq, tr):
     """:func:`model_accel` with ``D`` already holding the mass matrix at ``q``
-    with the armature (``solve_mass`` only reads it): a change of the speeds
-    alone (the speed columns of ``df/dx``)."""
-    bias(q, dq, pm, Hb)
+    with the armature (``solve_mass`` only reads it) and ``tr`` the sines and
+    cosines at ``q``: a change of the speeds alone (the speed columns of
+    ``df/dx``)."""
+    bias_t(q, dq, tr, pm, Hb)
     for i in range(NQ):
         ddq[i] = -Hb[i]
     for i in range(NU):
@@ -95,15 +97,15 @@ def speed_accel(q, dq, u, pm, D, Hb, ddq):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def imu_force(q, dq, ddq, pm, row, JP, JD, kinematics=True):
+def imu_force(q, dq, ddq, pm, row, JP, JD, tr, kinematics=True):
     """The specific force the accelerometer at the hip reads in its body's
     (forward, up) axes: the hip's acceleration ``J_hip ddq + dJ_hip/dt dq``
     (the stance foot at rest) plus ``g`` upwards, rotated by the body's angle
-    ``row . q``.  ``kinematics=False``: ``JP`` already holds the Jacobians at
-    this ``q``."""
+    ``row . q``; ``tr``: the sines and cosines at ``q``.
+    ``kinematics=False``: ``JP`` already holds the Jacobians at this ``q``."""
     if kinematics:
-        point_jacobians(q, pm, JP)
-    point_jdot_dq(q, dq, pm, JD)
+        point_jacobians_t(q, tr, pm, JP)
+    point_jdot_dq_t(q, dq, tr, pm, JD)
     ax = JD[PT_HIP, 0]
     az = JD[PT_HIP, 1] + pm[P_GRAVITY]
     th = 0.0
@@ -251,21 +253,24 @@ def impact_map_jacobian(q, dq, pm, arm, R, xp, J):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def flow_of(x, u, pm, arm, D, Hb, out):
-    """``out = (dq, ddq)`` of the model at ``x`` under ``u`` (``NX`` entries)."""
-    model_accel(x[0:NQ], x[NQ:NX], u, pm, arm, D, Hb, out[NQ:NX])
+def flow_of(x, u, pm, arm, D, Hb, out, tr):
+    """``out = (dq, ddq)`` of the model at ``x`` under ``u`` (``NX`` entries);
+    ``tr``: workspace, left holding the sines and cosines at ``x``'s ``q``."""
+    trig_values(x[0:NQ], tr)
+    model_accel(x[0:NQ], x[NQ:NX], u, pm, arm, D, Hb, out[NQ:NX], tr)
     for i in range(NQ):
         out[i] = x[NQ + i]
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def heun(x, u, pm, arm, dt, D, Hb, k1, k2, out):
+def heun(x, u, pm, arm, dt, D, Hb, k1, k2, out, tr):
     """``out``: ``x`` (``NX`` entries used) advanced by ``dt`` (either sign) on
-    the model's flow under ``u``, one step of Heun's method."""
-    flow_of(x, u, pm, arm, D, Hb, k1)
+    the model's flow under ``u``, one step of Heun's method (``tr``:
+    workspace)."""
+    flow_of(x, u, pm, arm, D, Hb, k1, tr)
     for i in range(NX):
         out[i] = x[i] + dt * k1[i]
-    flow_of(out, u, pm, arm, D, Hb, k2)
+    flow_of(out, u, pm, arm, D, Hb, k2, tr)
     for i in range(NX):
         out[i] = x[i] + 0.5 * dt * (k1[i] + k2[i])
 
@@ -310,6 +315,7 @@ def impact_reset(e, pm, arm, R, u, urel):
     up = e[EK_U : EK_U + NU]
     PTS = mat(e, EK_PTS, NPTS, 2)
     JP = carray(address(e, EK_JP), (NPTS, 2, NQ))
+    tr = e[EK_TRIG : EK_TRIG + NTRIG]
     fm = np.empty(NX)
     fp = np.empty(NX)
     grad = np.zeros(NE)
@@ -325,7 +331,7 @@ def impact_reset(e, pm, arm, R, u, urel):
             if not vn < 0.0:
                 break
             tau = min(max(tau + h / vn, -e[EK_TAU_MAX]), e[EK_TAU_MAX])
-            heun(x, u, pm, arm, -tau, D, Hb, k1, k2, xg)
+            heun(x, u, pm, arm, -tau, D, Hb, k1, k2, xg, tr)
     else:
         for i in range(NX):
             xg[i] = x[i]
@@ -338,8 +344,8 @@ def impact_reset(e, pm, arm, R, u, urel):
         for j in range(NU):
             a += urel[i, j] * u[j]
         up[i] = a
-    flow_of(xg, u, pm, arm, D, Hb, fm)
-    flow_of(xp, up, pm, arm, D, Hb, fp)
+    flow_of(xg, u, pm, arm, D, Hb, fm, tr)
+    flow_of(xp, up, pm, arm, D, Hb, fp, tr)
     # w = f+ - J_Delta f-  (into fp)
     for i in range(NX):
         s = 0.0
@@ -383,7 +389,7 @@ def impact_reset(e, pm, arm, R, u, urel):
             P[i, j] = s
             P[j, i] = s
     if timed:
-        heun(xp, up, pm, arm, tau, D, Hb, k1, k2, x)
+        heun(xp, up, pm, arm, tau, D, Hb, k1, k2, x, tr)
         x[IB] = xp[IB]
         x[IG] = xp[IG]
     else:
@@ -423,9 +429,10 @@ def ekf_predict(e, pm, u, arm, use_acc):
     JD = mat(e, EK_JD, NPTS, 2)
     lab = int(e[EK_LABEL_HAT])
     row = e[EK_IMU_ROW + lab * NQ : EK_IMU_ROW + lab * NQ + NQ]
-    flow_of(x, u, pm, arm, D, Hb, k1)
+    tr = e[EK_TRIG : EK_TRIG + NTRIG]
+    flow_of(x, u, pm, arm, D, Hb, k1, tr)  # tr: the sines and cosines at x
     if use_acc:
-        zacc[0], zacc[1] = imu_force(x[0:NQ], x[NQ:NX], k1[NQ:NX], pm, row, JP, JD)
+        zacc[0], zacc[1] = imu_force(x[0:NQ], x[NQ:NX], k1[NQ:NX], pm, row, JP, JD, tr)
     refresh = int(e[EK_SINCE]) % int(e[EK_JAC_EVERY]) == 0
     if refresh:
         for i in range(NE * NE):
@@ -442,14 +449,15 @@ def ekf_predict(e, pm, u, arm, use_acc):
         for i in range(NX):
             xt[i] = x[i]
         xt[j] += h
-        if j < NQ:
-            model_accel(xt[0:NQ], xt[NQ:NX], u, pm, arm, D, Hb, k2[NQ:NX])
-        else:  # D (with the armature) is flow_of's at x: q is unchanged
-            speed_accel(xt[0:NQ], xt[NQ:NX], u, pm, D, Hb, k2[NQ:NX])
+        if j < NQ:  # the angles last: tr and D leave x's q here
+            trig_values(xt[0:NQ], tr)
+            model_accel(xt[0:NQ], xt[NQ:NX], u, pm, arm, D, Hb, k2[NQ:NX], tr)
+        else:  # D (with the armature) and tr are flow_of's at x: q is unchanged
+            speed_accel(xt[0:NQ], xt[NQ:NX], u, pm, D, Hb, k2[NQ:NX], tr)
         for i in range(NQ):
             A[NQ + i, j] = (k2[NQ + i] - k1[NQ + i]) / h
         if use_acc:
-            af, au = imu_force(xt[0:NQ], xt[NQ:NX], k2[NQ:NX], pm, row, JP, JD, j < NQ)
+            af, au = imu_force(xt[0:NQ], xt[NQ:NX], k2[NQ:NX], pm, row, JP, JD, tr, j < NQ)
             hacc[j] = (af - zacc[0]) / h
             hacc[NE + j] = (au - zacc[1]) / h
     # x+ = x + T f + (T^2 / 2) A f: A f = (ddq, A_dq-rows . f)

@@ -56,14 +56,21 @@ def rigid_truth(t, x, data):
     velocity ``J_hip dq`` (the stance foot at rest) and the normal force of
     the stance foot (the plant's ground reaction under the held torques, the
     monitor's ``m (J_com ddq + dJ_com dq) + m g`` along the stance patch's
-    normal), none on the swing foot; into the sensor block."""
+    normal), none on the swing foot; into the sensor block.  Without motors
+    the kernels share their sines and cosines at ``x`` (``trig_values``,
+    :mod:`discwalker.closedloop.trig`, in the estimator block's workspace,
+    which its prediction overwrites): the same values as ``accel`` and
+    ``com_force`` to the last bit."""
     label = sensor_clock(data)
     osn = int(data[H_SENSORS])
     w = int(data[H_SCRATCH])
     op = int(data[H_PLANT])
     pp = data[op : op + NP]
+    oe = int(data[H_ESTIMATOR])
+    tr = data[oe + EK_TRIG : oe + EK_TRIG + NTRIG]
+    trig_values(x[0:NQ], tr)
     J = carray(address(data, w + W_J), (NPTS, 2, NQ))  # views without the reshape helper
-    point_jacobians(x[0:NQ], pp, J)
+    point_jacobians_t(x[0:NQ], tr, pp, J)
     vx = 0.0
     vz = 0.0
     for j in range(NQ):
@@ -73,9 +80,31 @@ def rigid_truth(t, x, data):
     data[osn + SN_V_IMU + 1] = vz
     if data[osn + SN_CONTACT_ON] == 0.0:
         return
-    accel(t, x, data)  # the plant's accelerations under the held torques
     ddq = data[w + W_DDQ : w + W_DDQ + NQ]
-    fx, fz = com_force(x[0:NQ], x[NQ:NX], ddq, pp, data)
+    if data[H_MOTORS] >= 0.0:
+        accel(t, x, data)  # the plant's accelerations under the held torques
+        fx, fz = com_force(x[0:NQ], x[NQ:NX], ddq, pp, data)
+    else:  # held_accel and com_force, with the shared sines and cosines
+        osm = int(data[H_SAMPLED])
+        D = carray(address(data, w + W_D), (NQ, NQ))
+        H = data[w + W_H : w + W_H + NQ]
+        mass_matrix_t(x[0:NQ], tr, pp, D)
+        bias_t(x[0:NQ], x[NQ:NX], tr, pp, H)
+        for i in range(NQ):
+            ddq[i] = -H[i]
+        for i in range(NU):
+            ddq[i] += data[osm + SM_U_HOLD + i]
+            data[w + W_U + i] = data[osm + SM_U_HOLD + i]
+        solve_mass(D, ddq)
+        CK = carray(address(data, w + W_J), (2, NQ + 1))
+        com_kinematics_t(x[0:NQ], x[NQ:NX], tr, pp, CK)
+        mtot = total_mass(pp)
+        ax = CK[0, NQ]
+        az = CK[1, NQ]
+        for j in range(NQ):
+            ax += CK[0, j] * ddq[j]
+            az += CK[1, j] * ddq[j]
+        fx, fz = mtot * ax, mtot * (az + pp[P_GRAVITY])
     s = patch_slope(data, step_index(data) - 1)
     data[osn + SN_FN + label] = fx * math.sin(s) + fz * math.cos(s)
     data[osn + SN_FN + 1 - label] = 0.0
@@ -229,6 +258,15 @@ def sampled_control(t, x, data):
     ):
         # the law saw the exact state, its model is the plant and its torque is
         # applied now unchanged: its accelerations are the plant's at (t, x)
+        memo_store(t, x, data, code, sat)
+    elif data[H_MOTORS] < 0.0:
+        # the plant's accelerations at (t, x) under the torques now held, once:
+        # what the flow's next evaluation (here) and the monitor's ``accel``
+        # would each compute (the same held_accel, the same W_U and code)
+        w = int(data[H_SCRATCH])
+        for i in range(NU):
+            data[w + W_U + i] = data[o + SM_U_HOLD + i]
+        held_accel(x, data, data[w + W_DDQ : w + W_DDQ + NQ])
         memo_store(t, x, data, code, sat)
     else:
         memo_clear(data)

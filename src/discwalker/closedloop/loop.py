@@ -88,7 +88,23 @@ def sampled_source(robot: Robot) -> str:
         _SAMPLE_SOURCE,
         _title(robot.structure),
         constants,
-        [loop, est, load_kernels(robot.structure)],
+        [loop, est, load_trig(robot), load_kernels(robot.structure)],
+    )
+
+
+def load_trig(robot: Robot):
+    """The generated kernels of ``robot``'s structure that share their
+    trigonometry (:mod:`discwalker.closedloop.trig`: ``trig_values`` and the
+    ``*_t`` variants of the kernels the EKF evaluates every sample)."""
+    from .trig import trig_source
+
+    st = robot.structure
+    kern = load_kernels(st)
+    name = f"dwtrig_{st.key}_{loop_fingerprint()}"
+    return load_generated(
+        name,
+        lambda: trig_source(Path(kern.__file__).read_text()),
+        f"the shared-trigonometry kernels of {st.key}",
     )
 
 
@@ -96,11 +112,19 @@ def estimator_source(robot: Robot) -> str:
     """The text of the generated state-estimator module of ``robot``'s
     structure (``_estimator.py`` specialized on its kernels)."""
     kern = load_kernels(robot.structure)
+    trig = load_trig(robot)
+    sl = L.estimator_layout(robot.n).slice("trig")
+    slot = sl.stop - sl.start
+    if trig.NTRIG > slot:
+        raise ValueError(
+            f"{robot.structure.key}: {trig.NTRIG} distinct sines and cosines, more than the "
+            f"estimator block's trig slot ({slot}): enlarge it (control/_estimator.py)"
+        )
     constants = (
         f"NQ = {robot.n}\nNPTS = {kern.NPOINTS}\nHAS_DISC = {robot.has_disc}\n"
         + L.estimator_constants(robot.n)
     )
-    return specialize(_ESTIMATOR_SOURCE, _title(robot.structure), constants, [kern])
+    return specialize(_ESTIMATOR_SOURCE, _title(robot.structure), constants, [trig, kern])
 
 
 def load_estimator(robot: Robot):
@@ -109,6 +133,7 @@ def load_estimator(robot: Robot):
     reset), imported by :func:`load_sampled`'s module."""
     st = robot.structure
     load_kernels(st)  # imported by name by the generated module
+    load_trig(robot)
     name = f"dwest_{st.key}_{loop_fingerprint()}"
     return load_generated(
         name, lambda: estimator_source(robot), f"the state estimators of {st.key}"

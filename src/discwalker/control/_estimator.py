@@ -79,7 +79,8 @@ def estimator_layout(nq: int) -> Layout:
     minus true state, ``2 nq``, in the plant's labels), ``fresh`` (1 when
     ``err`` is new since the monitor last read it), ``touchdowns`` and
     ``rejected`` (counts of detected touchdowns and gated measurements).
-    Workspace: the rest.
+    Workspace: the rest (``trig``: the sines and cosines of the coordinates
+    that the prediction's kernels share, :mod:`discwalker.closedloop.trig`).
     """
     n = nq
     nu = n - 1
@@ -154,6 +155,7 @@ def estimator_layout(nq: int) -> Layout:
             ("JD", 2 * npts),
             ("KI", (n + 4) * (n + 4)),
             ("KR", (n + 4) * (2 * n + 1)),
+            ("trig", 4 * n * n),
         ],
     )
 

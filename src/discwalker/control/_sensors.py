@@ -334,7 +334,9 @@ def sense(s, x, relabel, first):
             if s[SN_SW_BOUNCE + f] > 0.0:
                 s[SN_SW_BOUNCE + f] -= 1.0
                 reading = 1.0 if np.random.random() < 0.5 else 0.0
+            # the register's bits in an integer (its float holds a small
+            # integer exactly): the last d + 1 readings, the newest in bit 0
             if not first:
-                reg = 2.0 * s[SN_SW_REG + f] + reading
-                s[SN_SW_REG + f] = reg - 2.0 ** (d + 1) * math.floor(reg / 2.0 ** (d + 1))
-            s[SN_CONTACT + f] = math.floor(s[SN_SW_REG + f] / 2.0**d) % 2.0
+                reg = 2 * int(s[SN_SW_REG + f]) + int(reading)
+                s[SN_SW_REG + f] = float(reg & ((1 << (d + 1)) - 1))
+            s[SN_CONTACT + f] = float((int(s[SN_SW_REG + f]) >> d) & 1)
