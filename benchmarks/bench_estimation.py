@@ -11,12 +11,24 @@ Target: EKF <= 2x the sampled loop.  Wall time and this process's
 CPU time (``time.process_time``), each the best of several repeats, run
 alternately.
 
-Where the EKF's time goes (``closedloop/_estimator.tmpl``): per sample the
-sensors (``sense``, a few normal draws), Heun's prediction (two evaluations
-of the model's dynamics), ``A = df/dx`` by forward differences (``2 n`` more
-evaluations, each with the hip's kinematics for the accelerometer's rows),
-the covariance ``PHI P PHI^T + Q`` on ``2 n + 2 = 8`` states, the gyro
-filter's row and five scalar updates; once a step the impact reset.
+Where the EKF's time goes (``closedloop/_estimator.py``; perf with a map
+of the JIT code, 30 steps, before the work of December 2026 and after):
+per sample the sensors (``sense``, five normal draws), the prediction (the
+model's flow and the accelerometer's hip kinematics at the estimate),
+``A = df/dx`` by forward differences every ``jacobian_every = 8`` samples
+(about 1.4 ms of a walk's 54), the covariance ``PHI P PHI^T + Q`` on
+``2 n + 2 = 8`` states and six scalar updates.  What was cut, results
+unchanged to the last bit: the scalar updates' per-entry divisions were
+scalar with mirrored stores (now whole rows, vectorized: 12 % -> 7 % of the
+walk), the covariance prediction ran its 8 x 8 loops with run-time trip
+counts in a separate function (now inlined, row-wise, the disc's zero
+columns skipped), the kernels recomputed the same sines and cosines (a
+fifth of the walk: ``closedloop/trig.py`` shares them in the prediction and
+the rigid sensors), and the plant's accelerations at each sample were
+computed three times (the sensors' normal force, the core's next flow
+evaluation, the monitor): now once, memoized.  The scalar updates'
+divisions stay (a gain ``K = ph / S`` first rounds differently, and the
+loop amplifies round-off into visibly different walks).
 """
 
 from __future__ import annotations

@@ -95,6 +95,10 @@ def rigid_truth(t, x, data):
         for i in range(NU):
             ddq[i] += data[osm + SM_U_HOLD + i]
             data[w + W_U + i] = data[osm + SM_U_HOLD + i]
+        for i in range(NQ):  # kept for the sample's memo (sample)
+            for j in range(NQ):
+                data[oe + EK_D_PLANT + i * NQ + j] = D[i, j]
+            data[oe + EK_H_PLANT + i] = H[i]
         solve_mass(D, ddq)
         CK = carray(address(data, w + W_J), (2, NQ + 1))
         com_kinematics_t(x[0:NQ], x[NQ:NX], tr, pp, CK)
@@ -259,15 +263,6 @@ def sampled_control(t, x, data):
         # the law saw the exact state, its model is the plant and its torque is
         # applied now unchanged: its accelerations are the plant's at (t, x)
         memo_store(t, x, data, code, sat)
-    elif data[H_MOTORS] < 0.0:
-        # the plant's accelerations at (t, x) under the torques now held, once:
-        # what the flow's next evaluation (here) and the monitor's ``accel``
-        # would each compute (the same held_accel, the same W_U and code)
-        w = int(data[H_SCRATCH])
-        for i in range(NU):
-            data[w + W_U + i] = data[o + SM_U_HOLD + i]
-        held_accel(x, data, data[w + W_DDQ : w + W_DDQ + NQ])
-        memo_store(t, x, data, code, sat)
     else:
         memo_clear(data)
     data[o + SM_COUNT] = count + 1.0
@@ -281,6 +276,29 @@ def sample(t, x_, data_):
     hold its output.  Returns the next sample time."""
     data = carray(data_, (int(data_[H_SIZE]),))
     x = carray(x_, (NX,))
-    if data[H_SENSORS] >= 0.0:
+    sensors = data[H_SENSORS] >= 0.0
+    if sensors:
         rigid_truth(t, x, data)
-    return sampled_control(t, x, data)
+    t_next = sampled_control(t, x, data)
+    if data[H_MOTORS] < 0.0 and not memo_hit(t, x, data):
+        # the plant's accelerations at (t, x) under the torques now held, once:
+        # what the core's next evaluation of the flow (here) and the monitor's
+        # ``accel`` would each compute (held_accel's arithmetic, its W_U and
+        # code); with contact switches rigid_truth has D and H at this x
+        o = int(data[H_SAMPLED])
+        w = int(data[H_SCRATCH])
+        ddq = data[w + W_DDQ : w + W_DDQ + NQ]
+        for i in range(NU):
+            data[w + W_U + i] = data[o + SM_U_HOLD + i]
+        if sensors and data[int(data[H_SENSORS]) + SN_CONTACT_ON] != 0.0:
+            oe = int(data[H_ESTIMATOR])
+            D = carray(address(data, oe + EK_D_PLANT), (NQ, NQ))
+            for i in range(NQ):
+                ddq[i] = -data[oe + EK_H_PLANT + i]
+            for i in range(NU):
+                ddq[i] += data[o + SM_U_HOLD + i]
+            solve_mass(D, ddq)
+        else:
+            held_accel(x, data, ddq)
+        memo_store(t, x, data, int(data[o + SM_CODE]), int(data[o + SM_SAT]))
+    return t_next

@@ -80,7 +80,9 @@ def estimator_layout(nq: int) -> Layout:
     ``err`` is new since the monitor last read it), ``touchdowns`` and
     ``rejected`` (counts of detected touchdowns and gated measurements).
     Workspace: the rest (``trig``: the sines and cosines of the coordinates
-    that the prediction's kernels share, :mod:`discwalker.closedloop.trig`).
+    that the prediction's kernels share, :mod:`discwalker.closedloop.trig`;
+    ``d_plant``, ``h_plant``: the rigid plant's mass matrix and bias at the
+    true state of this sample, kept by its sensors for the sample's memo).
     """
     n = nq
     nu = n - 1
@@ -156,6 +158,8 @@ def estimator_layout(nq: int) -> Layout:
             ("KI", (n + 4) * (n + 4)),
             ("KR", (n + 4) * (2 * n + 1)),
             ("trig", 4 * n * n),
+            ("d_plant", n * n),
+            ("h_plant", n),
         ],
     )
 
