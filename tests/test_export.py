@@ -374,6 +374,103 @@ def test_exported_controller_on_encoder_counts_walks():
     assert np.abs(pb / pa - 1).max() < 0.01
 
 
+# ---- the EKF (issue 24's estimator) in the library ------------------------------
+
+
+@functools.cache
+def ekf_walks(spec: str = "robot,seed=1", precision: str = "double", steps: int = 3):
+    """(Python walk, exported walk, its ExternalLoop) of the paper's law from
+    the orbit at 1 kHz on the rigid engine, both estimating the state by the
+    EKF from the sensor suite ``spec`` (its seeded readings: the same for
+    both), the exported library's build ``precision``."""
+    from discwalker.closedloop.sensing import parse_sensing
+    from discwalker.export.verify import in_loop as walks
+
+    exp, m, g, c = setup("compass_disc", "paper", from_orbit=True)
+    sensing = parse_sensing(spec, m.params, "ekf")
+    return walks(exp, m, g, c, "rigid", steps, sensing=sensing, external=True, precision=precision)
+
+
+def test_exported_ekf_is_the_compiled_python_ekf_on_the_same_readings():
+    """compass_disc's own sensors ([sensors]: motor-side encoders, gyro,
+    accelerometer, contact switches, seeded noise), 3 steps with the exported
+    controller and its EKF in the loop; at every sample the loop's compiled
+    EKF runs beside it on the same readings and torques.  The two are in the
+    same labels at every sample (each touchdown detected at the same sample,
+    each reset the impact map), their estimates within 1e-9 in double
+    (measured 2.7e-11, on the disc's speed, 4e-12 elsewhere: the Jacobian's
+    forward differences, step 1e-6, divide the last-bit differences of the two
+    printings of the dynamics by 1e-6).  The float build's estimate is within
+    1 % of the EKF's own error against the true state (measured 3.5e-4 rad/s
+    on the disc's speed, 5.5e-5 rad/s, 1.5e-6 rad: at most 0.5 % of it)."""
+    py, walk, ext = ekf_walks()
+    assert py.status.ok and walk.status.ok and len(walk.steps) == 3
+    est = ext.estimates()
+    assert est["label_differs"] == 0 and est["samples"] > 2000, est
+    assert est["x"] <= 1e-9 and est["gyro"] <= 1e-9, est
+    _, walk_f, ext_f = ekf_walks(precision="float")
+    est_f = ext_f.estimates()
+    assert est_f["label_differs"] == 0 and walk_f.status.ok
+    own = np.abs(walk_f.estimation_error).max(axis=0)  # the compiled EKF's, against the truth
+    each = np.array(est_f["each"][: len(own)])
+    assert np.all(each <= 0.01 * own) and each.max() > 1e-6, (each, own)
+
+
+def test_exported_ekf_in_the_rigid_loop_walks_the_python_walk():
+    """The suite's gyro, accelerometer and switches (seeded noise) with the
+    joint angles read exactly (no encoders: a walk that crosses an encoder
+    count's edge where the other does not reads one count more, 6e-5 rad at
+    the disc, and with the robot's encoders the two walks part by 1e-5 in 3
+    steps), 5 steps: the Python loop with its EKF and the loop with the
+    exported controller and EKF walk the same pre-impact states to 1e-9
+    (measured 6.3e-11)."""
+    py, walk, ext = ekf_walks("robot,encoders=none,seed=1", steps=5)
+    same_walk(py, walk, 1e-9)
+    assert ext.estimates()["label_differs"] == 0
+
+
+def test_cli_export_with_the_ekf(tmp_path):
+    """`discwalker export --sensors robot`: compass_disc's suite and the EKF
+    (with the constrained law of its motor model): the joint-side counts are
+    the suite's (4096 motor-side counts times the gears 4 and 30), the files
+    compile cleanly in both precisions (-Wdouble-promotion in float) and the
+    README's main loop runs; an estimator or a suite the export cannot carry
+    is refused with one line."""
+    import json
+
+    out = tmp_path / "lib"
+    res = cli("export", "--sensors", "robot", "--out", out, "--json")
+    assert res.returncode == 0, res.stderr
+    info = json.loads(res.stdout)
+    assert info["estimator"] == "ekf" and info["law"] == "constrained"
+    assert info["counts_per_rev"] == [4096 * 4, 4096 * 30]
+    assert info["sensors"] == ["encoders", "gyro", "accelerometer", "contact"]
+    assert "#define DW_EKF 1" in (out / "dw_config.h").read_text()
+    assert "extended Kalman filter" in (out / "README.md").read_text()
+    srcs = ["dw_controller.c", "dw_ekf.c", "dw_dynamics.c", "dw_tables.c"]
+    strict = [compiler(), "-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror", "-c"]
+    subprocess.run([*strict, *srcs], cwd=out, check=True)
+    subprocess.run([*strict, "-DDW_FLOAT", "-Wdouble-promotion", *srcs], cwd=out, check=True)
+    for name in srcs:
+        for line in (out / name).read_text().splitlines():
+            s = line.strip()
+            assert not (s.startswith("static ") and "(" not in s), (name, s)
+        assert "malloc" not in (out / name).read_text()
+    subprocess.run([compiler(), "-std=c99", "-O2", "-o", "ex", "example_main.c", *srcs, "-lm"],
+                   cwd=out, check=True)  # fmt: skip
+    run = subprocess.run([out / "ex"], capture_output=True, text=True, check=True)
+    assert len(run.stdout.split()) == 10 and all(np.isfinite(float(v)) for v in run.stdout.split())
+    for args, needle in (
+        (["--sensors", "robot", "--estimator", "complementary"], "not exported"),
+        (["--sensors", "robot,encoders=none"], "needs [sensors.encoders]"),
+        (["--sensors", "robot", "--encoders", "4096"], "the suite's"),
+        (["--estimator", "ekf"], "--sensors"),
+    ):
+        res = cli("export", "--out", tmp_path / "bad", *args)
+        assert res.returncode == 2 and needle in res.stderr, res.stderr
+        assert len(res.stderr.strip().splitlines()) == 1
+
+
 # ---- on a Cortex-M4F (QEMU) --------------------------------------------------
 
 
@@ -440,6 +537,37 @@ def test_cortex_m4f_prints_the_host_float_torques_within_its_budget(robot, budge
     assert 500 < arm.step_instructions.max() <= budget
     assert arm.law_instructions.max() <= arm.step_instructions.max()
     assert arm.code_bytes > 1000 and arm.table_bytes > 1000
+
+
+@functools.cache
+def arm_runs_ekf(robot="compass_disc"):
+    from discwalker.closedloop.sensing import parse_sensing
+    from discwalker.export.arm import run_arm, run_host_float, vectors
+
+    _, m, _, c = setup(robot, "paper")
+    e = export_controller(c, sensing=parse_sensing("robot", m.params, "ekf"))
+    v = vectors(m, c, e)
+    return run_arm(e, v), run_host_float(e, v)
+
+
+@pytest.mark.skipif(
+    bool(_arm_tools()),
+    reason=f"no Cortex-M4F toolchain: {', '.join(_arm_tools())} "
+    "(apt-get install gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm)",
+)
+def test_cortex_m4f_runs_the_ekf_within_a_millisecond():
+    """The export with the EKF (compass_disc's suite) on the Cortex-M4F under
+    QEMU: 1000 samples of dw_step on an ideal IMU's readings through a
+    touchdown (the EKF detects it and resets) print the host float build's
+    torques to the last bit; every call within 168,000 instructions (1 kHz at
+    168 MHz; measured 44,160 at the touchdown, 14,755 on average)."""
+    arm, host = arm_runs_ekf()
+    assert arm.touchdowns == host.touchdowns >= 1
+    assert np.all(arm.step_codes == 0) and np.all(arm.law_codes == 0)
+    assert np.array_equal(arm.step_torques, host.step_torques)
+    assert np.array_equal(arm.law_torques, host.law_torques)
+    assert 5_000 < arm.step_instructions.max() <= 168_000
+    assert arm.sizes["dw_ekf.o"][0] > 2000
 
 
 # ---- software in the loop over UDP ------------------------------------------

@@ -13,6 +13,16 @@ def register(sub) -> None:
         help="write the controller as a small C99 library for the robot (docs/export.md)",
     )
     add_options(d, ("robot", "gait", "controller"))
+    # the sensor suite and its estimator: the EKF exported with it (docs/export.md)
+    from ..app.experiment import OPTIONS
+
+    add_options(
+        d,
+        ("control",),
+        exclude=tuple(
+            o.name for o in OPTIONS if o.group == "control" and o.name not in EXPORT_SENSING
+        ),
+    )
     d.add_argument("--out", required=True, help="directory to write the library into")
     d.add_argument("--rate", type=float, default=1000.0, help="control rate [Hz] (default 1000)")
     d.add_argument(
@@ -23,13 +33,19 @@ def register(sub) -> None:
     )
     d.add_argument(
         "--encoders",
-        default="16384",
+        default=None,
         help="encoder counts per revolution: one integer for every joint, or "
-        "COORD=COUNTS,... (negative: reversed; default 16384)",
+        "COORD=COUNTS,... (negative: reversed; default 16384; with --sensors the suite's "
+        "[sensors.encoders])",
     )
     add_force(d)
     d.add_argument("--json", action="store_true", help="machine-readable output")
     d.set_defaults(func=run)
+
+
+#: the control options ``export`` takes: with ``--sensors`` the library
+#: estimates the state by the EKF from that suite (at ``--rate``)
+EXPORT_SENSING = ("sensors", "estimator")
 
 
 def parse_encoders(text: str):
@@ -70,18 +86,27 @@ def run(args) -> int:
             args.robot = name
         except InputError:
             pass  # check_robot below says which robot the gait needs
+    if getattr(args, "sensors", None) is not None:
+        args.control_rate = args.rate  # the sensors are read at the exported rate
     exp = experiment(args)
     scenario = build_scenario(exp)  # the one builder of every command
     controller = scenario.controller
+    sampling = scenario.loop.sampling
+    sensing = None if sampling is None else sampling.sensing
     # the constrained law where the walk runs the motor model (--motors, Experiment.actuators)
     envelope = scenario.loop.envelope if scenario.loop.motors else None
     settings = ExportSettings(
         rate=args.rate,
         cutoff=args.cutoff,
-        encoders=parse_encoders(args.encoders),
+        encoders=None if args.encoders is None else parse_encoders(args.encoders),
         saturate=bool(exp["saturate"]),
     )
-    exported = export_controller(controller, settings, envelope=envelope)
+    if sensing is not None and sensing.suite.encoders is None:
+        raise InputError(
+            f"--sensors {args.sensors!r}: the exported EKF reads the joints' encoders: the suite "
+            "needs [sensors.encoders] (e.g. --sensors robot,encoders.counts=4096)"
+        )
+    exported = export_controller(controller, settings, envelope=envelope, sensing=sensing)
     out = exported.write(args.out)
     man = write_manifest(
         out,
@@ -95,9 +120,14 @@ def run(args) -> int:
     if args.json:
         print_json(info)
         return 0
+    estimator = (
+        f"estimator cut-off {info['cutoff']:g} Hz"
+        if info["estimator"] != "ekf"
+        else f"estimator: EKF on {', '.join(info['sensors'])}"
+    )
     print(
         f"{info['controller']} controller of {info['robot']} (gait {info['gait_digest'][:12]}), "
-        f"{info['rate']:g} Hz, estimator cut-off {info['cutoff']:g} Hz"
+        f"{info['rate']:g} Hz, {estimator}"
     )
     print(exp.actuators_line(scenario.plant) + f"; exported law: {info['law']}")
     print(

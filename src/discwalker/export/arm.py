@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
-from .exporter import C_DIR, SOURCES, Exported
+from .exporter import C_DIR, Exported
 from .host import _build
 
 ARM_DIR = C_DIR / "arm"
@@ -94,6 +94,9 @@ def vectors(model, controller, exported: Exported, steps: int = 1000) -> str:
         rows.append((joints_of(model, x, stance)[:n], stance))
     cpr = np.array(info["counts_per_rev"], dtype=float)
     counts = [np.rint(j[: n - 1] * cpr / (2 * np.pi)).astype(np.int64) for j, _ in rows]
+    ekf = info.get("estimator") == "ekf"
+    if ekf:
+        gyro, acc = _imu_readings(model, ts, tr, rows, T)
     sel = np.linspace(0, len(tr.t) - 1, 64).astype(int)
 
     def arr(name, ctype, values, shape):
@@ -119,6 +122,20 @@ def vectors(model, controller, exported: Exported, steps: int = 1000) -> str:
         ),
         arr("dw_v_imu", "dw_real", [real(j[n - 1]) for j, _ in rows], "[DW_V_STEPS]"),
         arr("dw_v_contact", "uint32_t", [str(1 << st) for _, st in rows], "[DW_V_STEPS]"),
+        *(
+            [
+                arr("dw_v_q0", "dw_real", [real(v) for v in x0[:n]], "[DW_NQ]"),
+                arr("dw_v_gyro", "dw_real", [real(v) for v in gyro], "[DW_V_STEPS]"),
+                arr(
+                    "dw_v_acc",
+                    "dw_real",
+                    ["{" + ", ".join(real(v) for v in a) + "}" for a in acc],
+                    "[DW_V_STEPS][2]",
+                ),
+            ]
+            if ekf
+            else []
+        ),
         arr("dw_v_law_t", "double", [repr(float(tr.t[k] - 0.0)) for k in sel], "[DW_V_LAWS]"),
         arr(
             "dw_v_law_q",
@@ -134,6 +151,42 @@ def vectors(model, controller, exported: Exported, steps: int = 1000) -> str:
         ),
     ]
     return "\n".join(out)
+
+
+def _imu_readings(model, ts, tr, rows, T):
+    """The ideal IMU of the EKF's vectors at the sample times ``ts``: the IMU
+    body's rate (the gyro) and the mean specific force at the hip over the
+    last period in the body's (forward, up) axes (the accelerometer: the
+    sensor model of :func:`discwalker.control._sensors.sense` without noise,
+    bias or filter), on the walk ``tr`` sampled as :func:`vectors` does."""
+    from ..closedloop.sensing import Sensing
+    from ..description.sensors import SensorSuite
+    from ..dynamics.codegen import POINT_LAYOUT, load_kernels
+    from .inloop import joints_of
+
+    n = model.n
+    row = Sensing(model.params.sensors or SensorSuite()).imu_rows(model)[0]
+    kern = load_kernels(model.structure)
+    J = np.empty((len(POINT_LAYOUT), 2, n))
+    hip = POINT_LAYOUT["hip"]
+    lift = np.array([0.0, model.params.environment.gravity])
+    gyro, acc, v_prev = [], [], None
+    for t, (_, stance) in zip(ts, rows, strict=True):
+        k = min(max(int(np.searchsorted(tr.t, t, side="right")) - 1, 0), len(tr.t) - 2)
+        x = np.concatenate([tr.q[k], tr.dq[k]])
+        if tr.step_index[k + 1] == tr.step_index[k]:
+            a = (t - tr.t[k]) / (tr.t[k + 1] - tr.t[k])
+            x = (1 - a) * x + a * np.concatenate([tr.q[k + 1], tr.dq[k + 1]])
+        kern.point_jacobians(x[:n], model.p, J)
+        v = J[hip] @ x[n:]  # the hip's world velocity, the stance foot at rest
+        xa = joints_of(model, x, stance)  # leg A's labels: the IMU body is row . q there
+        th, om = row @ xa[:n], row @ xa[n:]
+        f = (v - (v if v_prev is None else v_prev)) / T + lift
+        v_prev = v
+        c, s = np.cos(th), np.sin(th)
+        gyro.append(om)
+        acc.append((f[0] * c - f[1] * s, f[0] * s + f[1] * c))
+    return gyro, acc
 
 
 @dataclass
@@ -235,15 +288,15 @@ def run_arm(exported: Exported, vectors_h: str, timeout: float = 300.0) -> ArmRu
     gcc = shutil.which("arm-none-eabi-gcc")
     extra = (ARM_DIR / "startup.c", ARM_DIR / "link.ld")
     lib_flags = (*ARM_FLAGS, "-Wdouble-promotion", "-c")
-    objs = _build(e, lib_flags, SOURCES, "objects.stamp", compiler_=gcc)
+    objs = _build(e, lib_flags, e.sources, "objects.stamp", compiler_=gcc)
     d = objs.parent
     elf_flags = (*ARM_FLAGS, "-DDW_ARM_TIMING", "--specs=rdimon.specs", "-T", "link.ld")
     elf = _build(
-        e, elf_flags, (*SOURCES, "dw_vectors_main.c"), "vectors.elf", extra=extra, compiler_=gcc
+        e, elf_flags, (*e.sources, "dw_vectors_main.c"), "vectors.elf", extra=extra, compiler_=gcc
     )
     sizes = {}
     size = subprocess.run(
-        ["arm-none-eabi-size", *(Path(s).with_suffix(".o").name for s in SOURCES)],
+        ["arm-none-eabi-size", *(Path(s).with_suffix(".o").name for s in e.sources)],
         cwd=d,
         capture_output=True,
         text=True,

@@ -26,6 +26,12 @@ Functions (``n`` coordinates ``q = (q_d, q_r..., q_N)``, row-major matrices):
 ``dw_com_kinematics(q, dq, p, CK)``    the centre of mass's Jacobian and
                                        ``dJ_com/dt dq`` (the constrained law's
                                        ground reaction)
+``dw_ekf_jacobians(q, p, JP)``         the Jacobians of the hip, the swing foot
+                                       and the centre of mass (the EKF)
+``dw_hip_jdot(q, dq, p, JD)``          ``dJ_hip/dt dq`` (the EKF's accelerometer)
+``dw_impact_derivatives(q, p, dD,      ``dD/dq`` and the Hessians of the centre of
+HS)``                                  mass and the swing foot (the EKF's impact
+                                       map Jacobian)
 =====================================  ===========================================
 
 Parts of the exported controller that need more add an entry to :data:`FUNCTIONS`.
@@ -167,11 +173,87 @@ def _com_kinematics(model) -> CFunction:
     )
 
 
+#: the points whose Jacobians the EKF reads, in the order of ``JP``'s rows
+EKF_POINTS = ("hip", "swing_foot", "com")
+
+
+def _ekf_jacobians(model) -> CFunction:
+    """The Jacobians of the hip, the swing foot and the centre of mass
+    (:data:`EKF_POINTS`; the generated ``point_jacobians`` rows the EKF reads)."""
+    import sympy as sp
+
+    n = len(model.q)
+    qv = sp.Matrix(model.q)
+    outputs = []
+    for k, name in enumerate(EKF_POINTS):
+        J = model.points[name].jacobian(qv)
+        outputs += [(f"JP[{(2 * k + a) * n + j}]", J[a, j]) for a in range(2) for j in range(n)]
+    return CFunction(
+        "dw_ekf_jacobians",
+        "void dw_ekf_jacobians(const dw_real q[DW_NQ], const dw_real p[], "
+        "dw_real JP[3 * 2 * DW_NQ])",
+        "JP[(2 k + a) n + j] = d r_ka / dq_j for k = 0 the hip, 1 the swing foot, 2 the centre "
+        "of mass (a = 0: x, 1: z)",
+        _body(model, outputs, with_dq=False),
+    )
+
+
+def _hip_jdot(model) -> CFunction:
+    """``dJ_hip/dt dq`` (the generated ``point_jdot_dq``'s hip row): the
+    accelerometer's velocity-product part."""
+    import sympy as sp
+
+    qv, dqv = sp.Matrix(model.q), sp.Matrix(model.dq)
+    J = model.points["hip"].jacobian(qv)
+    jdot = (J * dqv).jacobian(qv) * dqv
+    return CFunction(
+        "dw_hip_jdot",
+        "void dw_hip_jdot(const dw_real q[DW_NQ], const dw_real dq[DW_NQ], const dw_real p[], "
+        "dw_real JD[2])",
+        "JD = dJ_hip/dt dq, the velocity-product part of the hip's acceleration",
+        _body(model, [("JD[0]", jdot[0]), ("JD[1]", jdot[1])], with_dq=True),
+    )
+
+
+def _impact_derivatives(model) -> CFunction:
+    """``dD/dq`` and the Hessians of the centre of mass and the swing foot
+    (the generated ``mass_matrix_dq`` and ``point_hessians``): the impact
+    map's Jacobian by implicit differentiation."""
+    import sympy as sp
+
+    n = len(model.q)
+    outputs = [
+        (f"dD[{(k * n + i) * n + j}]", sp.diff(model.D[i, j], model.q[k]))
+        for k in range(n)
+        for i in range(n)
+        for j in range(n)
+    ]
+    for c, name in enumerate(("com", "swing_foot")):
+        r = model.points[name]
+        outputs += [
+            (f"HS[{((2 * c + a) * n + i) * n + j}]", sp.diff(r[a], model.q[i], model.q[j]))
+            for a in range(2)
+            for i in range(n)
+            for j in range(n)
+        ]
+    return CFunction(
+        "dw_impact_derivatives",
+        "void dw_impact_derivatives(const dw_real q[DW_NQ], const dw_real p[], "
+        "dw_real dD[DW_NQ * DW_NQ * DW_NQ], dw_real HS[2 * 2 * DW_NQ * DW_NQ])",
+        "dD[(k n + i) n + j] = dD_ij / dq_k; HS[((2 c + a) n + i) n + j] = d2 r_ca / dq_i dq_j "
+        "for c = 0 the centre of mass, 1 the swing foot",
+        _body(model, outputs, with_dq=False),
+    )
+
+
 #: the generated functions a part of the exported controller may ask for
 FUNCTIONS = {
     "dynamics": _dynamics,
     "swing_foot": _swing_foot,
     "com_kinematics": _com_kinematics,
+    "ekf_jacobians": _ekf_jacobians,
+    "hip_jdot": _hip_jdot,
+    "impact_derivatives": _impact_derivatives,
 }
 
 

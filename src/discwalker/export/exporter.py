@@ -70,11 +70,20 @@ from . import ccode
 
 C_DIR = Path(__file__).with_name("c")
 
-#: the estimators: name -> (C files, what it is)
+#: the estimators: name -> (C files, compiled sources, generated functions, what it is)
 ESTIMATORS = {
     "filtered_difference": (
         ("dw_estimator.h", "dw_estimator_fd.c"),
+        ("dw_estimator_fd.c",),
+        (),
         "first-order low-pass on the backward difference (discwalker.control._sensors)",
+    ),
+    "ekf": (
+        ("dw_estimator.h", "dw_ekf.h", "dw_ekf.c"),
+        ("dw_ekf.c",),
+        ("ekf_jacobians", "hip_jdot", "impact_derivatives"),
+        "the extended Kalman filter on the swing dynamics with the impact map as its reset "
+        "(discwalker.closedloop._estimator, docs/estimation.md)",
     ),
 }
 #: the laws: name -> (C files, generated functions, what it is)
@@ -103,8 +112,14 @@ COMMON_FILES = (
 LAW_CODES = {KIND_PAPER: "DW_LAW_PAPER", KIND_HZD: "DW_LAW_HZD", KIND_TIME: "DW_LAW_TIME"}
 LAW_NAMES = {KIND_PAPER: "paper", KIND_HZD: "hzd", KIND_TIME: "time"}
 
-#: the C library's source files (compiled), in link order
+#: the C library's source files (compiled), in link order, with the filtered
+#: difference (an export's own: :attr:`Exported.sources`)
 SOURCES = ("dw_controller.c", "dw_estimator_fd.c", "dw_dynamics.c", "dw_tables.c")
+
+
+def sources_of(estimator: str) -> tuple[str, ...]:
+    """The compiled sources of an export with ``estimator`` (:data:`ESTIMATORS`)."""
+    return ("dw_controller.c", *ESTIMATORS[estimator][1], "dw_dynamics.c", "dw_tables.c")
 
 
 @dataclass(frozen=True)
@@ -114,7 +129,9 @@ class ExportSettings:
     ``rate`` [Hz]: the control rate (the estimator's period ``T = 1/rate``);
     ``cutoff`` [Hz]: the velocity estimator's cut-off (below ``rate / 2``);
     ``encoders``: counts per revolution of every joint's encoder, one
-    integer or one per joint (``{coordinate: counts}``; negative: reversed);
+    integer or one per joint (``{coordinate: counts}``; negative: reversed;
+    ``None``: 16384, or with the EKF the sensor suite's ``[sensors.encoders]``
+    at the joint, ``counts`` times the gear ratio for motor-side encoders);
     ``saturate``: clip the torques at the robot's ``[limits]``;
     ``min_ahead`` [m]: a closed swing-foot switch ends the step only with the
     swing foot this far ahead (default 1 % of the leg, the closed loop's
@@ -123,7 +140,7 @@ class ExportSettings:
 
     rate: float = 1000.0
     cutoff: float = 50.0
-    encoders: object = 16384
+    encoders: object = None
     saturate: bool = False
     min_ahead: float | None = None
 
@@ -141,7 +158,7 @@ class ExportSettings:
 
     def counts(self, joints) -> list[int]:
         """Counts per revolution of each of ``joints`` (coordinate names)."""
-        enc = self.encoders
+        enc = 16384 if self.encoders is None else self.encoders
         per = dict(enc) if isinstance(enc, dict) else {j: enc for j in joints}
         unknown = set(per) - set(joints)
         if unknown:
@@ -169,6 +186,11 @@ class Exported:
 
     files: dict
     info: dict = field(default_factory=dict)
+
+    @property
+    def sources(self) -> tuple[str, ...]:
+        """The C files to compile, in link order."""
+        return sources_of(self.info.get("estimator", "filtered_difference"))
 
     def write(self, out) -> Path:
         """Write every file into the directory ``out`` (created; each file
@@ -233,7 +255,7 @@ def _joint_lines(model) -> list[str]:
 
 
 def export_controller(
-    controller, settings: ExportSettings | None = None, envelope=None
+    controller, settings: ExportSettings | None = None, envelope=None, sensing=None
 ) -> Exported:
     """The C library of ``controller`` (a :class:`~discwalker.control.controllers.PaperController`,
     ``HZDController`` or ``TimeController``) run as :class:`ExportSettings` say.
@@ -243,16 +265,30 @@ def export_controller(
     ``ClosedLoop.envelope``: with the motor model, its ``motors`` and the
     friction cone); ``None`` or an empty one: the plain law.  With its
     ``motors`` the law's mass matrix carries the motors' reflected rotor
-    inertias, as the closed loop's does."""
+    inertias, as the closed loop's does.
+
+    ``sensing``: the robot's sensor suite and estimator
+    (:class:`~discwalker.closedloop.sensing.Sensing`, the closed loop's
+    ``Sampling.sensing``): with its ``ekf`` the library estimates the state
+    by the EKF from the suite's readings, with its settings (noise variances
+    from the datasheets, gate, ...) as the table ``dw_ekf_cfg``; ``None``:
+    the filtered difference on the encoders and an absolute pitch."""
     settings = settings or ExportSettings()
     settings.check()
+    if sensing is not None and sensing.estimator.kind != "ekf":
+        raise InputError(
+            f"estimator = {sensing.estimator.kind!r}: the export carries the EKF (--sensors, "
+            "--estimator ekf) or, without --sensors, the filtered difference on the encoders "
+            "and an absolute pitch; the complementary filter and the suite's difference are "
+            "not exported"
+        )
     blocks = controller.blocks()
     model, gait = controller.model, controller.gait
     if blocks.kind not in LAW_CODES:
         raise InputError(f"controller kind {blocks.kind}: only paper, hzd and time export")
     n, nu, nr = model.n, model.n - 1, model.n_shape
     joints = list(model.coordinates[:-1])
-    counts = settings.counts(joints)
+    counts = settings.counts(joints) if sensing is None else _suite_counts(model, sensing, settings)
     limits = model.params.limits
     torque = [
         float(limits.torque[c]) if limits is not None and c in limits.torque else math.inf
@@ -274,11 +310,16 @@ def export_controller(
     slope = float(model.slope)
     min_ahead = 0.01 * model.params.leg.length if settings.min_ahead is None else settings.min_ahead
     deg_max = max(gait.shape.shape[1] - 1, gait.speed.size - 1)
-    estimator = "filtered_difference"
+    estimator = "filtered_difference" if sensing is None else "ekf"
     law = "plain" if envelope is None or envelope.empty else "constrained"
     law_files, functions, _ = LAWS[law]
-    est_files = ESTIMATORS[estimator][0]
-    funcs = ccode.generate(model.structure, functions)
+    est_files, _, est_functions, _ = ESTIMATORS[estimator]
+    needed = list(functions) + [f for f in est_functions if f not in functions]
+    funcs = ccode.generate(model.structure, needed)
+    ekf_cfg = None
+    if estimator == "ekf":
+        sensing.check(model, settings.rate)
+        ekf_cfg = _ekf_settings(model, sensing, settings.rate, min_ahead)
     info = {
         "robot": model.name,
         "coordinates": list(model.coordinates),
@@ -300,6 +341,13 @@ def export_controller(
         "gait_len": int(gait_block.size),
         "regulate_disc": bool(ctrl[CTRL_HEAD["reg_on"]]),
     }
+    if ekf_cfg is not None:
+        st = sensing.suite
+        info["sensors"] = [
+            k
+            for k in ("encoders", "gyro", "accelerometer", "tilt", "contact")
+            if getattr(st, k) is not None
+        ]
     from .. import __version__
 
     config = [
@@ -362,6 +410,7 @@ def export_controller(
         f"#define DW_K_KP {len(CTRL_HEAD)} /* Kp (row-major), then Kv */",
         "",
         *(_envelope_config(model) if law == "constrained" else []),
+        *(_ekf_config(model, sensing, law) if ekf_cfg is not None else ["#define DW_EKF 0", ""]),
         "#endif",
         "",
     ]
@@ -384,6 +433,7 @@ def export_controller(
         )
         + "\n};\n"
         + (_envelope_tables(model, envelope) if law == "constrained" else "")
+        + (_ekf_tables(model, ekf_cfg) if ekf_cfg is not None else "")
         + _table("int32_t", "dw_counts_per_rev", "DW_NJ", counts, fmt=str)
         + _table("int32_t", "dw_counts_zero", "DW_NJ", [0] * nu, fmt=str)
     )
@@ -424,6 +474,72 @@ def _total_mass(model) -> float:
             v = p[k] if terms[k] == 1 else terms[k] * p[k]
             total = v if total is None else total + v
     return float(total)
+
+
+def _suite_counts(model, sensing, settings: ExportSettings) -> list[int]:
+    """The joint-side counts per revolution of the suite's encoders (the
+    EKF's measurement variances are theirs); a suite without encoders (the
+    joint angles read exactly, as the closed loop's sensors then read them):
+    ``settings``' counts for ``dw_step``'s conversion."""
+    enc = sensing.suite.encoders
+    if enc is None:  # exact joint angles (a simulation's): the EKF trusts them as exact
+        return settings.counts(list(model.coordinates[:-1]))
+    if settings.encoders is not None:
+        raise InputError(
+            f"--encoders {settings.encoders!r}: with --sensors the encoders are the suite's "
+            "[sensors.encoders] (change them there: --sensors robot,encoders.counts=N)"
+        )
+    out = []
+    for c, step in zip(model.coordinates[:-1], sensing.encoder_steps(model), strict=True):
+        counts = 2 * math.pi / step
+        if abs(counts - round(counts)) > 1e-6 * counts or not 16 <= round(counts) <= 2**30:
+            raise InputError(
+                f"sensors: encoders on {c}: {counts:.6g} counts per joint revolution (counts "
+                "times the gear ratio): must be a whole number between 16 and 2^30"
+            )
+        out.append(int(round(counts)))
+    return out
+
+
+def _ekf_settings(model, sensing, rate: float, min_ahead: float) -> np.ndarray:
+    """The settings of the closed loop's estimator block
+    (:meth:`~discwalker.closedloop.sensing.Sensing.estimator_block`, from
+    ``kind`` to ``p0``): the table ``dw_ekf_cfg``."""
+    from ..control._estimator import estimator_layout
+
+    block = sensing.estimator_block(model, rate, min_ahead)
+    lay = estimator_layout(model.n)
+    return block[: lay.slice("p0").stop]
+
+
+def _ekf_config(model, sensing, law: str) -> list[str]:
+    from ..control._estimator import estimator_layout
+
+    lay = estimator_layout(model.n)
+    end = lay.slice("p0").stop
+    lines = ["/* the EKF's settings dw_ekf_cfg (control._estimator.estimator_layout) */"]
+    lines += [f"#define DW_EK_{k.upper()} {o}" for k, o in lay.offsets.items() if o < end]
+    acc = sensing.suite.accelerometer
+    acc_range = math.inf if acc is None else float(acc.range)
+    lines += [
+        f"#define DW_EK_LEN {end}",
+        "#define DW_EKF 1 /* the state estimated by the EKF (dw_ekf.h) */",
+        f"#define DW_ACC_RANGE {_real(acc_range)} /* [m/s^2] the accelerometer's range */",
+    ]
+    if law != "constrained":
+        lines.append(f"#define DW_TOTAL_MASS DW_C({_total_mass(model)!r}) /* [kg] */")
+    return [*lines, ""]
+
+
+def _ekf_tables(model, cfg: np.ndarray) -> str:
+    R = relabel_matrix(model)
+    nu = model.n - 1
+    # the torques' relabeling: generalized forces Q+ = Delta_q^-T Q- (as the
+    # closed loop's Sampling.block computes it)
+    urel = np.linalg.inv(R).T[:nu, :nu]
+    return _table("dw_real", "dw_ekf_cfg", "DW_EK_LEN", cfg) + _table(
+        "dw_real", "dw_urel", "DW_NU * DW_NU", urel.ravel(), per_line=nu
+    )
 
 
 def _envelope_config(model) -> list[str]:
@@ -514,6 +630,22 @@ def _law_line(info: dict) -> str:
     )
 
 
+def _estimator_line(info: dict) -> str:
+    """What the README says of the exported estimator."""
+    if info["estimator"] != "ekf":
+        return f"velocities estimated by the filtered difference (cut-off {info['cutoff']:g} Hz)"
+    return (
+        "the state (angles and velocities) estimated by the **extended Kalman filter** "
+        f"(`dw_ekf.h`) from the {', '.join(info['sensors'])}: its prediction on the swing "
+        "dynamics under the torques it commanded, its reset at the contact switch the rigid "
+        "impact map (with its Jacobian), its noise variances the sensors' datasheet figures "
+        "(the table `dw_ekf_cfg`, discwalker's docs/estimation.md).  It starts on a known "
+        "state: `dw_init`'s rates and the configuration given to `dw_start_state` (without it, "
+        "the first sample's encoders and `imu_pitch`); it detects each touchdown itself (the "
+        "swing foot's switch, that foot ahead in its estimate)"
+    )
+
+
 def _readme(info: dict, example: str) -> str:
     text = (C_DIR / "README.md.in").read_text()
     return Template(text).substitute(
@@ -528,6 +660,14 @@ def _readme(info: dict, example: str) -> str:
         ),
         SATURATE="clipped to the robot's torque limits" if info["saturate"] else "not clipped",
         LAW=_law_line(info),
-        SOURCES=" ".join(SOURCES),
+        ESTIMATOR=_estimator_line(info),
+        READINGS=(
+            "the IMU's pitch [rad]"
+            if info["estimator"] != "ekf"
+            else "the gyro's rate [rad/s] and the accelerometer's (forward, up) specific force "
+            "[m/s^2] of the IMU body (`in.gyro`, `in.acc`; `in.imu_pitch`: a fused tilt output, "
+            "read if the robot has one)"
+        ),
+        SOURCES=" ".join(sources_of(info["estimator"])),
         EXAMPLE=example.rstrip("\n"),
     )

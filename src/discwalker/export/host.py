@@ -26,7 +26,7 @@ import numpy as np
 
 from ..dynamics.codegen import cache_root
 from ..errors import InputError
-from .exporter import C_DIR, SOURCES, Exported
+from .exporter import C_DIR, Exported
 
 HOST_HARNESS = C_DIR / "host" / "dw_host.c"
 #: the flags of every host build (the precision adds -DDW_FLOAT)
@@ -96,7 +96,7 @@ def build_host(exported: Exported, precision: str = "double") -> HostLibrary:
     if precision not in ("double", "float"):
         raise InputError(f"precision = {precision!r}: 'double' or 'float'")
     flags = CFLAGS + (("-DDW_FLOAT",) if precision == "float" else ()) + ("-shared",)
-    path = _build(exported, flags, SOURCES, "libdw_host.so", extra=(HOST_HARNESS,))
+    path = _build(exported, flags, exported.sources, "libdw_host.so", extra=(HOST_HARNESS,))
     return HostLibrary(path, exported, precision)
 
 
@@ -104,7 +104,7 @@ def build_program(exported: Exported, main: str, name: str, precision: str = "do
     """An executable of the library and the C file ``main`` of the export
     (``example_main.c``, ``dw_udp_controller.c``)."""
     flags = CFLAGS[:-1] + (("-DDW_FLOAT",) if precision == "float" else ())
-    return _build(exported, flags, (*SOURCES, main), name)
+    return _build(exported, flags, (*exported.sources, main), name)
 
 
 @dataclass
@@ -129,6 +129,7 @@ class HostLibrary:
             ctypes.c_int, _P, _P, _P, _P, _P, _P, ctypes.POINTER(ctypes.c_int),
         ]  # fmt: skip
         lib.dw_host_init.argtypes = [ctypes.c_void_p, ctypes.c_int, ctypes.c_int, _P]
+        lib.dw_host_start_state.argtypes = [ctypes.c_void_p, _P]
         lib.dw_host_step.argtypes = [ctypes.c_void_p, ctypes.c_double, _P, ctypes.c_uint32, _P, _P]
         lib.dw_host_sil_open.argtypes = [
             ctypes.c_void_p, ctypes.c_int, ctypes.c_int, ctypes.c_int, ctypes.c_double,
@@ -176,11 +177,14 @@ class HostLibrary:
         )  # fmt: skip
         return bits, ddq, u
 
-    def new_host(self, mode: str = "angles", latency: int = 0, dq0=None) -> np.ndarray:
+    def new_host(self, mode: str = "angles", latency: int = 0, dq0=None, q0=None) -> np.ndarray:
         """A fresh harness state (a byte buffer the caller keeps alive):
-        ``mode`` ``'angles'`` (``dw_step_angles``) or ``'counts'`` (``dw_step``
-        on the encoders' nearest counts), ``latency`` samples, start rates
-        ``dq0`` (joint order; ``None``: at rest)."""
+        ``mode`` ``'angles'`` (``dw_step_angles``, or with the EKF
+        ``dw_step_readings``) or ``'counts'`` (``dw_step`` on the encoders'
+        nearest counts), ``latency`` samples, start rates ``dq0`` (joint
+        order; ``None``: at rest); with the EKF ``q0`` the known start
+        configuration it starts on (``dw_start_state``; ``None``: the first
+        readings)."""
         if mode not in ("angles", "counts"):
             raise InputError(f"mode = {mode!r}: 'angles' or 'counts'")
         buf = np.zeros(self.lib.dw_host_size(), dtype=np.uint8)
@@ -188,6 +192,8 @@ class HostLibrary:
         self.lib.dw_host_init(
             buf.ctypes.data, int(mode == "counts"), int(latency), None if d is None else _ptr(d)
         )
+        if q0 is not None:
+            self.lib.dw_host_start_state(buf.ctypes.data, _ptr(np.ascontiguousarray(q0, float)))
         return buf
 
     def stats(self, host: np.ndarray) -> dict:

@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from ..closedloop import layout as L
-from ..closedloop.loop import ClosedLoop, load_loop, loop_fingerprint
+from ..closedloop.loop import ClosedLoop, load_loop, load_sampled, loop_fingerprint
 from ..closedloop.simulate import simulate as simulate_rigid
 from ..dynamics.codegen import load_generated, source_fingerprint, specialize
 from ..errors import InputError
@@ -47,13 +47,14 @@ def external_source(robot) -> str:
         robot.n, robot.n_shape, loop.NPTS
     )
     title = f"structure {robot.structure.key}, q = {tuple(robot.structure.coordinates)}"
-    return specialize(_SOURCE, title, constants, [loop])
+    return specialize(_SOURCE, title, constants, [loop, load_sampled(robot)])
 
 
 def load_external(robot):
     """The generated external sample body of ``robot``'s structure."""
     st = robot.structure
     load_loop(robot)  # imported by name by the generated module
+    load_sampled(robot)
     name = f"dwext_{st.key}_{loop_fingerprint()}{source_fingerprint(('export',))}"
     return load_generated(
         name, lambda: external_source(robot), f"the external controller's sample of {st.key}"
@@ -80,12 +81,21 @@ class ExternalLoop(ClosedLoop):
 
     ``loop`` must be sampled (its rate the exported one) with neither delay
     nor noise (the latency and the sensors are the harness's and the
-    library's)."""
+    library's).  A ``loop`` with a sensor suite (``Sampling.sensing``, an
+    export with the EKF) reads its sensors as the Python loop does (the same
+    seeded readings) and runs its own estimator beside the library's on them:
+    :meth:`estimates` says how far the two estimates were apart."""
 
     def __init__(self, loop: ClosedLoop, library, host: np.ndarray, function: str = "dw_host_step"):
         s = loop.sampling
         if s is None:
             raise InputError("the external controller runs in a sampled loop (give a Sampling)")
+        ekf = library.exported.info.get("estimator") == "ekf"
+        if ekf != (s.sensing is not None):
+            raise InputError(
+                "an export with the EKF runs in a loop with its sensor suite "
+                "(Sampling(sensing=...)), a filtered-difference export in one without"
+            )
         if s.delay_samples or s.noise is not None:
             raise InputError(
                 "the external controller brings its own sensors and latency: the loop's "
@@ -111,7 +121,27 @@ class ExternalLoop(ClosedLoop):
         ext[K.XB_HOST] = self.host.ctypes.data
         out = np.concatenate([d, ext])
         out[L.HEADER["size"]] = out.size
+        self._data = out  # the engines walk on this array: estimates() reads it
         return out
+
+    def estimates(self) -> dict:
+        """After a walk with the EKF: the largest difference between the
+        library's estimate and the loop's own (Python) EKF's on the same
+        readings and torques, over the samples where both are in the same
+        labels (``x``: of ``(q, dq)``, ``gyro``: of the gyro's bias and filter
+        state, ``each``: of each of the estimate's entries), how many samples
+        that is (``samples``) and at how many the labels differed
+        (``label_differs``: a touchdown seen one sample apart)."""
+        K = self.external
+        e = self._data[self._data.size - K.XB_LEN :]
+        d = e[K.XB_DIFF : K.XB_DIFF + K.NE]
+        return {
+            "x": float(d[: K.NX].max()),
+            "gyro": float(d[K.NX :].max()),
+            "each": [float(v) for v in d],
+            "samples": int(e[K.XB_DIFF_N]),
+            "label_differs": int(e[K.XB_LABEL_DIFF]),
+        }
 
     def hybrid_system(self, t0: float = 0.0, q0=None, state=None):
         """The rigid engine's system with the external sample as its time event."""

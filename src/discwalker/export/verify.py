@@ -119,7 +119,19 @@ def law_errors(m, g, controller, exported=None, count: int = 10_000, seed: int =
     return out
 
 
-def in_loop(exp, m, g, controller, engine: str, steps: int, mode: str = "angles", envelope=None):
+def in_loop(
+    exp,
+    m,
+    g,
+    controller,
+    engine: str,
+    steps: int,
+    mode: str = "angles",
+    envelope=None,
+    sensing=None,
+    external=False,
+    precision: str = "double",
+):
     """``(Python walk, exported walk)`` of ``controller`` from the start of
     the experiment ``exp`` at 1 kHz on ``engine`` (``"rigid"`` or
     ``"mujoco"``): the Python sampled controller with the filtered-difference
@@ -128,31 +140,38 @@ def in_loop(exp, m, g, controller, engine: str, steps: int, mode: str = "angles"
     exact, or ``"counts"``, the encoders').  ``envelope``: the motor model's
     (:class:`~discwalker.control.envelope.Envelope` with ``motors``): both
     walk the motor model's plant, the Python loop with its constrained law,
-    the library exported with it."""
+    the library exported with it.  ``sensing``: a sensor suite with the EKF
+    (:class:`~discwalker.closedloop.sensing.Sensing`): the Python loop
+    estimates the state by its EKF from the suite's seeded readings, the
+    library, exported with that EKF, from the same readings (its loop runs
+    the Python EKF beside it on them); ``external``: also return the
+    :class:`~discwalker.export.inloop.ExternalLoop` (its ``estimates()``);
+    ``precision``: the library's build."""
     from ..closedloop.loop import ClosedLoop
     from ..closedloop.mujoco_engine import MujocoEngine, simulate_mujoco
     from ..closedloop.sampling import Noise, Sampling
     from .inloop import ExternalLoop
 
     x0 = exp.initial_state(m, g)
-    lib = build_host(export_controller(controller, envelope=envelope))
+    lib = build_host(export_controller(controller, envelope=envelope, sensing=sensing), precision)
     checks = exp.checks()
     motors = {}
     if envelope is not None:
         motors = {"motors": envelope.motors, "startup": envelope.friction, "envelope": envelope}
-    python = ClosedLoop(
-        m,
-        controller.blocks(),
-        checks=checks,
-        sampling=Sampling(1000.0, noise=Noise(cutoff=50.0)),
-        **motors,
-    )
-    base = ClosedLoop(m, controller.blocks(), checks=checks, sampling=Sampling(1000.0), **motors)
-    ext = ExternalLoop(base, lib, lib.new_host(mode, 0, dq0=x0[m.n :]))
+    if sensing is None:
+        sampling, base_sampling = Sampling(1000.0, noise=Noise(cutoff=50.0)), Sampling(1000.0)
+    else:
+        sampling = base_sampling = Sampling(1000.0, sensing=sensing)
+    python = ClosedLoop(m, controller.blocks(), checks=checks, sampling=sampling, **motors)
+    base = ClosedLoop(m, controller.blocks(), checks=checks, sampling=base_sampling, **motors)
+    q0 = None if sensing is None else x0[: m.n]
+    ext = ExternalLoop(base, lib, lib.new_host(mode, 0, dq0=x0[m.n :], q0=q0))
     if engine == "rigid":
-        return python.simulate(x0, steps=steps), ext.simulate(x0, steps=steps)
-    ref = simulate_mujoco(python, x0, steps=steps, engine=MujocoEngine(control_rate=1000.0))
-    return ref, ext.simulate_mujoco(x0, steps=steps)
+        out = python.simulate(x0, steps=steps), ext.simulate(x0, steps=steps)
+    else:
+        ref = simulate_mujoco(python, x0, steps=steps, engine=MujocoEngine(control_rate=1000.0))
+        out = ref, ext.simulate_mujoco(x0, steps=steps)
+    return (*out, ext) if external else out
 
 
 def pre_impact_difference(a, b) -> np.ndarray:

@@ -467,6 +467,7 @@ static dw_real disc_angle(const dw_real q[DW_NQ])
     return a;
 }
 
+#if !DW_EKF
 /* the swing foot's distance ahead of the stance foot along the ground [m] */
 static dw_real swing_ahead(const dw_real q[DW_NQ])
 {
@@ -474,6 +475,7 @@ static dw_real swing_ahead(const dw_real q[DW_NQ])
     dw_swing_foot(q, dw_params, r);
     return r[0] * DW_COS_SLOPE - r[1] * DW_SIN_SLOPE;
 }
+#endif
 
 /* the end of a step at a touchdown seen at t (the closed loop's reset
  * bookkeeping): mean disc speed of the step, disc-speed regulation of the
@@ -514,6 +516,12 @@ void dw_init(dw_state *s, int stance, const dw_real dq0[DW_NQ])
         s->torque[i] = DW_C(0.0);
     for (i = 0; i < DW_NY; i++)
         s->y[i] = DW_C(0.0);
+#if DW_EKF
+    for (i = 0; i < DW_NQ; i++)
+        s->q0[i] = DW_C(0.0);
+    s->has_q0 = 0;
+    s->ekf.label = s->label;
+#endif
     s->code = DW_OK;
     s->saturated = 0;
     s->limited = 0;
@@ -533,11 +541,111 @@ static int hold(dw_state *s, int code, dw_real torque[DW_NU])
     return code;
 }
 
+/* the law on (q, dq) in the current labels, then the torques to the joints' motors */
+static int law_to_motors(dw_state *s, double t, const dw_real q[DW_NQ], const dw_real dq[DW_NQ],
+                         dw_real torque[DW_NU])
+{
+    dw_real u[DW_NU];
+    int i, j, code;
+    code = law_saturated(s, t, q, dq, u, s->y, &s->saturated, &s->limited);
+    if (code != DW_OK)
+        return hold(s, code, torque);
+    /* to the joints' motors: tau = (Delta_q^T (u, 0))[:n-1] while leg B stands */
+    for (j = 0; j < DW_NU; j++) {
+        if (s->label) {
+            dw_real a = DW_C(0.0);
+            for (i = 0; i < DW_NU; i++)
+                a += dw_relabel[i * DW_NQ + j] * u[i];
+            torque[j] = a;
+        } else {
+            torque[j] = u[j];
+        }
+        s->torque[j] = torque[j];
+    }
+    s->code = DW_OK;
+    return DW_OK;
+}
+
+/* the number of periods since the last sample (k - 1 missed; counted) */
+static int periods_since(dw_state *s, double t)
+{
+    const dw_real periods = (dw_real)(t - s->t_prev) / DW_PERIOD;
+    const int k = periods > DW_C(1.5) ? (int)(periods + DW_C(0.5)) : 1;
+    s->missed += (uint32_t)(k - 1);
+    return k;
+}
+
+#if DW_EKF
+void dw_start_state(dw_state *s, const dw_real q0[DW_NQ])
+{
+    int i;
+    for (i = 0; i < DW_NQ; i++)
+        s->q0[i] = q0[i];
+    s->has_q0 = 1;
+}
+
+int dw_step_readings(dw_state *s, double t, const dw_readings *r, dw_real torque[DW_NU])
+{
+    dw_ekf *e = &s->ekf;
+    int i, j;
+    s->samples += 1;
+    for (i = 0; i < DW_NJ; i++)
+        if (!isfinite(r->enc[i]))
+            return hold(s, DW_ERR_INPUT, torque);
+    if ((dw_ekf_cfg[DW_EK_USE_GYRO] != DW_C(0.0) && !isfinite(r->gyro)) ||
+        (dw_ekf_cfg[DW_EK_USE_ACC] != DW_C(0.0) && !(isfinite(r->acc[0]) && isfinite(r->acc[1]))) ||
+        (dw_ekf_cfg[DW_EK_USE_TILT] != DW_C(0.0) && !isfinite(r->tilt)))
+        return hold(s, DW_ERR_INPUT, torque);
+    if (!isfinite(t) || (s->started && !(t > s->t_prev)))
+        return hold(s, DW_ERR_TIME, torque);
+    if (!s->started) { /* the EKF starts on the known start state (joint order) */
+        dw_real x[DW_NX];
+        for (i = 0; i < DW_NQ; i++) {
+            x[i] = s->has_q0 ? s->q0[i] : (i < DW_NJ ? r->enc[i] : r->tilt);
+            x[DW_NQ + i] = s->dq0[i];
+        }
+        dw_ekf_start(e, x);
+        if (s->label) { /* leg B stands: the estimate in its labels */
+            to_labels(1, x, e->xhat);
+            to_labels(1, x + DW_NQ, e->xhat + DW_NQ);
+            e->label = 1;
+        }
+        s->t_start = t;
+        s->disc_start = disc_angle(e->xhat);
+        s->started = 1;
+    } else {
+        /* the torques held over the last period, in the estimator's labels */
+        dw_real ua[DW_NU];
+        const uint32_t swing_bit = e->label ? 1u : 2u;
+        const int k = periods_since(s, t);
+        for (i = 0; i < DW_NU; i++) {
+            if (e->label == 0) {
+                ua[i] = s->torque[i];
+            } else {
+                dw_real a = DW_C(0.0);
+                for (j = 0; j < DW_NU; j++)
+                    a += dw_urel[i * DW_NU + j] * s->torque[j];
+                ua[i] = a;
+            }
+        }
+        for (i = 1; i < k; i++) /* lost samples: the prediction alone */
+            dw_ekf_predict(e, ua);
+        /* the EKF's own touchdown detection (the swing foot's switch, the foot
+         * ahead in its estimate) and its reset; without switches the caller's
+         * contact bit of the swing foot is the touchdown signal */
+        if (dw_ekf_update(e, r, ua, (r->contact & swing_bit) != 0))
+            touchdown(s, t, e->xhat);
+        s->label = e->label;
+    }
+    s->t_prev = t;
+    return law_to_motors(s, t, e->xhat, e->xhat + DW_NQ, torque);
+}
+#else
 int dw_step_angles(dw_state *s, double t, const dw_real angles[DW_NQ], uint32_t contact,
                    dw_real torque[DW_NU])
 {
-    dw_real q[DW_NQ], dq[DW_NQ], u[DW_NU];
-    int i, j, code;
+    dw_real q[DW_NQ], dq[DW_NQ];
+    int i;
     s->samples += 1;
     for (i = 0; i < DW_NQ; i++)
         if (!isfinite(angles[i]))
@@ -554,9 +662,7 @@ int dw_step_angles(dw_state *s, double t, const dw_real angles[DW_NQ], uint32_t 
         /* 1. the leg switch: the swing foot's switch closed, the foot ahead */
         const uint32_t swing_bit = s->label ? 1u : 2u;
         /* 2. the estimator; k periods since the last sample (k - 1 missed) */
-        const dw_real periods = (dw_real)(t - s->t_prev) / DW_PERIOD;
-        const int k = periods > DW_C(1.5) ? (int)(periods + DW_C(0.5)) : 1;
-        s->missed += (uint32_t)(k - 1);
+        const int k = periods_since(s, t);
         if ((contact & swing_bit) && swing_ahead(q) > DW_MIN_AHEAD) {
             touchdown(s, t, q);
             s->label = 1 - s->label;
@@ -566,25 +672,10 @@ int dw_step_angles(dw_state *s, double t, const dw_real angles[DW_NQ], uint32_t 
     }
     s->t_prev = t;
     to_labels(s->label, s->est.dq_hat, dq);
-    /* 3. the law in the current labels */
-    code = law_saturated(s, t, q, dq, u, s->y, &s->saturated, &s->limited);
-    if (code != DW_OK)
-        return hold(s, code, torque);
-    /* 4. to the joints' motors: tau = (Delta_q^T (u, 0))[:n-1] while leg B stands */
-    for (j = 0; j < DW_NU; j++) {
-        if (s->label) {
-            dw_real a = DW_C(0.0);
-            for (i = 0; i < DW_NU; i++)
-                a += dw_relabel[i * DW_NQ + j] * u[i];
-            torque[j] = a;
-        } else {
-            torque[j] = u[j];
-        }
-        s->torque[j] = torque[j];
-    }
-    s->code = DW_OK;
-    return DW_OK;
+    /* 3. the law in the current labels, 4. to the joints' motors */
+    return law_to_motors(s, t, q, dq, torque);
 }
+#endif
 
 void dw_angles_of_counts(const int32_t counts[DW_NJ], dw_real angles[DW_NJ])
 {
@@ -596,8 +687,19 @@ void dw_angles_of_counts(const int32_t counts[DW_NJ], dw_real angles[DW_NJ])
 
 int dw_step(dw_state *s, const dw_sensors *in, dw_real torque[DW_NU])
 {
+#if DW_EKF
+    dw_readings r;
+    dw_angles_of_counts(in->counts, r.enc);
+    r.gyro = in->gyro;
+    r.acc[0] = in->acc[0];
+    r.acc[1] = in->acc[1];
+    r.tilt = in->imu_pitch;
+    r.contact = in->contact;
+    return dw_step_readings(s, in->t, &r, torque);
+#else
     dw_real angles[DW_NQ];
     dw_angles_of_counts(in->counts, angles);
     angles[DW_NQ - 1] = in->imu_pitch;
     return dw_step_angles(s, in->t, angles, in->contact, torque);
+#endif
 }

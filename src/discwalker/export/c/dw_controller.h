@@ -45,6 +45,13 @@
  *     difference of the angles, dq_k = a dq_{k-1} + (1 - a)(q_k - q_{k-1})/T
  *     (a = DW_ALPHA, T = DW_PERIOD; a sample that comes k periods after the
  *     last one counts as k periods: a lost sample is bridged, and counted);
+ *     or, exported with the EKF (DW_EKF, `discwalker export --sensors ...`),
+ *     the whole state (q, dq) estimated by the extended Kalman filter of
+ *     dw_ekf.h from the encoders, the gyro, the accelerometer (and a tilt
+ *     output) under the torques held over the last period; it detects the
+ *     touchdown itself (step 1 is then its own: the swing foot's switch with
+ *     the foot ahead *in its estimate*, its reset the impact map) and a lost
+ *     sample is its prediction alone;
  *  3. the law (DW_LAW: the paper's two-level controller, classic HZD or the
  *     time-indexed baseline) on the model's D, C, G, giving u in the current
  *     labels; with DW_CONSTRAINED (exported with the motor model) the law's
@@ -94,6 +101,9 @@ typedef double dw_real;
 
 #include "dw_config.h"
 #include "dw_estimator.h"
+#if DW_EKF
+#include "dw_ekf.h"
+#endif
 
 /* return codes (the laws' codes are those of discwalker.control._kernels) */
 #define DW_OK 0
@@ -106,8 +116,13 @@ typedef double dw_real;
 typedef struct {
     double t;                  /* [s] time of the sample (any monotonic clock) */
     int32_t counts[DW_NJ];     /* encoder counts of the joints (dw_config.h) */
-    dw_real imu_pitch;         /* [rad] absolute angle of leg A's stance body */
+    dw_real imu_pitch;         /* [rad] absolute angle of leg A's stance body (the
+                                  filtered difference); with the EKF (DW_EKF) the IMU
+                                  body's fused tilt output, read if the robot has one */
     uint32_t contact;          /* bit 0: foot A's switch closed, bit 1: foot B's */
+    dw_real gyro;              /* [rad/s] the IMU body's rate (the EKF; else unused) */
+    dw_real acc[2];            /* [m/s^2] the IMU's specific force, (forward, up) body
+                                  axes (the EKF; else unused) */
 } dw_sensors;
 
 /* everything that changes, owned by the caller (initialize with dw_init) */
@@ -120,6 +135,11 @@ typedef struct {
     dw_real sigma_offset;      /* [kg m^2/s] momentum offset (disc-speed regulation) */
     dw_real last_mean_disc;    /* [rad/s] mean absolute disc speed of the last step */
     dw_estimator est;          /* the velocity estimator's memory (dw_estimator.h) */
+#if DW_EKF
+    dw_ekf ekf;                /* the EKF's memory (dw_ekf.h): the estimate the law sees */
+    dw_real q0[DW_NQ];         /* [rad] the known start configuration (dw_start_state) */
+    int has_q0;                /* 1: q0 given; 0: the first sample's readings */
+#endif
     dw_real dq0[DW_NQ];        /* [rad/s] the rates it starts from (dw_init) */
     dw_real torque[DW_NU];     /* [N m] the last good torques (held on a failure) */
     dw_real y[DW_NY];          /* the law's outputs at the last sample (DW_Y_NAMES) */
@@ -142,10 +162,21 @@ void dw_init(dw_state *s, int stance, const dw_real dq0[DW_NQ]);
  * DW_OK or a DW_ERR_* code (then `torque` holds the last good torques). */
 int dw_step(dw_state *s, const dw_sensors *in, dw_real torque[DW_NU]);
 
+#if DW_EKF
+/* The EKF's start: the known start configuration q0 [rad] (joint order; the
+ * rates are dw_init's dq0).  Without it the EKF starts on the first sample's
+ * encoders and imu_pitch. */
+void dw_start_state(dw_state *s, const dw_real q0[DW_NQ]);
+
+/* dw_step after the encoder conversion (the EKF): the readings `r` (joint
+ * angles as the encoders read them, gyro, accelerometer, tilt, switches). */
+int dw_step_readings(dw_state *s, double t, const dw_readings *r, dw_real torque[DW_NU]);
+#else
 /* dw_step after the encoder conversion: `angles` are the joint angles and
  * the IMU pitch [rad] (joint order, q_N last). */
 int dw_step_angles(dw_state *s, double t, const dw_real angles[DW_NQ], uint32_t contact,
                    dw_real torque[DW_NU]);
+#endif
 
 /* The law alone, on a state (q, dq) in the current labels (for a robot with
  * its own estimator): inputs u (current labels) and the outputs y.  Reads

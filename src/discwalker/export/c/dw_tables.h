@@ -32,6 +32,15 @@ extern const dw_real dw_envelope[DW_EN_LEN];
 /* [kg m^2] the motors' reflected rotor inertias, added to D's actuated diagonal */
 extern const dw_real dw_armature[DW_NU];
 #endif
+#if DW_EKF
+/* the EKF's settings (offsets DW_EK_*: the settings of discwalker's estimator
+ * block, control._estimator.estimator_layout): noise variances, gate, flags,
+ * the IMU body's rows (label 0, then 1), the prior variances p0 */
+extern const dw_real dw_ekf_cfg[DW_EK_LEN];
+/* the torques' relabeling (Delta_q^-T)[:n-1, :n-1], row-major: u in leg B's
+ * labels = dw_urel u in leg A's */
+extern const dw_real dw_urel[DW_NU * DW_NU];
+#endif
 /* encoder calibration: counts per revolution and the count at angle 0 */
 extern const int32_t dw_counts_per_rev[DW_NJ];
 extern const int32_t dw_counts_zero[DW_NJ];

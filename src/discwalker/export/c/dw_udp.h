@@ -11,7 +11,9 @@
  *   16  uint32  contact: bit 0 foot A's switch closed, bit 1 foot B's
  *   20  uint32  n: the number of encoders (DW_NJ)
  *   24  int32   counts[DW_NJ]: encoder counts (dw_controller.h)
- *   24+4*DW_NJ  float64 imu_pitch [rad]
+ *   24+4*DW_NJ  float64 imu_pitch [rad] (with the EKF: the tilt output)
+ *   32+4*DW_NJ  float64 gyro [rad/s]            } exported with the EKF
+ *   40+4*DW_NJ  float64 acc[2] [m/s^2]          } (DW_EKF) only
  * torque packet (controller -> robot), DW_TORQUE_BYTES bytes:
  *   0   uint32  magic DW_TORQUE_MAGIC ("DWT1")
  *   4   uint32  seq: the sensor packet's it answers
@@ -31,7 +33,7 @@
 #define DW_SENSOR_MAGIC 0x31535744u /* "DWS1" */
 #define DW_TORQUE_MAGIC 0x31545744u /* "DWT1" */
 #define DW_STOP_MAGIC 0x31515744u   /* "DWQ1" */
-#define DW_SENSOR_BYTES (24 + 4 * DW_NJ + 8)
+#define DW_SENSOR_BYTES (24 + 4 * DW_NJ + 8 + 24 * DW_EKF)
 #define DW_TORQUE_BYTES (16 + 8 * DW_NU)
 
 static inline void dw_put32(unsigned char *b, uint32_t v)
@@ -74,6 +76,11 @@ static inline void dw_encode_sensors(unsigned char b[DW_SENSOR_BYTES], uint32_t 
     for (i = 0; i < DW_NJ; i++)
         dw_put32(b + 24 + 4 * i, (uint32_t)in->counts[i]);
     dw_put64f(b + 24 + 4 * DW_NJ, (double)in->imu_pitch);
+#if DW_EKF
+    dw_put64f(b + 32 + 4 * DW_NJ, (double)in->gyro);
+    dw_put64f(b + 40 + 4 * DW_NJ, (double)in->acc[0]);
+    dw_put64f(b + 48 + 4 * DW_NJ, (double)in->acc[1]);
+#endif
 }
 
 /* 0: a sensor packet of this robot; -1: anything else */
@@ -88,6 +95,14 @@ static inline int dw_decode_sensors(const unsigned char *b, long len, uint32_t *
     for (i = 0; i < DW_NJ; i++)
         in->counts[i] = (int32_t)dw_get32(b + 24 + 4 * i);
     in->imu_pitch = (dw_real)dw_get64f(b + 24 + 4 * DW_NJ);
+#if DW_EKF
+    in->gyro = (dw_real)dw_get64f(b + 32 + 4 * DW_NJ);
+    in->acc[0] = (dw_real)dw_get64f(b + 40 + 4 * DW_NJ);
+    in->acc[1] = (dw_real)dw_get64f(b + 48 + 4 * DW_NJ);
+#else
+    in->gyro = DW_C(0.0);
+    in->acc[0] = in->acc[1] = DW_C(0.0);
+#endif
     return 0;
 }
 

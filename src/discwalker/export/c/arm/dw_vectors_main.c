@@ -43,6 +43,9 @@ int main(void)
     spin_ticks = TICKS(a, b);
 #endif
     dw_init(&s, 0, dw_v_dq0);
+#if DW_EKF
+    dw_start_state(&s, dw_v_q0);
+#endif
     for (k = 0; k < DW_V_STEPS; k++) {
         dw_sensors in;
         in.t = dw_v_t[k];
@@ -50,6 +53,13 @@ int main(void)
             in.counts[i] = dw_v_counts[k][i];
         in.imu_pitch = dw_v_imu[k];
         in.contact = dw_v_contact[k];
+#if DW_EKF
+        in.gyro = dw_v_gyro[k];
+        in.acc[0] = dw_v_acc[k][0];
+        in.acc[1] = dw_v_acc[k][1];
+#else
+        in.gyro = in.acc[0] = in.acc[1] = DW_C(0.0);
+#endif
 #ifdef DW_ARM_TIMING
         a = SYST_CVR;
         step_code[k] = dw_step(&s, &in, step_torque[k]);

@@ -11,6 +11,11 @@
  * angles: the joints' angles and the IMU's pitch [rad] (joint order);
  * torque: the motors' torques [N m] applied from this sample on; y: the
  * law's outputs at the sample whose torques are applied.
+ * With the EKF (DW_EKF) `angles` are the sensor suite's readings, DW_HOST_NREAD
+ * of them: the encoders' joint angles [rad], the gyro [rad/s], the
+ * accelerometer's (forward, up) [m/s^2] and the tilt output [rad]; and y has
+ * room for DW_NY + DW_NE + 1 values: the outputs, then this sample's estimate
+ * (dw_ekf.h's xhat, its labels) and its label.
  */
 #define _POSIX_C_SOURCE 200809L
 #include <arpa/inet.h>
@@ -28,6 +33,7 @@
 #include "dw_udp.h"
 
 #define DW_LAT_MAX 16
+#define DW_HOST_NREAD (DW_NJ + 4)
 #define DW_HOST_STATS 14
 
 typedef struct {
@@ -52,6 +58,7 @@ typedef struct {
 } dw_host;
 
 size_t dw_host_size(void) { return sizeof(dw_host); }
+int dw_host_ekf(void) { return DW_EKF; }
 size_t dw_host_state_offset(void) { return offsetof(dw_host, s); }
 int dw_host_real_bytes(void) { return (int)sizeof(dw_real); }
 
@@ -68,7 +75,23 @@ void dw_host_init(dw_host *h, int mode, int latency, const double *dq0)
     h->fd = -1;
 }
 
-/* the encoders' readings of the joints' angles: the nearest count */
+/* the EKF's known start configuration (joint order) */
+void dw_host_start_state(dw_host *h, const double *q0)
+{
+#if DW_EKF
+    dw_real q[DW_NQ];
+    int i;
+    for (i = 0; i < DW_NQ; i++)
+        q[i] = (dw_real)q0[i];
+    dw_start_state(&h->s, q);
+#else
+    (void)h;
+    (void)q0;
+#endif
+}
+
+/* the encoders' readings of the joints' angles: the nearest count (with the
+ * EKF `angles` are the DW_HOST_NREAD readings) */
 void dw_host_sensors(double t, const double *angles, uint32_t contact, dw_sensors *in)
 {
     int i;
@@ -76,7 +99,16 @@ void dw_host_sensors(double t, const double *angles, uint32_t contact, dw_sensor
     for (i = 0; i < DW_NJ; i++)
         in->counts[i] = dw_counts_zero[i] + (int32_t)lround(angles[i] * (double)dw_counts_per_rev[i] /
                                                             6.283185307179586);
+#if DW_EKF
+    in->gyro = (dw_real)angles[DW_NJ];
+    in->acc[0] = (dw_real)angles[DW_NJ + 1];
+    in->acc[1] = (dw_real)angles[DW_NJ + 2];
+    in->imu_pitch = (dw_real)angles[DW_NJ + 3];
+#else
     in->imu_pitch = (dw_real)angles[DW_NQ - 1];
+    in->gyro = DW_C(0.0);
+    in->acc[0] = in->acc[1] = DW_C(0.0);
+#endif
     in->contact = contact;
 }
 
@@ -111,16 +143,35 @@ int dw_host_step(dw_host *h, double t, const double *angles, uint32_t contact, d
         dw_host_sensors(t, angles, contact, &in);
         code = dw_step(&h->s, &in, tau);
     } else {
+#if DW_EKF
+        dw_readings r;
+        for (i = 0; i < DW_NJ; i++)
+            r.enc[i] = (dw_real)angles[i];
+        r.gyro = (dw_real)angles[DW_NJ];
+        r.acc[0] = (dw_real)angles[DW_NJ + 1];
+        r.acc[1] = (dw_real)angles[DW_NJ + 2];
+        r.tilt = (dw_real)angles[DW_NJ + 3];
+        r.contact = contact;
+        code = dw_step_readings(&h->s, t, &r, tau);
+#else
         dw_real a[DW_NQ];
         for (i = 0; i < DW_NQ; i++)
             a[i] = (dw_real)angles[i];
         code = dw_step_angles(&h->s, t, a, contact, tau);
+#endif
     }
     for (i = 0; i < DW_NU; i++)
         now[i] = (double)tau[i];
     for (i = 0; i < DW_NY; i++)
         now[DW_NU + i] = (double)h->s.y[i];
     delay_line(h, now, torque, y);
+#if DW_EKF
+    if (y) {
+        for (i = 0; i < DW_NE; i++)
+            y[DW_NY + i] = (double)h->s.ekf.xhat[i];
+        y[DW_NY + DW_NE] = (double)h->s.ekf.label;
+    }
+#endif
     h->seq++;
     h->last_code = code;
     return code;
