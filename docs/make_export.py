@@ -2,6 +2,7 @@
 
     python docs/make_export.py            # the runs (a few minutes on 2 cores), then the page
     python docs/make_export.py --render   # the page from docs/export.json only
+    python docs/make_export.py --part ekf,arm,constrained_arm   # those runs again, the rest kept
 
 The runs (:func:`compute`) check the exported controller of ``compass_disc``
 (and ``rabbit_disc``) the way ``tests/test_export.py`` does, with the same
@@ -69,14 +70,32 @@ def tool_versions() -> dict:
     }
 
 
-def arm_numbers(robot: str, envelope=None) -> dict:
+#: the sensor suite of the EKF's runs: the robot file's [sensors] (compass_disc),
+#: or for a robot without one the same parts at compass_disc's figures
+EKF_SUITE = {
+    "compass_disc": "robot",
+    "rabbit_disc": "encoders.counts=4096,gyro.noise_density=2.44e-4,gyro.bias=1.7e-3,"
+    "gyro.bias_walk=2e-5,gyro.bandwidth=116,accelerometer.noise_density=1.72e-3,"
+    "contact.threshold=5",
+}
+
+
+def suite(robot: str, m, extra: str = ""):
+    """The :class:`~discwalker.closedloop.sensing.Sensing` of :data:`EKF_SUITE` with the EKF."""
+    from discwalker.closedloop.sensing import parse_sensing
+
+    return parse_sensing(EKF_SUITE[robot] + extra, m.params, "ekf")
+
+
+def arm_numbers(robot: str, envelope=None, ekf: bool = False) -> dict:
     """The Cortex-M4F run of ``robot``'s paper controller (and the host float
-    build's, which it must equal); ``envelope``: its constrained law's."""
+    build's, which it must equal); ``envelope``: its constrained law's;
+    ``ekf``: exported with the EKF on :data:`EKF_SUITE`."""
     from discwalker.export import export_controller
     from discwalker.export.arm import run_arm, run_host_float, vectors
 
     _, m, _, c = setup(robot)
-    e = export_controller(c, envelope=envelope)
+    e = export_controller(c, envelope=envelope, sensing=suite(robot, m) if ekf else None)
     v = vectors(m, c, e)
     arm, host = run_arm(e, v), run_host_float(e, v)
     return {
@@ -175,6 +194,46 @@ def constrained_numbers(log=print) -> dict:
     return out
 
 
+def ekf_numbers(log=print) -> dict:
+    """The EKF in the library, checked as tests/test_export.py does: the
+    rigid loop with the exported controller and EKF (double, float) and the
+    loop's compiled EKF beside it on the same readings; the walk against the
+    Python walk with its EKF (the robot's encoders, and exact joint angles);
+    the Cortex-M4F runs of compass_disc and rabbit_disc with the EKF."""
+    from discwalker.export.verify import in_loop, pre_impact_difference
+
+    exp, m, g, c = setup("compass_disc", "paper", from_orbit=True)
+    out = {}
+    for name, extra, precision, steps in (
+        ("double", ",seed=1", "double", 3),
+        ("float", ",seed=1", "float", 3),
+        ("exact_angles", ",encoders=none,seed=1", "double", 5),
+    ):
+        log(f"the EKF in the loop: {name}")
+        py, walk, ext = in_loop(
+            exp, m, g, c, "rigid", steps, sensing=suite("compass_disc", m, extra),
+            external=True, precision=precision,
+        )  # fmt: skip
+        est = ext.estimates()
+        out[name] = {
+            **est,
+            "steps": len(walk.steps),
+            "ok": bool(py.status.ok and walk.status.ok),
+            "walk_max": float(pre_impact_difference(py, walk).max()),
+            "own": [float(v) for v in np.abs(walk.estimation_error).max(axis=0)],
+        }
+    log("the EKF on the Cortex-M4F")
+    out["arm"] = {r: arm_numbers(r, ekf=True) for r in ("compass_disc", "rabbit_disc")}
+    return out
+
+
+#: the parts of the json ``--part`` recomputes alone (the others kept)
+PARTS = {
+    "ekf": lambda log: {"ekf": ekf_numbers(log)},
+    "arm": lambda log: {"arm": {r: arm_numbers(r) for r in ("compass_disc", "rabbit_disc")}},
+}
+
+
 def compute(workers: int = 1, log=print) -> dict:
     """Every run of the page (module docstring)."""
     from discwalker.export import export_controller
@@ -245,6 +304,7 @@ def compute(workers: int = 1, log=print) -> dict:
     res["arm"] = {r: arm_numbers(r) for r in ("compass_disc", "rabbit_disc")}
 
     res["constrained"] = constrained_numbers(log)
+    res["ekf"] = ekf_numbers(log)
 
     log("software in the loop")
     e = export_controller(c)
@@ -409,6 +469,34 @@ def values_from(res: dict) -> dict:
         else f"within {_sci(paced['max_difference'])} of the in-process walk's"
     )
     v["paced_load"] = ", ".join(str(x) for x in paced["load"])
+    ek = res["ekf"]
+    for k in ("double", "float", "exact_angles"):
+        d = ek[k]
+        v[f"ekf_{k}_x"] = _sci(d["x"])
+        v[f"ekf_{k}_gyro"] = _sci(d["gyro"])
+        v[f"ekf_{k}_samples"] = f"{d['samples']:,}"
+        v[f"ekf_{k}_labels"] = (
+            "at every sample"
+            if d["label_differs"] == 0
+            else (f"except at {d['label_differs']} samples")
+        )
+        v[f"ekf_{k}_steps"] = str(d["steps"])
+        v[f"ekf_{k}_walk"] = _sci(d["walk_max"])
+        v[f"ekf_{k}_ok"] = "both walk" if d["ok"] else "NOT both walk"
+    nx = len(ek["float"]["own"])
+    each, own = np.array(ek["float"]["each"][:nx]), np.array(ek["float"]["own"])
+    v["ekf_float_share"] = f"{100 * np.max(each / own):.1f}"
+    v["ekf_double_rest"] = _sci(max(ek["double"]["each"][i] for i in range(nx) if i != nx // 2))
+    for r, a in ek["arm"].items():
+        p = "arm_ekf_" + r.split("_")[0]
+        v[p + "_equal"] = "bit for bit" if a["equal"] else "NOT equal"
+        v[p + "_code"] = f"{a['code_bytes']:,}"
+        v[p + "_ekf"] = f"{a['sizes']['dw_ekf.o'][0]:,}"
+        v[p + "_tables"] = f"{a['table_bytes']:,}"
+        v[p + "_step_mean"] = f"{a['step_mean']:,.0f}"
+        v[p + "_step_max"] = f"{a['step_max']:,.0f}"
+        v[p + "_rate"] = f"{CLOCK / a['step_max'] / 1e3:.1f}"
+        v[p + "_touchdowns"] = str(a["touchdowns"])
     v["bench_compass_c"] = f"{bench['compass_disc']['c_ns']:.0f}"
     v["bench_compass_py"] = f"{bench['compass_disc']['python_ns']:.0f}"
     v["bench_rabbit_c"] = f"{bench['rabbit_disc']['c_ns']:.0f}"
@@ -427,6 +515,22 @@ def render(res: dict) -> str:
 
 
 def main(argv=None) -> None:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:1] == ["--part"]:  # recompute some parts of the json, keep the others
+        import json
+
+        res = json.loads(RESULTS.read_text())
+        log = lambda m: print(m, file=sys.stderr, flush=True)  # noqa: E731
+        for name in argv[1].split(","):
+            if name == "constrained_arm":
+                res["constrained"]["arm"] = arm_numbers("compass_disc", motor_envelope())
+            else:
+                res.update(PARTS[name](log))
+        res["tools"] = tool_versions()
+        RESULTS.write_text(json.dumps(res, indent=1) + "\n")
+        PAGE.write_text(render(res))
+        print(f"wrote {PAGE} (parts {argv[1]} rerun)", file=sys.stderr)
+        return
     run_generator(
         argv,
         description=__doc__.split("\n")[0],
@@ -436,6 +540,12 @@ def main(argv=None) -> None:
         render=render,
         figures=lambda res: [],
     )
+
+
+def motor_envelope():
+    from discwalker.export.verify import motor_envelope as env
+
+    return env()
 
 
 if __name__ == "__main__":

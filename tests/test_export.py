@@ -423,7 +423,7 @@ def test_exported_ekf_in_the_rigid_loop_walks_the_python_walk():
     the disc, and with the robot's encoders the two walks part by 1e-5 in 3
     steps), 5 steps: the Python loop with its EKF and the loop with the
     exported controller and EKF walk the same pre-impact states to 1e-9
-    (measured 6.3e-11)."""
+    (measured 8e-11)."""
     py, walk, ext = ekf_walks("robot,encoders=none,seed=1", steps=5)
     same_walk(py, walk, 1e-9)
     assert ext.estimates()["label_differs"] == 0
@@ -690,6 +690,11 @@ def test_export_page_is_what_its_stored_runs_give():
     assert con["equal"] and stored["equal"]
     for k in ("code_bytes", "table_bytes", "step_max", "law_max"):
         assert con[k] == stored[k], k
+    # the EKF's column (the export with compass_disc's [sensors])
+    arm, _ = arm_runs_ekf()
+    stored = res["ekf"]["arm"]["compass_disc"]
+    assert arm.code_bytes == stored["code_bytes"] and arm.table_bytes == stored["table_bytes"]
+    assert arm.step_instructions.max() == stored["step_max"]
 
 
 # ---- the command ----------------------------------------------------------------
