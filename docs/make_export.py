@@ -161,7 +161,17 @@ def constrained_numbers(log=print) -> dict:
     err = (np.abs(u - u_py) / np.maximum(1.0, np.abs(u_py))).max(axis=1)
     smooth = (bits & ~LIMIT_BITS["friction"]) == 0
     _, uf, _ = build_host(export_controller(c, envelope=env), "float").law(q, dq, t, 0.01, 0.02)
+    float_other = {}
+    for ctrl in ("hzd", "time"):  # the float program on the other laws' rows
+        _, m2, g2, c2 = setup("compass_disc", ctrl)
+        t2, q2, dq2 = binding_states(m2, g2, 1_000, seed=5)
+        _, u2 = python_law(m2, c2, t2, q2, dq2, 0.01, 0.02, motors=True, startup=env.friction)
+        _, uf2, _ = build_host(export_controller(c2, envelope=env), "float").law(
+            q2, dq2, t2, 0.01, 0.02
+        )
+        float_other[ctrl] = float((np.abs(uf2 - u2) / np.maximum(1.0, np.abs(u2))).max())
     out["law"] = {
+        "float_other": float_other,
         "states": len(t),
         "codes_equal": bool(np.array_equal(codes, codes_py)),
         "smooth": int(smooth.sum()),
@@ -231,6 +241,7 @@ def ekf_numbers(log=print) -> dict:
 PARTS = {
     "ekf": lambda log: {"ekf": ekf_numbers(log)},
     "arm": lambda log: {"arm": {r: arm_numbers(r) for r in ("compass_disc", "rabbit_disc")}},
+    "constrained": lambda log: {"constrained": constrained_numbers(log)},
 }
 
 
@@ -425,6 +436,8 @@ def values_from(res: dict) -> dict:
     v["con_law_smooth_max"] = _sci(law_c["smooth_max"])
     v["con_law_max"] = _sci(law_c["max"])
     v["con_law_float"] = _sci(law_c["float"])
+    v["con_law_float_hzd"] = _sci(law_c["float_other"]["hzd"])
+    v["con_law_float_time"] = _sci(law_c["float_other"]["time"])
     lp = con["loop"]
     v["con_loop_steps"] = str(lp["steps"])
     v["con_loop_ok"] = "both walk" if lp["ok"] else "NOT both walk"

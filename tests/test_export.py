@@ -213,11 +213,30 @@ def test_constrained_export_is_the_compiled_python_law():
     assert np.sum(bits == 8) > 100 and np.sum(bits == 0) > 100
     assert err[smooth].max() <= 1e-12, err[smooth].max()
     assert err.max() <= 1e-6, err.max()
-    # the float build (its program in double: in float it failed, docs/export.md):
-    # bounded as the plain law's float build is (measured 3.2e-5)
+    # the float build (its program of two unknowns in float by enumeration,
+    # docs/export.md): bounded as the plain law's float build is (measured 3.5e-5)
     _, uf, _ = build_host(constrained("paper")[1], "float").law(q, dq, t, 0.01, 0.02)
     errf = np.abs(uf - u_py) / np.maximum(1.0, np.abs(u_py))
     assert errf.max() <= FLOAT_TOL["compass_disc"], errf.max()
+
+
+@pytest.mark.parametrize("controller", ["hzd", "time"])
+def test_constrained_float_program_is_the_weighted_program(controller):
+    """The float build's program of two unknowns (solve_w2: by enumeration,
+    in float) on the HZD and time-indexed laws' rows, 1,000 seeded states
+    where the limits bind: the torques within the plain law's float bound of
+    the compiled Python constrained law's (double, the active-set program;
+    measured 3.3e-5 HZD, 7.8e-5 time)."""
+    env = motor_envelope()
+    _, m, g, c = setup("compass_disc", controller)
+    t, q, dq = binding_states(m, g, 1_000, seed=5)
+    _, u_py, bits = python_law(
+        m, c, t, q, dq, 0.01, 0.02, motors=True, startup=env.friction, limited=True
+    )
+    assert np.sum(bits != 0) > 300
+    _, uf, _ = build_host(export_controller(c, envelope=env), "float").law(q, dq, t, 0.01, 0.02)
+    errf = np.abs(uf - u_py) / np.maximum(1.0, np.abs(u_py))
+    assert 1e-7 < errf.max() <= FLOAT_TOL["compass_disc"], errf.max()
 
 
 def test_constrained_law_passes_the_plain_law_through_where_nothing_binds():
@@ -690,6 +709,8 @@ def test_export_page_is_what_its_stored_runs_give():
     assert con["equal"] and stored["equal"]
     for k in ("code_bytes", "table_bytes", "step_max", "law_max"):
         assert con[k] == stored[k], k
+    # the float program: the constrained law within the 10 kHz budget too (measured 9,400)
+    assert con["step_max"] <= 16_800
     # the EKF's column (the export with compass_disc's [sensors])
     arm, _ = arm_runs_ekf()
     stored = res["ekf"]["arm"]["compass_disc"]

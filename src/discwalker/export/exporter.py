@@ -624,9 +624,15 @@ def _law_line(info: dict) -> str:
         + " (`dw_envelope.h`, discwalker's docs/motors.md; the shape outputs first)"
         + ("; the mass matrix carries the motors' reflected rotor inertias" * info["motors"])
         + ".  Where nothing binds the torques are the law's own, untouched; `state.limited` "
-        "says which limits bound.  Its small program runs in double in the float build too "
-        "(in float it is too ill-conditioned): on a single-precision FPU (a Cortex-M4F) that "
-        "part is software floating point."
+        "says which limits bound.  "
+        + (
+            "In the float build its program of two unknowns runs in float too (solved by "
+            "enumeration: `solve_w2`)."
+            if info["n"] == 3
+            else "Its small program runs in double in the float build too (in float its "
+            "active-set steps are too ill-conditioned): on a single-precision FPU (a "
+            "Cortex-M4F) that part is software floating point."
+        )
     )
 
 

@@ -13,7 +13,8 @@
  * alone (dw_mathf.h), so it gives the same bits on every IEEE-754 target
  * compiled with -ffp-contract=off; -DDW_LIBM_FLOAT takes the platform's
  * sinf/cosf/expf instead.  The constrained law's program (DW_CONSTRAINED,
- * dw_envelope.h) runs in double in both builds.
+ * dw_envelope.h) runs in float in the float build where it has two unknowns
+ * (solved by enumeration), in double otherwise.
  *
  * ---- Units and frames ------------------------------------------------------
  * SI units: rad, rad/s, N m, s.  The walker is planar; x points forward

@@ -21,17 +21,34 @@
 #ifndef DW_ENVELOPE_H
 #define DW_ENVELOPE_H
 
-/* The program runs in double in either build: its priority weight (DW_EN_EPS,
- * 1e-6) makes its small systems as ill-conditioned as float's precision
- * (an active set of nearly parallel rows), so a float program takes rounding
- * for dependence and fails.  The float build converts the law's numbers to
- * double on entry and its torques back on return (on a Cortex-M4F the double
- * arithmetic is newlib's software floating point: docs/export.md counts it). */
+/* The weighted program runs in double in either build: its priority weight
+ * (DW_EN_EPS, 1e-6) makes its small systems as ill-conditioned as float's
+ * precision (an active set of nearly parallel rows), so a float program takes
+ * rounding for dependence and fails.  The float build converts the law's
+ * numbers to double on entry and its torques back on return (on a Cortex-M4F
+ * the double arithmetic is newlib's software floating point: docs/export.md
+ * counts it) -- but for two unknowns (DW_NU == 2: one shape output and v_N,
+ * compass_disc), where the float build solves the same program in float by
+ * enumeration (DW_FLOAT_PROGRAM, solve_w2: the unconstrained minimizer, each
+ * row's nearest point, each vertex; the feasible one of least objective),
+ * whose formulas stay well conditioned whatever the weight. */
+#if defined(DW_FLOAT) && DW_NU == 2
+#define DW_FLOAT_PROGRAM 1
+typedef float dw_qreal;
+#define DW_Q(x) ((float)(x))
+#define DW_QSQRT sqrtf
+#define DW_QFABS fabsf
+#define DW_QINF INFINITY
+/* a row met within this relative to 1 + |x| (float's rounding of the rows) */
+#define DW_W2_SLACK DW_Q(1e-5)
+#else
+#define DW_FLOAT_PROGRAM 0
 typedef double dw_qreal;
 #define DW_Q(x) ((double)(x))
 #define DW_QSQRT sqrt
 #define DW_QFABS fabs
 #define DW_QINF ((double)INFINITY)
+#endif
 #define DW_EN(slot) DW_Q(dw_envelope[DW_EN_##slot])
 
 /* the bits of the limits that bound (discwalker.control.envelope.LIMIT_BITS) */
@@ -60,6 +77,65 @@ typedef double dw_qreal;
 #define DW_QP_MAXITER 2
 
 /* ---- the program (discwalker/control/_qp.py) --------------------------- */
+#if DW_FLOAT_PROGRAM
+/* 1 when x meets every row within the slack (relative to 1 + |x|) */
+static int w2_feasible(const dw_qreal A[DW_NCON][DW_NU], const dw_qreal b[DW_NCON], int m,
+                       dw_qreal x0, dw_qreal x1)
+{
+    const dw_qreal tol = DW_W2_SLACK * (DW_Q(1.0) + DW_QFABS(x0) + DW_QFABS(x1));
+    int k;
+    for (k = 0; k < m; k++)
+        if (A[k][0] * x0 + A[k][1] * x1 - b[k] > tol)
+            return 0;
+    return 1;
+}
+
+/* The program of two unknowns, minimize 1/2 (p0 x0^2 + p1 x1^2) subject to
+ * A[k] . x <= b[k], solved exactly by enumeration: its minimizer is the
+ * unconstrained one (0), the projection of 0 onto one row's line (in the
+ * metric p), or two rows' intersection; the feasible candidate of least
+ * objective is it.  Each candidate is a closed formula of numbers of unit
+ * size (the rows have unit norm) whatever the weight p1 / p0: well
+ * conditioned in float, where the active-set steps are not. */
+static int solve_w2(const dw_qreal p[DW_NU], const dw_qreal A[DW_NCON][DW_NU],
+                    const dw_qreal b[DW_NCON], int m, dw_qreal x[DW_NU])
+{
+    dw_qreal best = DW_QINF;
+    int i, j;
+    x[0] = x[1] = DW_Q(0.0);
+    if (w2_feasible(A, b, m, DW_Q(0.0), DW_Q(0.0)))
+        return DW_QP_OK;
+    for (i = 0; i < m; i++) {
+        /* the row's line a . x = b_i nearest to 0 in the metric p */
+        const dw_qreal g0 = A[i][0] / p[0], g1 = A[i][1] / p[1];
+        const dw_qreal s = b[i] / (A[i][0] * g0 + A[i][1] * g1);
+        const dw_qreal y0 = s * g0, y1 = s * g1;
+        const dw_qreal f = p[0] * y0 * y0 + p[1] * y1 * y1;
+        if (f < best && w2_feasible(A, b, m, y0, y1)) {
+            best = f;
+            x[0] = y0;
+            x[1] = y1;
+        }
+        for (j = i + 1; j < m; j++) { /* the vertex of rows i and j */
+            const dw_qreal det = A[i][0] * A[j][1] - A[i][1] * A[j][0];
+            dw_qreal z0, z1, fz;
+            if (DW_QFABS(det) <= DW_QP_COL)
+                continue;
+            z0 = (b[i] * A[j][1] - b[j] * A[i][1]) / det;
+            z1 = (A[i][0] * b[j] - A[j][0] * b[i]) / det;
+            fz = p[0] * z0 * z0 + p[1] * z1 * z1;
+            if (fz < best && w2_feasible(A, b, m, z0, z1)) {
+                best = fz;
+                x[0] = z0;
+                x[1] = z1;
+            }
+        }
+    }
+    return best < DW_QINF ? DW_QP_OK : DW_QP_INFEASIBLE;
+}
+#define DW_SOLVE(p, A, b, m, x) solve_w2(p, A, b, m, x)
+#else
+#define DW_SOLVE(p, A, b, m, x) solve_qp(p, A, b, m, x)
 
 /* r = M^-1 g for the leading na x na block of M (overwritten by its
  * Cholesky factor); 0 when M is not positive definite to working precision */
@@ -206,6 +282,7 @@ static int solve_qp(const dw_qreal p[DW_NU], const dw_qreal A[DW_NCON][DW_NU],
     }
     return DW_QP_MAXITER;
 }
+#endif
 
 /* ---- the rows (discwalker/closedloop/_glue.py) ------------------------- */
 
@@ -436,7 +513,7 @@ static int within_envelope(const dw_real q_[DW_NQ], const dw_real dq_[DW_NQ],
     /* ---- the program: the shape first (weight 1), the rest (weight eps) */
     for (k = 0; k < DW_NU; k++)
         p[k] = k < DW_NR ? DW_Q(1.0) : DW_EN(EPS);
-    status = solve_qp(p, (const dw_qreal(*)[DW_NU])A, bq, m, x);
+    status = DW_SOLVE(p, (const dw_qreal(*)[DW_NU])A, bq, m, x);
     /* where the rows exclude each other they give way in order: q_N's
      * advance, then the ground's cone and the disc's range, then the normal force */
     keep = DW_BIT_MOTOR | DW_BIT_TORQUE | DW_BIT_NORMAL | DW_BIT_FRICTION | DW_BIT_DISC;
@@ -445,7 +522,7 @@ static int within_envelope(const dw_real q_[DW_NQ], const dw_real dq_[DW_NQ],
             break;
         relaxed = DW_BIT_RELAXED;
         m = keep_rows(A, bq, bit, m, keep);
-        status = solve_qp(p, (const dw_qreal(*)[DW_NU])A, bq, m, x);
+        status = DW_SOLVE(p, (const dw_qreal(*)[DW_NU])A, bq, m, x);
         keep = DW_BIT_MOTOR | DW_BIT_TORQUE | ((keep & DW_BIT_FRICTION) ? DW_BIT_NORMAL : 0);
     }
     if (status != DW_QP_OK)
