@@ -214,14 +214,15 @@ def ekf_numbers(log=print) -> dict:
 
     exp, m, g, c = setup("compass_disc", "paper", from_orbit=True)
     out = {}
-    for name, extra, precision, steps in (
-        ("double", ",seed=1", "double", 3),
-        ("float", ",seed=1", "float", 3),
-        ("exact_angles", ",encoders=none,seed=1", "double", 5),
+    for name, extra, precision, steps, engine in (
+        ("double", ",seed=1", "double", 3, "rigid"),
+        ("float", ",seed=1", "float", 3, "rigid"),
+        ("exact_angles", ",encoders=none,seed=1", "double", 5, "rigid"),
+        ("mujoco", ",seed=1", "double", 3, "mujoco"),
     ):
         log(f"the EKF in the loop: {name}")
         py, walk, ext = in_loop(
-            exp, m, g, c, "rigid", steps, sensing=suite("compass_disc", m, extra),
+            exp, m, g, c, engine, steps, sensing=suite("compass_disc", m, extra),
             external=True, precision=precision,
         )  # fmt: skip
         est = ext.estimates()
@@ -483,7 +484,7 @@ def values_from(res: dict) -> dict:
     )
     v["paced_load"] = ", ".join(str(x) for x in paced["load"])
     ek = res["ekf"]
-    for k in ("double", "float", "exact_angles"):
+    for k in ("double", "float", "exact_angles", "mujoco"):
         d = ek[k]
         v[f"ekf_{k}_x"] = _sci(d["x"])
         v[f"ekf_{k}_gyro"] = _sci(d["gyro"])

@@ -397,17 +397,19 @@ def test_exported_controller_on_encoder_counts_walks():
 
 
 @functools.cache
-def ekf_walks(spec: str = "robot,seed=1", precision: str = "double", steps: int = 3):
+def ekf_walks(
+    spec: str = "robot,seed=1", precision: str = "double", steps: int = 3, engine: str = "rigid"
+):
     """(Python walk, exported walk, its ExternalLoop) of the paper's law from
-    the orbit at 1 kHz on the rigid engine, both estimating the state by the
-    EKF from the sensor suite ``spec`` (its seeded readings: the same for
-    both), the exported library's build ``precision``."""
+    the orbit at 1 kHz on ``engine``, both estimating the state by the EKF
+    from the sensor suite ``spec`` (its seeded readings: the same for both),
+    the exported library's build ``precision``."""
     from discwalker.closedloop.sensing import parse_sensing
     from discwalker.export.verify import in_loop as walks
 
     exp, m, g, c = setup("compass_disc", "paper", from_orbit=True)
     sensing = parse_sensing(spec, m.params, "ekf")
-    return walks(exp, m, g, c, "rigid", steps, sensing=sensing, external=True, precision=precision)
+    return walks(exp, m, g, c, engine, steps, sensing=sensing, external=True, precision=precision)
 
 
 def test_exported_ekf_is_the_compiled_python_ekf_on_the_same_readings():
@@ -433,6 +435,18 @@ def test_exported_ekf_is_the_compiled_python_ekf_on_the_same_readings():
     own = np.abs(walk_f.estimation_error).max(axis=0)  # the compiled EKF's, against the truth
     each = np.array(est_f["each"][: len(own)])
     assert np.all(each <= 0.01 * own) and each.max() > 1e-6, (each, own)
+
+
+def test_exported_ekf_in_mujoco_is_the_compiled_python_ekf():
+    """MuJoCo as the robot (its contact forces close the switches, its hip
+    velocity feeds the accelerometer), 3 steps: the exported EKF and the
+    loop's compiled one on the same readings agree in labels at every sample
+    and in their estimates to 1e-9 (measured 7.7e-11)."""
+    py, walk, ext = ekf_walks(engine="mujoco")
+    assert py.status.ok and walk.status.ok and len(walk.steps) == 3
+    est = ext.estimates()
+    assert est["label_differs"] == 0 and est["samples"] > 2000, est
+    assert est["x"] <= 1e-9 and est["gyro"] <= 1e-9, est
 
 
 def test_exported_ekf_in_the_rigid_loop_walks_the_python_walk():

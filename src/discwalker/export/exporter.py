@@ -15,6 +15,7 @@ The files (``c/`` next to this module holds the hand-written ones):
                             a port of the compiled Python)
 ``dw_estimator.h``,         the velocity estimator (:data:`ESTIMATORS`)
 ``dw_estimator_fd.c``
+``dw_ekf.h``/``.c``         with a sensor suite: the EKF (:data:`ESTIMATORS`)
 ``dw_dynamics.h``/``.c``    ``D``, ``C dq + G``, ``G_N`` and the swing foot,
                             printed from the sympy expressions (:mod:`.ccode`)
 ``dw_config.h``             sizes, the law, the rate, every layout's offsets
@@ -33,17 +34,19 @@ The files (``c/`` next to this module holds the hand-written ones):
 Extending it (issues 23 and 24): a part of the exported controller is one
 entry of :data:`ESTIMATORS` or :data:`LAWS` naming its C files (and the
 generated functions of :data:`discwalker.export.ccode.FUNCTIONS` it needs);
-the exporter copies the files of the parts chosen.  Today there is one of
-each: the filtered difference (the estimator of
-:mod:`discwalker.control._sensors`) and the plain law (with the optional
+the exporter copies the files of the parts chosen.  The estimators: the
+filtered difference (the estimator of :mod:`discwalker.control._sensors`)
+and, with a sensor suite, the EKF of :mod:`discwalker.closedloop._estimator`
+(``dw_ekf.h``: it estimates the whole state and detects the touchdown
+itself, so the controller calls it through its own ``dw_step_readings``);
+the laws: the plain law (with the optional
 clip at the torque limits) or the constrained law of
 :mod:`discwalker.control.envelope` (``dw_envelope.h``: the law's commanded
 accelerations realized within the motors, the torque limits, the disc-speed
 range and the friction cone, exported where the robot runs its motor model:
-the ``envelope`` of :func:`export_controller`); a Kalman estimator is a new
-entry and its C files with the same interface (``dw_estimator.h``).
+the ``envelope`` of :func:`export_controller`).
 
-Length: about 530 lines: every generated file's text (the configuration
+Length: about 680 lines: every generated file's text (the configuration
 header's defines, the constant tables, the README) is assembled here from
 the layouts the compiled Python reads, so that one module names them all.
 """

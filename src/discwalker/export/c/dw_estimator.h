@@ -5,8 +5,9 @@
  *     dq_k = a dq_{k-1} + (1 - a) (q_k - q_{k-1}) / T,  a = exp(-2 pi f_c T),
  * in the joints' own coordinates (no relabeling at a leg switch: the map to
  * the labels is linear, so this is the Python estimator's estimate mapped).
- * Another estimator (issue 24's Kalman filter) is another pair of files with
- * this interface: `discwalker export` picks the pair (discwalker.export.parts).
+ * Exported with a sensor suite (`discwalker export --sensors ...`) the state
+ * is estimated by the EKF of dw_ekf.h instead, through its own interface
+ * (dw_step_readings); this struct then stays unused in dw_state.
  */
 #ifndef DW_ESTIMATOR_H
 #define DW_ESTIMATOR_H
