@@ -423,6 +423,7 @@ def values_from(res: dict) -> dict:
     for k in ("step_mean", "step_max", "law_mean", "law_max"):
         v[f"arm_con_{k}"] = f"{a[k]:,.0f}"
     v["arm_con_rate"] = f"{CLOCK / a['step_max'] / 1e3:.1f}"
+    v["arm_con_law_rate"] = f"{CLOCK / a['law_max'] / 1e3:.1f}"
     st = con["stage"]
     v["con_stage_exact"] = (
         "bit for bit" if all(d["exact"] for d in st.values()) else "NOT bit for bit"

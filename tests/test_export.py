@@ -723,8 +723,9 @@ def test_export_page_is_what_its_stored_runs_give():
     assert con["equal"] and stored["equal"]
     for k in ("code_bytes", "table_bytes", "step_max", "law_max"):
         assert con[k] == stored[k], k
-    # the float program: the constrained law within the 10 kHz budget too (measured 9,400)
-    assert con["step_max"] <= 16_800
+    # the float program: the constrained law within the 10 kHz budget too, on the walk's
+    # samples and on 64 states where its limits bind (measured 9,400 and 10,400)
+    assert con["step_max"] <= 16_800 and con["law_max"] <= 16_800
     # the EKF's column (the export with compass_disc's [sensors])
     arm, _ = arm_runs_ekf()
     stored = res["ekf"]["arm"]["compass_disc"]

@@ -64,7 +64,8 @@ def vectors(model, controller, exported: Exported, steps: int = 1000) -> str:
     exported rate along a continuous-time walk of ``controller`` from its
     orbit (through its first touchdown: the joints in leg A's labels, the
     nearest encoder counts, the IMU's pitch, the stance foot's switch), and
-    64 states of that walk for ``dw_law`` alone."""
+    64 states of that walk for ``dw_law`` alone (a constrained law's: and
+    64 seeded states where its limits bind, :func:`~.verify.binding_states`)."""
     from ..closedloop.loop import ClosedLoop
     from ..gait.orbit import nominal_velocity
     from .inloop import joints_of
@@ -98,6 +99,12 @@ def vectors(model, controller, exported: Exported, steps: int = 1000) -> str:
     if ekf:
         gyro, acc = _imu_readings(model, ts, tr, rows, T)
     sel = np.linspace(0, len(tr.t) - 1, 64).astype(int)
+    law_t, law_q, law_dq = tr.t[sel], tr.q[sel], tr.dq[sel]
+    if info["law"] == "constrained":  # and 64 states where the limits bind: the program runs
+        from .verify import binding_states
+
+        bt, bq, bdq = binding_states(model, controller.gait, 64, seed=7)
+        law_t, law_q, law_dq = np.r_[law_t, bt], np.r_[law_q, bq], np.r_[law_dq, bdq]
 
     def arr(name, ctype, values, shape):
         vals = ", ".join(values)
@@ -111,7 +118,7 @@ def vectors(model, controller, exported: Exported, steps: int = 1000) -> str:
         "/* dw_vectors.h -- written by discwalker.export.arm: the fixed inputs of",
         " * dw_vectors_main.c (a continuous-time walk sampled at the exported rate). */",
         f"#define DW_V_STEPS {steps}",
-        "#define DW_V_LAWS 64",
+        f"#define DW_V_LAWS {len(law_t)}",
         arr("dw_v_dq0", "dw_real", [real(v) for v in dq0], "[DW_NQ]"),
         arr("dw_v_t", "double", [repr(float(t)) for t in ts], "[DW_V_STEPS]"),
         arr(
@@ -136,17 +143,17 @@ def vectors(model, controller, exported: Exported, steps: int = 1000) -> str:
             if ekf
             else []
         ),
-        arr("dw_v_law_t", "double", [repr(float(tr.t[k] - 0.0)) for k in sel], "[DW_V_LAWS]"),
+        arr("dw_v_law_t", "double", [repr(float(t)) for t in law_t], "[DW_V_LAWS]"),
         arr(
             "dw_v_law_q",
             "dw_real",
-            ["{" + ", ".join(real(v) for v in tr.q[k]) + "}" for k in sel],
+            ["{" + ", ".join(real(v) for v in q) + "}" for q in law_q],
             "[DW_V_LAWS][DW_NQ]",
         ),
         arr(
             "dw_v_law_dq",
             "dw_real",
-            ["{" + ", ".join(real(v) for v in tr.dq[k]) + "}" for k in sel],
+            ["{" + ", ".join(real(v) for v in dq) + "}" for dq in law_dq],
             "[DW_V_LAWS][DW_NQ]",
         ),
     ]
