@@ -20,6 +20,7 @@ from discwalker.control._sensors import (
     sense,
 )
 from discwalker.sim import signatures as sig
+from discwalker.sim._pointers import address
 
 # isort: split
 # <structure>: replaced, for each robot structure, by its constants, the
@@ -55,14 +56,21 @@ def rigid_truth(t, x, data):
     velocity ``J_hip dq`` (the stance foot at rest) and the normal force of
     the stance foot (the plant's ground reaction under the held torques, the
     monitor's ``m (J_com ddq + dJ_com dq) + m g`` along the stance patch's
-    normal), none on the swing foot; into the sensor block."""
+    normal), none on the swing foot; into the sensor block.  Without motors
+    the kernels share their sines and cosines at ``x`` (``trig_values``,
+    :mod:`discwalker.closedloop.trig`, in the estimator block's workspace,
+    which its prediction overwrites): the same values as ``accel`` and
+    ``com_force`` to the last bit."""
     label = sensor_clock(data)
     osn = int(data[H_SENSORS])
     w = int(data[H_SCRATCH])
     op = int(data[H_PLANT])
     pp = data[op : op + NP]
-    J = data[w + W_J : w + W_J + 2 * NPTS * NQ].reshape((NPTS, 2, NQ))
-    point_jacobians(x[0:NQ], pp, J)
+    oe = int(data[H_ESTIMATOR])
+    tr = data[oe + EK_TRIG : oe + EK_TRIG + NTRIG]
+    trig_values(x[0:NQ], tr)
+    J = carray(address(data, w + W_J), (NPTS, 2, NQ))  # views without the reshape helper
+    point_jacobians_t(x[0:NQ], tr, pp, J)
     vx = 0.0
     vz = 0.0
     for j in range(NQ):
@@ -72,9 +80,35 @@ def rigid_truth(t, x, data):
     data[osn + SN_V_IMU + 1] = vz
     if data[osn + SN_CONTACT_ON] == 0.0:
         return
-    accel(t, x, data)  # the plant's accelerations under the held torques
     ddq = data[w + W_DDQ : w + W_DDQ + NQ]
-    fx, fz = com_force(x[0:NQ], x[NQ:NX], ddq, pp, data)
+    if data[H_MOTORS] >= 0.0:
+        accel(t, x, data)  # the plant's accelerations under the held torques
+        fx, fz = com_force(x[0:NQ], x[NQ:NX], ddq, pp, data)
+    else:  # held_accel and com_force, with the shared sines and cosines
+        osm = int(data[H_SAMPLED])
+        D = carray(address(data, w + W_D), (NQ, NQ))
+        H = data[w + W_H : w + W_H + NQ]
+        mass_matrix_t(x[0:NQ], tr, pp, D)
+        bias_t(x[0:NQ], x[NQ:NX], tr, pp, H)
+        for i in range(NQ):
+            ddq[i] = -H[i]
+        for i in range(NU):
+            ddq[i] += data[osm + SM_U_HOLD + i]
+            data[w + W_U + i] = data[osm + SM_U_HOLD + i]
+        for i in range(NQ):  # kept for the sample's memo (sample)
+            for j in range(NQ):
+                data[oe + EK_D_PLANT + i * NQ + j] = D[i, j]
+            data[oe + EK_H_PLANT + i] = H[i]
+        solve_mass(D, ddq)
+        CK = carray(address(data, w + W_J), (2, NQ + 1))
+        com_kinematics_t(x[0:NQ], x[NQ:NX], tr, pp, CK)
+        mtot = total_mass(pp)
+        ax = CK[0, NQ]
+        az = CK[1, NQ]
+        for j in range(NQ):
+            ax += CK[0, j] * ddq[j]
+            az += CK[1, j] * ddq[j]
+        fx, fz = mtot * ax, mtot * (az + pp[P_GRAVITY])
     s = patch_slope(data, step_index(data) - 1)
     data[osn + SN_FN + label] = fx * math.sin(s) + fz * math.cos(s)
     data[osn + SN_FN + 1 - label] = 0.0
@@ -97,8 +131,8 @@ def sense_and_estimate(t, x, data):
         seed_noise(s[SN_SEED])
     label = sensor_clock(data)
     orl = int(data[H_RELABEL])
-    R = data[orl : orl + NQ * NQ].reshape((NQ, NQ))
-    U = data[o + SM_U_RELABEL : o + SM_U_RELABEL + NU * NU].reshape((NU, NU))
+    R = carray(address(data, orl), (NQ, NQ))  # views without the reshape helper
+    U = carray(address(data, o + SM_U_RELABEL), (NU, NU))
     sense(s, x, R, first)
     if first:
         estimator_start(e, x)
@@ -242,6 +276,29 @@ def sample(t, x_, data_):
     hold its output.  Returns the next sample time."""
     data = carray(data_, (int(data_[H_SIZE]),))
     x = carray(x_, (NX,))
-    if data[H_SENSORS] >= 0.0:
+    sensors = data[H_SENSORS] >= 0.0
+    if sensors:
         rigid_truth(t, x, data)
-    return sampled_control(t, x, data)
+    t_next = sampled_control(t, x, data)
+    if data[H_MOTORS] < 0.0 and not memo_hit(t, x, data):
+        # the plant's accelerations at (t, x) under the torques now held, once:
+        # what the core's next evaluation of the flow (here) and the monitor's
+        # ``accel`` would each compute (held_accel's arithmetic, its W_U and
+        # code); with contact switches rigid_truth has D and H at this x
+        o = int(data[H_SAMPLED])
+        w = int(data[H_SCRATCH])
+        ddq = data[w + W_DDQ : w + W_DDQ + NQ]
+        for i in range(NU):
+            data[w + W_U + i] = data[o + SM_U_HOLD + i]
+        if sensors and data[int(data[H_SENSORS]) + SN_CONTACT_ON] != 0.0:
+            oe = int(data[H_ESTIMATOR])
+            D = carray(address(data, oe + EK_D_PLANT), (NQ, NQ))
+            for i in range(NQ):
+                ddq[i] = -data[oe + EK_H_PLANT + i]
+            for i in range(NU):
+                ddq[i] += data[o + SM_U_HOLD + i]
+            solve_mass(D, ddq)
+        else:
+            held_accel(x, data, ddq)
+        memo_store(t, x, data, int(data[o + SM_CODE]), int(data[o + SM_SAT]))
+    return t_next
