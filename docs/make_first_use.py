@@ -10,7 +10,8 @@ docs/make_docs.py):
   this machine (said in the json: a fresh machine also downloads ~200 MB);
 * ``main job``: ``discwalker reproduce`` with an empty discwalker cache (the
   sympy derivation, the numba compilation, the runs);
-* ``tests``: the README's test command (``pytest -q``) on this checkout,
+* ``tests``: the README's test command (``pytest -q -n auto --dist loadfile``,
+  :func:`test_command`) on this checkout,
   its own cache warm.
 
 Wall and CPU seconds (children's user + system), the machine (cores, CPU
@@ -83,12 +84,22 @@ def measure(tests: bool, log=None) -> dict:
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     if tests:
-        cmd = f"{sys.executable} -m pytest -q -p no:cacheprovider"
+        cmd = test_command().replace(".venv/bin/python", sys.executable, 1)
+        res["test_command"] = test_command()
+        cmd += " -p no:cacheprovider"
         with open(log or os.devnull, "w") as out:
             res["tests"] = _timed(cmd, False, cwd=ROOT, stdout=out, stderr=subprocess.STDOUT)
     elif "tests" in old:
         res["tests"] = old["tests"]
     return res
+
+
+def test_command() -> str:
+    """The README's test command without its set-up (the last ``&&`` part of
+    the second command of docs/README.md.in)."""
+    text = (ROOT / "docs" / "README.md.in").read_text()
+    blocks = [b for b in text.split("```")[1::2] if b.strip()]
+    return blocks[1].strip().split(" && ")[-1]
 
 
 def main(argv=None) -> int:

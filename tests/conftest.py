@@ -36,6 +36,13 @@ import discwalker as dw  # noqa: E402
 PRESETS = ("compass_gait", "compass_disc", "torso_disc", "simplest_walker")
 
 
+def pytest_xdist_auto_num_workers(config):
+    """``-n auto`` (the README's test command): one worker per core the
+    process may use, at most 4 (each worker compiles the kernels its tests
+    need on a cold cache; beyond that they mostly compile the same ones)."""
+    return max(1, min(4, len(os.sched_getaffinity(0))))
+
+
 @functools.cache
 def robot(name: str) -> dw.Robot:
     return dw.load_robot(name)
