@@ -74,12 +74,7 @@ def model_accel(q, dq, u, pm, arm, D, Hb, ddq, tr):
     mass_matrix_t(q, tr, pm, D)
     for i in range(NU):
         D[i, i] += arm[i]
-    bias_t(q, dq, tr, pm, Hb)
-    for i in range(NQ):
-        ddq[i] = -Hb[i]
-    for i in range(NU):
-        ddq[i] += u[i]
-    solve_mass(D, ddq)
+    speed_accel(q, dq, u, pm, D, Hb, ddq, tr)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")

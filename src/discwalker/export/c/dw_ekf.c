@@ -132,20 +132,13 @@ static dw_real solve_inplace(int n, dw_real *A, int nb, dw_real *B)
     return min_pivot / scale;
 }
 
-/* the Kalman update by z = h . x + v, v ~ N(0, r) (scalar_update); 0 when gated */
-static int scalar_update(dw_real x[DW_NE], dw_real P[DW_NE * DW_NE], const dw_real h[DW_NE],
-                         dw_real innovation, dw_real r, dw_real gate)
+/* the gated tail of both updates: with ph = P h and S = h P h + r, 0 when S is
+ * not positive or the innovation is outside the gate, else x += ph innovation / S
+ * and the symmetric P -= ph ph^T / S */
+static int gated_update(dw_real x[DW_NE], dw_real P[DW_NE * DW_NE], const dw_real ph[DW_NE],
+                        dw_real S, dw_real innovation, dw_real gate)
 {
-    dw_real ph[DW_NE], S = r;
     int i, j;
-    for (i = 0; i < DW_NE; i++) {
-        dw_real s = DW_C(0.0);
-        for (j = 0; j < DW_NE; j++)
-            s += M(P, i, j) * h[j];
-        ph[i] = s;
-    }
-    for (i = 0; i < DW_NE; i++)
-        S += h[i] * ph[i];
     if (!(S > DW_C(0.0)))
         return 0;
     if (gate > DW_C(0.0) && innovation * innovation > gate * S)
@@ -161,31 +154,36 @@ static int scalar_update(dw_real x[DW_NE], dw_real P[DW_NE * DW_NE], const dw_re
     return 1;
 }
 
+/* the Kalman update by z = h . x + v, v ~ N(0, r) (scalar_update); 0 when gated */
+static int scalar_update(dw_real x[DW_NE], dw_real P[DW_NE * DW_NE], const dw_real h[DW_NE],
+                         dw_real innovation, dw_real r, dw_real gate)
+{
+    dw_real ph[DW_NE], S = r;
+    int i, j;
+    for (i = 0; i < DW_NE; i++) {
+        dw_real s = DW_C(0.0);
+        for (j = 0; j < DW_NE; j++)
+            s += M(P, i, j) * h[j];
+        ph[i] = s;
+    }
+    for (i = 0; i < DW_NE; i++)
+        S += h[i] * ph[i];
+    return gated_update(x, P, ph, S, innovation, gate);
+}
+
 /* scalar_update for h = e_i0 (i1 < 0) or e_i0 + e_i1 (scalar_update_rows) */
 static int scalar_update_rows(dw_real x[DW_NE], dw_real P[DW_NE * DW_NE], int i0, int i1,
                               dw_real innovation, dw_real r, dw_real gate)
 {
     dw_real ph[DW_NE], S;
-    int i, j;
+    int i;
     if (i1 >= 0)
         S = r + M(P, i0, i0) + DW_C(2.0) * M(P, i0, i1) + M(P, i1, i1);
     else
         S = r + M(P, i0, i0);
-    if (!(S > DW_C(0.0)))
-        return 0;
-    if (gate > DW_C(0.0) && innovation * innovation > gate * S)
-        return 0;
     for (i = 0; i < DW_NE; i++)
         ph[i] = M(P, i, i0) + (i1 >= 0 ? M(P, i, i1) : DW_C(0.0));
-    for (i = 0; i < DW_NE; i++)
-        x[i] += ph[i] * innovation / S;
-    for (i = 0; i < DW_NE; i++)
-        for (j = i; j < DW_NE; j++) {
-            const dw_real v = M(P, i, j) - ph[i] * ph[j] / S;
-            M(P, i, j) = v;
-            M(P, j, i) = v;
-        }
-    return 1;
+    return gated_update(x, P, ph, S, innovation, gate);
 }
 
 /* P <- Phi P Phi^T + Q, Phi = I + T A (predict_covariance_mechanical): A's
