@@ -593,7 +593,7 @@ def test_cortex_m4f_runs_the_ekf_within_a_millisecond():
     QEMU: 1000 samples of dw_step on an ideal IMU's readings through a
     touchdown (the EKF detects it and resets) print the host float build's
     torques to the last bit; every call within 168,000 instructions (1 kHz at
-    168 MHz; measured 44,160 at the touchdown, 14,755 on average)."""
+    168 MHz; measured 44,320 at the touchdown, 14,778 on average)."""
     arm, host = arm_runs_ekf()
     assert arm.touchdowns == host.touchdowns >= 1
     assert np.all(arm.step_codes == 0) and np.all(arm.law_codes == 0)
