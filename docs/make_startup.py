@@ -9,7 +9,8 @@ Every ``{{name}}`` of the template is a number or a status line computed here
 gains of the template (``gamma`` = 0.01 and the scaling rule's
 of docs/gains.md, the default ``gamma = auto``) and for
 ``compass_disc`` at the paper's gains, and for the kneed ``rabbit_disc`` at
-``gamma = auto`` (the scaling rule's value): with the start-up rule (the default),
+``gamma = auto`` (the scaling rule's value), each from its default rest
+posture (for ``rabbit_disc`` its gait's post-impact posture): with the start-up rule (the default),
 without it on real ground, and without it on ideal ground (the friction that
 start needs).  ``tests/test_startup.py`` renders it again
 and fails when the committed file differs.
@@ -75,7 +76,11 @@ def case_values(key: str, robot: str, gamma) -> dict:
     nr = on.model.n_shape
     y = tr.steps[-1].y_minus
     first = tr.step_index == 0
+    q0 = on.scenario.x0[: on.model.n]
+    knees = [q0[on.model.index(c)] for c in ("q_ks", "q_kw") if c in on.model.coordinates]
     v = {
+        "qN": f"{np.degrees(q0[on.model.index('q_N')]):.3g}",
+        "knees": ", ".join(f"{k:.3g}" for k in knees) or "-",
         "gamma": f"{on.controller.gamma:.3g}",
         "mu": f"{on.plant.params.environment.friction:g}",
         "status": tr.status.message,

@@ -2,9 +2,9 @@
 constrained law, docs/motors.md): on the rigid engine it walks and converges
 (analysis.metrics.converged_at), in MuJoCo it walks and its periods settle
 (app.motors.settled_at); the disc stays inside its range and every torque
-inside its motor's stall torque.  rabbit_disc in MuJoCo does not start from
-rest, with ideal actuators either (a limit of the MuJoCo engine's kneed start,
-docs/motors.md): expected to fail, so a fix shows up here."""
+inside its motor's stall torque.  rabbit_disc starts from its default rest
+posture, its gait's post-impact posture (tests/test_mujoco_kneed.py: why not
+the straight-knee stance at -10 deg)."""
 
 from __future__ import annotations
 
@@ -19,13 +19,7 @@ CASES = [
     ("torso_disc", "rigid"),
     ("torso_disc", "mujoco"),
     ("rabbit_disc", "rigid"),
-    pytest.param(
-        "rabbit_disc",
-        "mujoco",
-        marks=pytest.mark.xfail(
-            strict=True, reason="the MuJoCo engine does not start the kneed robot from rest"
-        ),
-    ),
+    ("rabbit_disc", "mujoco"),
 ]
 
 

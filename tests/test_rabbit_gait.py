@@ -192,11 +192,12 @@ def test_hzd_walks_rabbit_without_a_disc_50_steps_from_its_orbit(hzd_gait):
 # ---- rabbit_disc from rest on real ground (issue 15's "what must hold") ----
 def test_rabbit_disc_walks_50_steps_from_rest_and_converges(gait):
     """``discwalker simulate --robot rabbit_disc`` as it starts by default: at
-    rest with both feet down, gamma = auto (docs/gains.md's scaling rule), real
-    ground (friction 0.8), the friction-aware start-up rule (docs/start-up.md).
-    Measured (December 2026): 50 steps, |h_r|, |c| ~ 3e-13 at the last impact,
-    first-step friction demand at the rule's cap 0.72; without the rule the
-    stance foot slips at t = 0."""
+    rest in its gait's post-impact posture (both feet down, knees bent; not
+    the straight-knee stance at -10 deg, whose reference drives the trailing
+    foot into the ground: tests/test_mujoco_kneed.py), gamma = auto
+    (docs/gains.md's scaling rule), real ground (friction 0.8), the
+    friction-aware start-up rule (docs/start-up.md).  From the straight-knee
+    stance at -10 deg the plain law's stance foot slips at t = 0."""
     from discwalker.app.experiment import Experiment
     from discwalker.app.runs import run_walk
 
@@ -216,8 +217,9 @@ def test_rabbit_disc_walks_50_steps_from_rest_and_converges(gait):
     assert mu == 0.8  # the preset's
     # the start-up rule keeps the demand under mu (1 - margin), margin 0.1
     assert run.metrics["required_friction"] <= 0.9 * mu + 1e-9
-    # the plain law from the same rest posture slips at once
-    off = run_walk(exp.replace(startup="off", steps=1), gait=gait, model=model, record=False)
+    # the plain law from the straight-knee stance at -10 deg slips at once
+    straight = exp.replace(startup="off", steps=1, from_rest="-10,-20")
+    off = run_walk(straight, gait=gait, model=model, record=False)
     assert not off.trajectory.status.ok and "slips" in off.trajectory.status.message
 
 

@@ -231,7 +231,9 @@ OPTIONS: tuple[Option, ...] = (
         str,
         None,
         "start at rest at QN_DEG,QR_DEG; write --from-rest=-10,-20 (the paper's start; "
-        "the default is that stance about the slope normal)",
+        "the default is that stance about the slope normal, or the gait's post-impact "
+        "posture where the gait's reference at that stance has the trailing foot below "
+        "the ground, as for rabbit_disc)",
         "run",
     ),
     Option("from_orbit", bool, False, "start on the nominal orbit just after impact", "run"),
@@ -845,7 +847,22 @@ class Experiment:
         (within :data:`REST_GROUND_TOL` of a leg length, then ``q_r`` is put
         exactly on the guard ``q_r = 2 (q_N - slope)``), or the swing foot in the
         air (a notice on stderr says so); the stance foot is the one at the
-        origin."""
+        origin.
+
+        The law drives the shape to the gait's reference at the posture's
+        ``q_N`` (continued along its tangent before the step's ``q_N^+``).
+        Where that reference posture has the trailing foot below the ground
+        (:func:`reference_foot_gap`; ``rabbit_disc``: its gait starts at
+        ``q_N^+ = -4.84`` deg with bent knees, and its reference at -10 deg
+        puts the trailing foot 121 mm under the ground), the start would
+        push the trailing foot into the ground: the rigid engine, which on
+        flat ground does not check a foot behind the stance foot, lets it
+        pass under the ground (22 mm for ``rabbit_disc``), MuJoCo's ground
+        holds it and the robot stands up on it (the
+        stance foot leaves the ground).  So the *default* start is then the
+        gait's own post-impact posture ``q^+`` at rest (both feet down, the
+        shape on its reference), and a posture given in ``from_rest`` gets a
+        warning (docs/motors.md)."""
         import numpy as np
 
         from ..gait.orbit import nominal_velocity  # not gait.design: scipy.optimize
@@ -858,6 +875,8 @@ class Experiment:
         if text is None:
             qN = model.slope - np.radians(10.0)
             qr = float(q_leg_on_guard(model, qN))
+            if reference_foot_gap(model, gait, qN) < -REST_GROUND_TOL * model.params.leg.length:
+                return np.r_[gait_rest_posture(model, gait), np.zeros(model.n)]
         else:
             try:
                 qN_deg, qr_deg = (float(x) for x in text.replace(" ", "").split(","))
@@ -900,6 +919,17 @@ class Experiment:
                 f"starting at rest on the stance foot; the swing foot is "
                 f"{height * 1000:.3g} mm above the ground"
             )
+        gap = reference_foot_gap(model, gait, qN)
+        if text is not None and gap < -REST_GROUND_TOL * model.params.leg.length:
+            from ..progress import warning
+
+            warning(
+                f"from_rest = {text!r}: the gait's reference at q_N = {np.degrees(qN):.4g} deg "
+                f"(its step starts at {np.degrees(gait.q_plus):.4g} deg) has the trailing foot "
+                f"{-gap * 1000:.3g} mm below the ground: the law drives it into the ground "
+                "(MuJoCo: the robot stands up on it); the default start (no from_rest) is the "
+                "gait's post-impact posture"
+            )
         return np.r_[q, np.zeros(model.n)]
 
     def to_dict(self) -> dict:
@@ -912,6 +942,26 @@ class Experiment:
         return dataclasses.replace(
             self, values={**self.values, **changes}, explicit=self.explicit - set(changes)
         )
+
+
+def reference_foot_gap(model, gait, qN: float) -> float:
+    """Height [m] of the swing foot above the ground in the gait's reference
+    posture at ``qN`` (the shape ``h_r`` on the reference the law tracks,
+    continued along its tangent outside the step): negative where a start
+    at that ``q_N`` is driven to put the trailing foot below the ground."""
+    from ..gait.orbit import gait_orbit
+
+    q = gait_orbit(model, gait, [float(qN)], disc_reference=False).q[0]
+    return model.swing_foot_height(q)
+
+
+def gait_rest_posture(model, gait):
+    """The gait's post-impact configuration ``q^+`` (both feet on the ground,
+    the shape on its reference at ``q_N^+``, the disc at 0): the posture of
+    a start at rest on the gait."""
+    from ..gait.orbit import gait_orbit
+
+    return gait_orbit(model, gait, [gait.q_plus], disc_reference=False).q[0].copy()
 
 
 def parse_terrain(spec: str, steps: int):

@@ -94,7 +94,8 @@ P_ELLIPTIC = 6  # 1.0 elliptic cone, 0.0 pyramidal
 P_SX = 7  # qpos address of slide x (= dof address)
 P_SZ = 8
 P_BAND_RULE = 9  # 1.0: the midstance band rule is on
-EP_LEN = 10
+P_IMPACT_TIME = 10  # [s] q_N's rate is not checked this long after a touchdown in double support
+EP_LEN = 11
 
 # ---- engine state (array ``es``) ----
 E_LABEL = 0  # 0: leg_a is the stance leg, 1: leg_b
@@ -109,7 +110,8 @@ E_IMP_N = 8
 E_FIRST = 9  # 1.0 until the first sample is done
 E_ROWS = 10  # rows recorded so far
 E_SAT = 11  # saturated at the last sample
-E_X_MINUS = 12  # state at the last sample before the touchdown (old labels)
+E_IMPACT = 12  # 1.0 from a touchdown until the trailing foot's lift-off (the soft impact)
+E_X_MINUS = 13  # state at the last sample before the touchdown (old labels)
 E_X_PLUS = E_X_MINUS + NX  # state at the touchdown sample (new labels)
 E_Y_MINUS = E_X_PLUS + NX
 E_INFO = E_Y_MINUS + NY  # [mean disc speed, sigma offset, duration] of the finished step
@@ -443,6 +445,7 @@ def sample(
         if data[H_SAMPLED] >= 0.0:  # the controller's contact signal, as in the rigid reset
             hold_through_impact(data)
         es[E_LIFTED] = 0.0
+        es[E_IMPACT] = 1.0
         es[E_IMP_T] = 0.0
         es[E_IMP_N] = 0.0
         es[E_OFF_SINCE] = -1.0
@@ -454,6 +457,7 @@ def sample(
     # ---- lift-off of the trailing (swing) foot: no contact, above the ground line
     elif es[E_LIFTED] == 0.0 and F[sw, 2] == 0.0 and height > 0.0:
         es[E_LIFTED] = 1.0
+        es[E_IMPACT] = 0.0
         es[E_VTRAIL] = feet[6] * tn[2] + feet[7] * tn[3]
         event = EV_LIFTOFF
     if es[E_LIFTED] == 0.0:
@@ -560,7 +564,10 @@ def sample(
     hip_h = (feet[0] + P[I_HIP, 0]) * tn[2] + (feet[1] + P[I_HIP, 1]) * tn[3]
     if hip_h < data[oc + C_HIP_MIN]:
         return event, FAIL_HIP_LOW
-    if x[NX - 1] < data[oc + C_MIN_DQN]:
+    # q_N's rate is the stance leg's after the impact: not judged in the middle
+    # of the soft impact (module header), for at most P_IMPACT_TIME
+    impacting = es[E_IMPACT] != 0.0 and t - data[ost + ST_T_START] < ep[P_IMPACT_TIME]
+    if x[NX - 1] < data[oc + C_MIN_DQN] and not impacting:
         return event, FAIL_BACKWARDS
     if t - data[ost + ST_T_START] > data[oc + C_MAX_STEP_TIME]:
         return event, FAIL_NO_IMPACT

@@ -81,6 +81,15 @@ off the ground longer than ``liftoff_time`` [s], a non-finite state.  The
 foot position is the sphere's centre, which also moves by rolling (about
 ``foot_radius`` x the leg's swing angle, 1.3 mm per step for
 ``compass_disc``, well inside the default 5 mm).
+The rigid engine judges ``q_N``'s rate after its impact map; here the impact
+takes MuJoCo's contact a few milliseconds, and the touchdown sample sees the
+new stance leg still turning with the striking leg's velocity (for
+``rabbit_disc`` on its orbit ``dq_N = -0.09`` rad/s at that sample, +0.24
+rad/s one sample later, at the trailing foot's lift-off;
+``tests/test_mujoco_kneed.py``).  So from a touchdown until the trailing foot's lift-off
+(the end of the soft impact, ``MujocoSamples.liftoff``), for less than
+``impact_time`` [s], ``q_N`` running backwards is not a fall (34); before
+the first touchdown and after each lift-off it is checked at every sample.
 
 **Layout surface.**  The kernel reads the closed loop's data vector only
 through names, bound once in one block at the top of ``_mujoco.py``: the
@@ -182,7 +191,10 @@ class MujocoEngine:
     [Hz]: the controller's sample rate, a whole number of MuJoCo steps per
     sample; ``slip`` [m]: the stance foot may slide this far from where it
     landed; ``liftoff_time`` [s]: the stance foot may be off the ground this
-    long; ``band_filter``: the midstance rule (module docstring, item 4).
+    long; ``band_filter``: the midstance rule (module docstring, item 4);
+    ``impact_time`` [s]: from a touchdown until the trailing foot's lift-off,
+    for less than this long, ``q_N`` running backwards is not a fall (module
+    docstring, **Failures**; 0: judged at every sample).
     """
 
     settings: MujocoSettings = field(default_factory=MujocoSettings)
@@ -190,6 +202,7 @@ class MujocoEngine:
     slip: float = 0.005
     liftoff_time: float = 0.02
     band_filter: bool = True
+    impact_time: float = 0.02
 
     def __post_init__(self) -> None:
         rate = check_number("control_rate", self.control_rate, "Hz", gt=0)
@@ -201,6 +214,7 @@ class MujocoEngine:
             )
         check_number("mujoco slip", self.slip, "m", gt=0)
         check_number("mujoco liftoff_time", self.liftoff_time, "s", ge=0)
+        check_number("mujoco impact_time", self.impact_time, "s", ge=0)
 
     @property
     def substeps(self) -> int:
@@ -215,6 +229,7 @@ class MujocoEngine:
             "slip": self.slip,
             "liftoff_time": self.liftoff_time,
             "band_filter": self.band_filter,
+            "impact_time": self.impact_time,
             "mujoco": self.settings.as_dict(params),
         }
 
@@ -305,6 +320,7 @@ class MujocoLoop:
         ep[K.P_SX] = m.joint("x").qposadr[0]
         ep[K.P_SZ] = m.joint("z").qposadr[0]
         ep[K.P_BAND_RULE] = float(self.engine.band_filter)
+        ep[K.P_IMPACT_TIME] = self.engine.impact_time
         return ep
 
     def _push(self, d, impulse: float, nsub: int) -> None:
