@@ -189,6 +189,7 @@ def values(runs: dict) -> dict:
     v["mj_rate"] = f"{me.control_rate:g}"
     v["mj_slip_mm"] = f"{1e3 * me.slip:g}"
     v["mj_liftoff_ms"] = f"{1e3 * me.liftoff_time:g}"
+    v["mj_impact_ms"] = f"{1e3 * me.impact_time:g}"
     from discwalker.closedloop import layout as L
     from discwalker.dynamics.robot import load_robot
 

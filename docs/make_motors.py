@@ -8,7 +8,9 @@ disc from rest within its motors (the constrained law,
 :mod:`discwalker.control.envelope`) on the rigid engine and in MuJoCo, the
 same starts with ideal actuators (what the start asks), ``compass_disc`` with
 its first disc motor (110 rad/s no-load) from the paper's posture and from a
-smaller lean, ``rabbit`` from its orbit, and a long walk on rough ground with
+smaller lean, ``rabbit`` from its orbit, ``rabbit_disc`` from the
+straight-knee stance it does not start from (:func:`straight_knee_start`),
+and a long walk on rough ground with
 sensor noise and sampled control without and with disc-speed regulation;
 their results go to ``docs/motors.json``.  The page is ``docs/motors.md.in``
 with every ``{{name}}`` filled from that json and the presets' motor tables
@@ -71,6 +73,62 @@ def first_motor_robot(tmp: Path) -> str:
     return str(f)
 
 
+#: rabbit_disc's old default rest posture (straight knees): q_N, q_r [deg]
+STRAIGHT_KNEES = "-10,-20"
+#: the window [s] in which that start's trailing foot is watched
+STRAIGHT_WINDOW = 0.3
+#: steps of rabbit_disc's MuJoCo walk from its orbit
+ORBIT_STEPS = 10
+
+
+def straight_knee_start(log=print) -> dict:
+    """Why ``rabbit_disc`` does not start from the straight-knee stance at
+    -10 deg (its old default, :data:`STRAIGHT_KNEES`): its gait's step start
+    and knees, the trailing foot's height in the reference posture at -10
+    deg, the rigid walk's lowest trailing foot and least stance normal force
+    over the first :data:`STRAIGHT_WINDOW` s, and MuJoCo's walk (status, the
+    trailing foot's largest normal force over the weight); and the MuJoCo
+    walk from the orbit: ``dq_N`` at the first touchdown sample and one
+    sample later (the soft impact, ``MujocoEngine.impact_time``)."""
+    import numpy as np
+
+    from discwalker.app.experiment import Experiment, gait_rest_posture, reference_foot_gap
+    from discwalker.app.scenario import build_scenario
+    from discwalker.closedloop.mujoco_engine import MujocoEngine, MujocoLoop
+
+    log("rabbit_disc from the straight-knee stance, rigid and MuJoCo ...")
+    exp = Experiment.from_values({"robot": "rabbit_disc", "from_rest": STRAIGHT_KNEES, "steps": 1})
+    sc = build_scenario(exp)
+    model, gait = sc.model, sc.gait
+    tr = sc.simulate()
+    w = tr.t < STRAIGHT_WINDOW
+    k = int(np.argmin(tr.swing_height[w]))
+    mj = MujocoLoop(sc.loop, MujocoEngine())
+    tm = mj.simulate(sc.x0, steps=1)
+    weight = sc.plant.total_mass * sc.plant.params.environment.gravity
+    ideal = build_scenario(exp.replace(motors="ideal"))
+    ti = MujocoLoop(ideal.loop, MujocoEngine()).simulate(ideal.x0, steps=1)
+    q_plus = gait_rest_posture(model, gait)
+    orbit = build_scenario(Experiment.from_values({"robot": "rabbit_disc"}), start="orbit")
+    to = MujocoLoop(orbit.loop, MujocoEngine()).simulate(orbit.x0, steps=ORBIT_STEPS)
+    i = np.flatnonzero(to.t == to.steps[0].t_impact)[-1]  # the touchdown sample, new labels
+    return {
+        "q_plus_deg": float(np.degrees(gait.q_plus)),
+        "knees": [float(q_plus[model.index(c)]) for c in ("q_ks", "q_kw")],
+        "reference_gap": float(reference_foot_gap(model, gait, np.radians(-10.0))),
+        "rigid_status": tr.status.message,
+        "rigid_min_height": float(tr.swing_height[w][k]),
+        "rigid_min_t": float(tr.t[w][k]),
+        "rigid_min_normal": float(tr.grf[w, 1].min()),
+        "mujoco_status": tm.status.message,
+        "mujoco_trailing_peak": float(mj.samples.swing_grf[:, 1].max() / weight),
+        "mujoco_ideal_status": ti.status.message,
+        "orbit_status": to.status.message,
+        "touchdown_dq_N": float(to.dq[i, -1]),
+        "next_dq_N": float(to.dq[i + 1, -1]),
+    }
+
+
 def compute(workers: int = 1, log=print) -> dict:
     """Every run of the page (see the module docstring)."""
     from discwalker.app.motors import momentum_case, start_case
@@ -93,6 +151,7 @@ def compute(workers: int = 1, log=print) -> dict:
     res["rabbit_orbit"] = start_case(
         {"robot": "rabbit", "controller": "hzd", "from_orbit": True}, STEPS
     )
+    res["rabbit_straight_knees"] = straight_knee_start(log)
     for reg in (False, True):
         log(f"{MOMENTUM_STEPS} steps on rough ground, regulation {reg} ...")
         res[f"momentum_{'reg' if reg else 'plain'}"] = momentum_case(
@@ -268,10 +327,32 @@ def values(res: dict) -> dict:
         "compass_first": f"{cr['first_period']:.2f}",
         "compass_ideal_first": f"{ci['first_period']:.2f}",
         "rabbit_status": res["rabbit_orbit"]["status"],
+        **straight_values(res["rabbit_straight_knees"]),
         "torso_power": f"{_power('torso_disc'):.0f}",
         "rabbit_power": f"{_power('rabbit_disc'):.0f}",
         "momentum_steps": f"{MOMENTUM_STEPS}",
         "momentum_options": ", ".join(f"`{k} = {v}`" for k, v in MOMENTUM.items()),
+    }
+
+
+def straight_values(d: dict) -> dict:
+    """The ``{{rd_*}}`` values of :func:`straight_knee_start`'s runs."""
+    return {
+        "rd_straight": STRAIGHT_KNEES,
+        "rd_qplus": f"{d['q_plus_deg']:.3g}",
+        "rd_knees": ", ".join(f"{k:.2f}" for k in d["knees"]),
+        "rd_gap": f"{-1e3 * d['reference_gap']:.0f}",
+        "rd_rigid_status": d["rigid_status"],
+        "rd_rigid_min": f"{-1e3 * d['rigid_min_height']:.0f}",
+        "rd_rigid_t": f"{d['rigid_min_t']:.2f}",
+        "rd_rigid_fn": f"{d['rigid_min_normal']:.0f}",
+        "rd_window": f"{STRAIGHT_WINDOW:g}",
+        "rd_mj_status": d["mujoco_status"],
+        "rd_mj_peak": f"{d['mujoco_trailing_peak']:.1f}",
+        "rd_mj_ideal_status": d["mujoco_ideal_status"],
+        "rd_orbit_status": d["orbit_status"],
+        "rd_td_dqN": f"{d['touchdown_dq_N']:.2f}",
+        "rd_next_dqN": f"{d['next_dq_N']:.2f}",
     }
 
 
