@@ -231,9 +231,8 @@ OPTIONS: tuple[Option, ...] = (
         str,
         None,
         "start at rest at QN_DEG,QR_DEG; write --from-rest=-10,-20 (the paper's start; "
-        "the default is that stance about the slope normal, or the gait's post-impact "
-        "posture where the gait's reference at that stance has the trailing foot below "
-        "the ground, as for rabbit_disc)",
+        "default: that stance about the slope normal, or the gait's post-impact posture "
+        "where its reference there has the trailing foot under the ground: rabbit_disc)",
         "run",
     ),
     Option("from_orbit", bool, False, "start on the nominal orbit just after impact", "run"),
