@@ -94,7 +94,7 @@ P_ELLIPTIC = 6  # 1.0 elliptic cone, 0.0 pyramidal
 P_SX = 7  # qpos address of slide x (= dof address)
 P_SZ = 8
 P_BAND_RULE = 9  # 1.0: the midstance band rule is on
-P_IMPACT_TIME = 10  # [s] q_N's rate is not checked this long after a touchdown in double support
+P_IMPACT_TIME = 10  # [s] q_N's rate is not judged this long after a touchdown, before lift-off
 EP_LEN = 11
 
 # ---- engine state (array ``es``) ----
@@ -565,7 +565,7 @@ def sample(
     if hip_h < data[oc + C_HIP_MIN]:
         return event, FAIL_HIP_LOW
     # q_N's rate is the stance leg's after the impact: not judged in the middle
-    # of the soft impact (module header), for at most P_IMPACT_TIME
+    # of the soft impact (mujoco_engine's docstring, Failures), for less than P_IMPACT_TIME
     impacting = es[E_IMPACT] != 0.0 and t - data[ost + ST_T_START] < ep[P_IMPACT_TIME]
     if x[NX - 1] < data[oc + C_MIN_DQN] and not impacting:
         return event, FAIL_BACKWARDS

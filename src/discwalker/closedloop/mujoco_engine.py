@@ -86,10 +86,11 @@ takes MuJoCo's contact a few milliseconds, and the touchdown sample sees the
 new stance leg still turning with the striking leg's velocity (for
 ``rabbit_disc`` on its orbit ``dq_N = -0.09`` rad/s at that sample, +0.24
 rad/s one sample later, at the trailing foot's lift-off;
-``tests/test_mujoco_kneed.py``).  So from a touchdown until the trailing foot's lift-off
-(the end of the soft impact, ``MujocoSamples.liftoff``), for less than
-``impact_time`` [s], ``q_N`` running backwards is not a fall (34); before
-the first touchdown and after each lift-off it is checked at every sample.
+``tests/test_mujoco_kneed.py``).  So from a touchdown until the trailing
+foot's lift-off (the end of the soft impact, ``MujocoSamples.liftoff``), for
+less than ``impact_time`` [s], ``q_N`` running backwards is not a fall (34);
+before the first touchdown and after each lift-off it is checked at every
+sample.
 
 **Layout surface.**  The kernel reads the closed loop's data vector only
 through names, bound once in one block at the top of ``_mujoco.py``: the
