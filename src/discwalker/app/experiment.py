@@ -861,7 +861,8 @@ class Experiment:
         stance foot leaves the ground).  So the *default* start is then the
         gait's own post-impact posture ``q^+`` at rest (both feet down, the
         shape on its reference), and a posture given in ``from_rest`` gets a
-        warning (docs/motors.md)."""
+        warning (docs/motors.md).  ``gait`` None (a start at rest without
+        one): the posture alone, no reference to compare."""
         import numpy as np
 
         from ..gait.orbit import nominal_velocity  # not gait.design: scipy.optimize
@@ -874,7 +875,8 @@ class Experiment:
         if text is None:
             qN = model.slope - np.radians(10.0)
             qr = float(q_leg_on_guard(model, qN))
-            if reference_foot_gap(model, gait, qN) < -REST_GROUND_TOL * model.params.leg.length:
+            tol = REST_GROUND_TOL * model.params.leg.length
+            if gait is not None and reference_foot_gap(model, gait, qN) < -tol:
                 return np.r_[gait_rest_posture(model, gait), np.zeros(model.n)]
         else:
             try:
@@ -918,8 +920,8 @@ class Experiment:
                 f"starting at rest on the stance foot; the swing foot is "
                 f"{height * 1000:.3g} mm above the ground"
             )
-        gap = reference_foot_gap(model, gait, qN)
-        if text is not None and gap < -REST_GROUND_TOL * model.params.leg.length:
+        gap = 0.0 if gait is None or text is None else reference_foot_gap(model, gait, qN)
+        if gap < -tol:
             from ..progress import warning
 
             warning(
