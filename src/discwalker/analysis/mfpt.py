@@ -65,6 +65,7 @@ import numpy as np
 from scipy.optimize import brentq
 from scipy.stats import norm
 
+from ..closedloop.batch import SWITCHING
 from ..closedloop.terrain import Terrain
 from ..impact.plastic import impact_map
 from .mfpt_walks import MonteCarloResult, monte_carlo  # noqa: F401 (re-exported)
@@ -395,7 +396,7 @@ def one_step(loop, chart, x_minus, dh_next: float):
     except (ValueError, ArithmeticError, np.linalg.LinAlgError):
         return None
     tr = loop.with_terrain(Terrain.single(dh_next, 0)).simulate(
-        np.r_[imp.q, imp.dq], steps=1, record=False
+        np.r_[imp.q, imp.dq], steps=1, record=False, switching=SWITCHING
     )
     if not tr.status.ok or not tr.steps:
         return None

@@ -37,7 +37,7 @@ from discwalker.control._kernels import (
     saturate,
 )
 from discwalker.control._qp import QP_OK, solve_qp
-from discwalker.gait._kernels import speed_at
+from discwalker.gait._kernels import G_Q_MINUS, G_Q_PLUS, G_TANGENT_MARGIN, speed_at
 from discwalker.impact._kernel import plastic_impact
 from discwalker.sim import signatures as sig
 from discwalker.sim._pointers import address
@@ -189,25 +189,45 @@ def within_envelope(q, dq, D, pm, data, oen, kind, ddq, u, hb):
     wmax = data[oen + EN_DISC_MAX]
     rate = data[oen + EN_DISC_RATE]
     arate = data[oen + EN_ADVANCE_RATE]
-    # ---- the law's own numbers first: nothing changes when they fit
+    # ---- the law's own numbers first: nothing changes when they fit; their
+    # least slack, each a fraction of its limit, to W_MARGIN (its sign is
+    # what the switching function reads: the program's start and end)
     need = False
+    margin = math.inf
     for i in range(NU):
         stall = data[oen + EN_STALL + i]
         if stall < math.inf:
             r = dq[i] / data[oen + EN_NO_LOAD + i]
-            if u[i] > min(stall * (1.0 - r), stall) or u[i] < max(-stall * (1.0 + r), -stall):
+            hi = min(stall * (1.0 - r), stall)
+            lo = max(-stall * (1.0 + r), -stall)
+            if u[i] > hi or u[i] < lo:
                 need = True
-        if abs(u[i]) > data[oen + EN_TORQUE + i]:
+            margin = min(margin, (hi - u[i]) / stall, (u[i] - lo) / stall)
+        tq = data[oen + EN_TORQUE + i]
+        if abs(u[i]) > tq:
             need = True
+        if tq < math.inf:
+            margin = min(margin, (tq - abs(u[i])) / tq)
     if HAS_DISC and wmax < math.inf:
         if ddq[0] > rate * (wmax - dq[0]) or ddq[0] < -rate * (wmax + dq[0]):
             need = True
+        if rate > 0.0 and wmax > 0.0:
+            scale = rate * wmax
+            margin = min(
+                margin,
+                (rate * (wmax - dq[0]) - ddq[0]) / scale,
+                (ddq[0] + rate * (wmax + dq[0])) / scale,
+            )
     ft = 0.0
     fn = 0.0
     if friction:
         ft, fn = model_reaction(q, dq, ddq, pm, data)  # leaves J_com in scratch W_J
         if not (abs(ft) <= mu * fn and fn >= fmin):
             need = True
+        weight = total_mass(pm) * abs(pm[P_GRAVITY])
+        if weight > 0.0:
+            margin = min(margin, (mu * fn - abs(ft)) / weight, (fn - fmin) / weight)
+    data[w + W_MARGIN] = margin
     if not need:
         return 0
     # ---- the affine map v -> (ddq, u) and the program's rows in delta
@@ -368,6 +388,7 @@ def control_law(t, q, dq, data):
     data[w + W_LIMITED] = 0.0
     data[w + W_DV] = 0.0
     data[w + W_DV + 1] = 0.0
+    data[w + W_MARGIN] = math.inf
     kind = int(data[H_KIND])
     if kind == KIND_PASSIVE:
         passive_inputs(data, w)
@@ -653,6 +674,39 @@ def armed(t, x_, data_):
         s = data[int(data[H_PLANT]) + P_SLOPE]  # ahead along the ground line, as the guard
     _, a = swing_foot(x, data, s)
     return a - data[int(data[H_CHECKS]) + C_MIN_AHEAD]
+
+
+@cfunc(sig.SWITCH, cache=True, nogil=True, error_model="numpy")
+def switch(t, x_, data_):
+    """Where the flow jumps (:mod:`discwalker.sim._hybrid`).  The shape
+    reference ``h_r_ref`` of the paper's and the HZD law, evaluated at the
+    measured ``q_N``, leaves its Bezier at ``s = -margin`` and ``s = 1 +
+    margin`` (``s = (q_N - q_N^+) / (q_N^- - q_N^+)``, the tangent margin of
+    :func:`discwalker.gait._kernels.shape_eval`) for the tangent extension,
+    whose second derivative is 0: the commanded accelerations jump there.
+    ``(s + margin) (1 + margin - s)``: positive between the two, negative
+    outside.  Times, with an envelope block (continuous control), the law's
+    least slack in its limits (scratch W_MARGIN, :func:`within_envelope`):
+    where the program starts or ends, the commands jump (its q_N-advance row
+    binds at once, or stops binding).  The law there is the memo's: the
+    integrator asks at the point of a step's last stage.  Other laws: 1 (no
+    surface)."""
+    data = carray(data_, (int(data_[H_SIZE]),))
+    x = carray(x_, (NX,))
+    kind = int(data[H_KIND])
+    og = int(data[H_GAIT])
+    if og < 0 or (kind != KIND_PAPER and kind != KIND_HZD):
+        return 1.0
+    qp = data[og + G_Q_PLUS]
+    mg = data[og + G_TANGENT_MARGIN]
+    s = (x[NQ - 1] - qp) / (data[og + G_Q_MINUS] - qp)
+    sw = (s + mg) * (1.0 + mg - s)
+    if data[H_ENVELOPE] >= 0.0 and data[H_SAMPLED] < 0.0:
+        accel_memo(t, x, data)
+        m = data[int(data[H_SCRATCH]) + W_MARGIN]
+        if m < math.inf:
+            sw *= m
+    return sw
 
 
 @njit(cache=True, nogil=True, error_model="numpy")

@@ -39,6 +39,12 @@ ATOL = 1e-9
 MAX_SOLVER_STEPS = 200_000
 #: walks per compiled call (between two looks at the interrupt flag)
 CHUNK = 64
+#: the walks step onto the law's switching surfaces and across them
+#: (``ClosedLoop.hybrid_system(switching=True)``): a walk that starts off
+#: its gait's orbit crosses the shape's tangent margins, where the commanded
+#: accelerations jump, and crawling through each jump took more than half
+#: of a walk's solver steps (one_step does the same)
+SWITCHING = True
 
 
 def _template(loop):
@@ -85,12 +91,14 @@ def one_steps(loop, X_minus, dh, *, workers: int = 1):
     out = np.full((N, nx), np.nan)
     status = np.zeros(N, dtype=np.int64)
     code = np.zeros(N, dtype=np.int64)
-    sys_ = lp.hybrid_system()
-    from ..sim.hybrid import no_sample
+    sys_ = lp.hybrid_system(switching=SWITCHING)
+    from ..sim.hybrid import no_sample, no_switch
+
+    switch = no_switch if sys_.switch is None else sys_.switch
 
     def run(a, b):
         run_batch(
-            sys_.flow, sys_.guard, sys_.armed, sys_.reset, sys_.monitor, no_sample,
+            sys_.flow, sys_.guard, sys_.armed, sys_.reset, sys_.monitor, no_sample, switch,
             X[a:b], d, slots, mods[a:b], True, dot, row, 0.0, np.inf, RTOL, ATOL, np.inf,
             MAX_SOLVER_STEPS, sys_.n_out, sys_.n_info, sys_.n_stats,
             out[a:b], status[a:b], code[a:b],

@@ -377,6 +377,10 @@ def scratch_layout(nq: int, nr: int, npts: int) -> Layout:
             ("QW", (nq - 1) * (nq - 1) + 4 * (nq - 1) + 2 * envelope_rows(nq - 1)),
             "LIMITED",  # the bits of the limits that bound (0: the plain law)
             ("DV", 2),  # largest |delta| of the shape's and of the rest's commands
+            # the least slack of the law's own numbers in the envelope's limits
+            # (each a fraction of its limit; < 0: the program runs): the sign
+            # the switching function reads (_glue.py, switch)
+            "MARGIN",
             ("MEMO", 2 * nq + 3),  # accel's memo: t, x, code, sat (MEMO_LAYOUT)
         ],
     )

@@ -436,8 +436,19 @@ class ClosedLoop:
             d[ost + S["disc_start"]] = float(self.plant.disc_row() @ np.asarray(q0))
         return d
 
-    def hybrid_system(self, t0: float = 0.0, q0=None, state=None) -> HybridSystem:
-        """The generic :class:`~discwalker.sim.hybrid.HybridSystem` with fresh data."""
+    def hybrid_system(
+        self, t0: float = 0.0, q0=None, state=None, switching: bool = False
+    ) -> HybridSystem:
+        """The generic :class:`~discwalker.sim.hybrid.HybridSystem` with fresh data.
+
+        ``switching``: with the loop's switching function (``_glue.switch``:
+        where the shape reference leaves its Bezier for its tangent
+        extension and the commanded accelerations jump), so the integration
+        steps onto that surface and across it (:mod:`discwalker.sim._hybrid`)
+        instead of crawling through the jump; the same walk to the
+        tolerance, in fewer steps (the MFPT chain's one-step walks:
+        :mod:`discwalker.closedloop.batch`).  Off by default: the walks of
+        every other command keep their steps bit for bit."""
         m = self.loop
         nu = self.plant.n - 1
         return HybridSystem(
@@ -454,6 +465,7 @@ class ClosedLoop:
             codes=L.CODES,
             sample=None if self.sampling is None else load_sampled(self.plant).sample,
             t_sample=t0,
+            switch=m.switch if switching else None,
         )
 
     def simulate(self, x0, **kwargs):

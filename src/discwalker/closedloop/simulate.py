@@ -27,6 +27,7 @@ def simulate(
     max_step: float = np.inf,
     record: bool = True,
     state=None,
+    switching: bool = False,
 ) -> Trajectory:
     """Walk ``steps`` steps (or until ``t_end``) from ``x0 = (q, dq)``.
 
@@ -37,7 +38,9 @@ def simulate(
     (``Trajectory.controller_state`` of a previous run).  Ctrl-C or SIGTERM
     raises :class:`~discwalker.interrupts.Interrupted` with the walk so far
     (status "interrupted") in ``partial``: an interrupted walk is never
-    returned, so no caller can count it as a fall.
+    returned, so no caller can count it as a fall.  ``switching``: the
+    integration steps onto the law's switching surfaces and across them
+    (``ClosedLoop.hybrid_system``) instead of crawling through them.
     """
     r = loop.plant
     w = "simulate"
@@ -50,7 +53,8 @@ def simulate(
     atol = checks.real(w, "atol", atol, 0.0, 1.0, lo_open=True)
     max_step = checks.real(w, "max_step", max_step, 0.0, lo_open=True, finite=False)
     record = checks.flag(w, "record", record)
-    system = loop.hybrid_system(t0, x0[: r.n], state)
+    switching = checks.flag(w, "switching", switching)
+    system = loop.hybrid_system(t0, x0[: r.n], state, switching=switching)
     S = L.STATE
     ost = int(system.data[L.HEADER["state"]])
     t_first = t0 if state is None else float(state[S["t_start"]])

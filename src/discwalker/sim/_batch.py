@@ -20,6 +20,7 @@ def run_batch(
     reset,
     monitor,
     sample,
+    switch,
     X0,
     template,
     mod_idx,
@@ -51,7 +52,8 @@ def run_batch(
     event to ``XM[i]`` (NaN without one), its status (``ST_*``; ``ST_MAX_EVENTS``:
     the event was reached and its reset succeeded) to ``STATUS[i]`` and the
     failure code to ``CODE[i]``.  The same integration as :func:`run_hybrid`
-    with ``max_events = 1`` and no time event (``sample`` is never called)."""
+    with ``max_events = 1`` and no time event (``sample`` is never called),
+    ``switch`` the system's switching function (``no_switch``: none)."""
     N, n = X0.shape
     T = np.empty(1)
     X = np.empty((1, n))
@@ -88,7 +90,7 @@ def run_batch(
         status, code, npts, nev, t, h, steps, tn = run_hybrid(
             flow, guard, armed, reset, monitor, x, t0, t_end, 1, data, rtol, atol, max_step,
             0.0, False, max_solver_steps, T, X, OUT, EV_T, EV_XM, EV_XP, EV_INFO, EV_STATS,
-            EV_OUT, stats, xf, 1, sample, np.inf,
+            EV_OUT, stats, xf, 1, sample, np.inf, switch,
         )  # fmt: skip
         STATUS[i] = status
         CODE[i] = code

@@ -22,6 +22,10 @@ sample      ``float64(t, x*, data*)``: the *time event* (optional): called
             sampled controller holds until its next sample) and returns the
             next sample time (``inf``: no more samples); it must not change
             what the guard reads (the guard is not re-evaluated after it)
+switch      ``float64(t, x*, data*)``: where the flow is not smooth
+            (optional): a change of its sign marks a surface across which
+            the flow or its low derivatives jump (a law's branch); the
+            integration does not step across it blindly (below)
 ==========  ===============================================================
 
 With no sample time (``t_next = inf``) the loop takes exactly the steps it
@@ -39,6 +43,19 @@ sign in it, and DOP853's step-size proposal is left as it was.
 Events are located on the DOP853 dense output by Brent's method to
 ``4 eps |t|``, so the event time is as accurate as the solution itself, not
 limited to the output grid.
+
+A step across a jump of the flow is never accurate: the error control
+rejects it, shrinks the step onto the jump and crawls through it (a jump in
+the accelerations costs dozens of rejected steps: the error of a step across
+it scales with ``h``, not ``h^8``).  With a ``switch`` function a trial step
+whose end has the other sign is cut, by the secant of the switch's values,
+to end :data:`SWITCH_SHORT` of the way short of the surface; that step is
+smooth, its interpolant continued a little past its end
+(:data:`SWITCH_REACH`) locates the surface by Brent's method, and the
+integration goes on from the interpolant's point just past it (the state is
+continuous there, only the flow changes: the flow is evaluated anew) with the
+step size tried before the cut.  A switch that keeps its sign changes
+nothing: the steps are those without one, bit for bit.
 """
 
 from __future__ import annotations
@@ -84,10 +101,18 @@ def _g_at(guard, t, t_old, h, F, y_old, ybuf, data):
 @njit(cache=True, nogil=True, error_model="numpy")
 def locate_event(guard, t_old, h, F, y_old, g_old, g_new, data, ybuf):
     """Brent's method (scipy's ``brentq``) for the guard on the interpolant."""
-    xpre = t_old
-    xcur = t_old + h
-    fpre = g_old
-    fcur = g_new
+    return locate_root(guard, t_old, t_old + h, g_old, g_new, t_old, h, F, y_old, data, ybuf)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def locate_root(fun, a, b, fa, fb, t_old, h, F, y_old, data, ybuf):
+    """Brent's method (scipy's ``brentq``) for ``fun(t, x(t))`` on ``[a, b]``,
+    ``x(t)`` the interpolant ``F`` of the step ``[t_old, t_old + h]`` (``a``,
+    ``b`` may lie past its end: the interpolant continued)."""
+    xpre = a
+    xcur = b
+    fpre = fa
+    fcur = fb
     xblk = 0.0
     fblk = 0.0
     spre = 0.0
@@ -135,7 +160,7 @@ def locate_event(guard, t_old, h, F, y_old, g_old, g_new, data, ybuf):
             xcur += scur
         else:
             xcur += delta if sbis > 0 else -delta
-        fcur = _g_at(guard, xcur, t_old, h, F, y_old, ybuf, data)
+        fcur = _g_at(fun, xcur, t_old, h, F, y_old, ybuf, data)
     return xcur
 
 
@@ -189,6 +214,116 @@ def advance(flow, t, y, f, h_abs, t_end, max_step, rtol, atol, K, data, ynew, yt
         rejected = True
 
 
+#: a step that would cross a switching surface is cut to end this fraction
+#: of its way to the surface short of it (the surface is then located on its
+#: interpolant continued past its end, :data:`SWITCH_REACH`)
+SWITCH_SHORT = 1e-2
+#: how far past a cut step's end [fraction of the step] its interpolant is
+#: continued to find the surface (beyond: no crossing yet, stepping goes on)
+SWITCH_REACH = 5e-2
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def advance_switch(
+    flow, switch, sw_old, t, y, f, h_abs, t_end, max_step, rtol, atol, K, data, ynew, ytmp
+):
+    """:func:`advance` that stops short of a switching surface: a trial step
+    whose end has ``switch`` of the other sign than ``sw_old`` (the value at
+    ``(t, y)``) is not tried for its error but cut, by the secant of the
+    switch's two values, to end :data:`SWITCH_SHORT` of the way short of the
+    surface (where the flow is smooth), and tried again.  Without a sign
+    change it is :func:`advance` operation for operation (the same bits).
+
+    Returns ``(ok, t_new, h, h_abs_next, cut, h_free)``: ``cut``, the step
+    was cut (the surface is just ahead); ``h_free``, the step size tried
+    before the first cut (to go on with past the surface)."""
+    min_step = 10 * abs(np.nextafter(t, np.inf) - t)
+    if h_abs > max_step:
+        h_abs = max_step
+    elif h_abs < min_step:
+        h_abs = min_step
+    rejected = False
+    cut = False
+    h_free = h_abs
+    while True:
+        if h_abs < min_step:
+            return False, t, 0.0, h_abs, cut, h_free
+        t_new = t + h_abs
+        if t_new > t_end:
+            t_new = t_end
+        h = t_new - t
+        h_abs = abs(h)
+        rk_step(flow, t, y, f, h, K, data, ynew, ytmp)
+        sw_new = switch(t + h, address(ynew, 0), address(data, 0))  # rk_step's last stage
+        if (sw_old > 0.0) != (sw_new > 0.0) and np.isfinite(sw_new) and np.isfinite(sw_old):
+            frac = sw_old / (sw_old - sw_new)
+            if frac > 1.0:
+                frac = 1.0
+            h_cut = h_abs * frac * (1.0 - SWITCH_SHORT)
+            if h_cut >= 4 * min_step:
+                if not cut:
+                    h_free = h_abs
+                cut = True
+                h_abs = h_cut
+                continue
+        err = error_norm(K, h, y, ynew, rtol, atol)
+        if not np.isfinite(err):
+            err = 1e10
+        if err < 1.0:
+            if err == 0.0:
+                factor = MAX_FACTOR
+            else:
+                factor = min(MAX_FACTOR, SAFETY * err**ERROR_EXPONENT)
+            if rejected:
+                factor = min(1.0, factor)
+            return True, t_new, h, h_abs * factor, cut, h_free
+        h_abs *= max(MIN_FACTOR, SAFETY * err**ERROR_EXPONENT)
+        rejected = True
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def cross_switch(switch, t, h, F, y, sw_end, t_stop, data, ybuf):
+    """After a cut step ``[t, t + h]``: ``(tc, t_hint)``.  ``tc``, the first
+    point past the switching surface on the step's interpolant ``F``
+    continued (at most :data:`SWITCH_REACH` of the step, not past
+    ``t_stop``), its state in ``ybuf``; ``-inf`` where the surface is not
+    there.  Then ``t_hint``: where the interpolant continued further (up to
+    one step) meets it, to aim the next step at (``-inf``: not within a step)."""
+    t_end = t + h
+    sw_prev = sw_end
+    t_prev = t_end
+    for k in range(3):
+        reach = SWITCH_REACH if k == 0 else (0.25 if k == 1 else 1.0)
+        t_far = min(t_end + reach * h, t_stop)
+        if not t_far > t_prev:
+            return -np.inf, -np.inf
+        dense_eval(F, y, (t_far - t) / h, ybuf)
+        sw_far = switch(t_far, address(ybuf, 0), address(data, 0))
+        if not np.isfinite(sw_far):
+            return -np.inf, -np.inf
+        if (sw_far > 0.0) != (sw_end > 0.0):
+            break
+        if k == 2:
+            return -np.inf, -np.inf
+        sw_prev = sw_far
+        t_prev = t_far
+    tc = locate_root(switch, t_prev, t_far, sw_prev, sw_far, t, h, F, y, data, ybuf)
+    if k > 0:
+        return -np.inf, tc
+    step = 4 * EPS * abs(tc) + 1e-300
+    for _ in range(60):  # onto the far side, ulps at a time
+        if tc > t_far:
+            tc = t_far
+        dense_eval(F, y, (tc - t) / h, ybuf)
+        if (switch(tc, address(ybuf, 0), address(data, 0)) > 0.0) != (sw_end > 0.0):
+            return tc, tc
+        if tc == t_far:
+            return -np.inf, -np.inf
+        tc += step
+        step *= 2.0
+    return -np.inf, -np.inf
+
+
 @njit(cache=True, nogil=True, error_model="numpy")
 def run_hybrid(
     flow,
@@ -221,6 +356,7 @@ def run_hybrid(
     first0,
     sample,
     t_next,
+    switch,
 ):
     """Integrate from ``(t0, x0)`` until ``t_end``, ``max_events`` events or a stop.
 
@@ -240,6 +376,9 @@ def run_hybrid(
 
     ``sample`` and ``t_next``: the time event (module docstring); the next
     sample time after the call is returned last, to resume with.
+
+    ``switch``: where the flow is not smooth (module docstring); a function
+    that never changes sign (``no_switch``) leaves every step as it was.
     """
     n = x0.shape[0]
     cap = T.shape[0]
@@ -253,6 +392,7 @@ def run_hybrid(
     f = np.empty(n)
     f1 = np.empty(n)
     xplus = np.empty(n)
+    xcut = np.empty(n)
     info = np.empty(EV_INFO.shape[1])
     out_row = np.empty(OUT.shape[1])
     t = t0
@@ -269,6 +409,9 @@ def run_hybrid(
         x_final[:] = y
         return ST_MONITOR, code, npts, nev, t, h_init, 0, t_next
     g_old = guard(t, address(y, 0), address(data, 0))
+    sw_old = switch(t, address(y, 0), address(data, 0))
+    aimed = False
+    h_resume = 0.0  # the step size tried before the first cut towards a surface
     if h_init > 0:
         h_abs = h_init
     else:
@@ -308,14 +451,15 @@ def run_hybrid(
             t_next = sample(t, address(y, 0), address(data, 0))
             flow(t, address(y, 0), address(f, 0), address(data, 0))
             g_old = g_new  # the guard at this (t, x), not changed by the sample
+            sw_old = switch(t, address(y, 0), address(data, 0))
             code, npts = _record(monitor, t, y, data, out_row, stats, 0, T, X, OUT, npts, record)
             if code != 0:
                 status = ST_MONITOR
                 break
             continue
-        accepted, t_new, h, h_abs = advance(
-            flow, t, y, f, h_abs, t_stop, max_step, rtol, atol, K, data, ynew, ytmp
-        )
+        accepted, t_new, h, h_abs, cut, h_free = advance_switch(
+            flow, switch, sw_old, t, y, f, h_abs, t_stop, max_step, rtol, atol, K, data, ynew, ytmp
+        )  # fmt: skip
         if not accepted:
             status = ST_STEP_TOO_SMALL
             for i in range(n):
@@ -330,20 +474,60 @@ def run_hybrid(
         if not finite:
             status = ST_NONFINITE
             break
-        g_new = guard(t_new, address(ynew, 0), address(data, 0))
+        tc = -np.inf
+        t_hint = -np.inf
+        near = cut or aimed
+        aimed = False
+        if cut and not h_resume > 0.0:
+            h_resume = h_free
+        elif not near:
+            h_resume = 0.0
+        if near:
+            # the switching surface just ahead: across it on the interpolant
+            dense_coefficients(flow, t, h, y, ynew, K[N_STAGES], K, data, F, ytmp)
+            sw_end = switch(t_new, address(ynew, 0), address(data, 0))
+            tc, t_hint = cross_switch(switch, t, h, F, y, sw_end, t_stop, data, xcut)
+        if tc > t_new:
+            g_new = guard(tc, address(xcut, 0), address(data, 0))
+        else:
+            g_new = guard(t_new, address(ynew, 0), address(data, 0))
         fired = False
         if g_old > 0.0 and g_new <= 0.0:
-            dense_coefficients(flow, t, h, y, ynew, K[N_STAGES], K, data, F, ytmp)
-            te = locate_event(guard, t, h, F, y, g_old, g_new, data, ybuf)
+            if tc > t_new:
+                te = locate_root(guard, t, tc, g_old, g_new, t, h, F, y, data, ybuf)
+            else:
+                dense_coefficients(flow, t, h, y, ynew, K[N_STAGES], K, data, F, ytmp)
+                te = locate_event(guard, t, h, F, y, g_old, g_new, data, ybuf)
             dense_eval(F, y, (te - t) / h, ybuf)
             if armed(te, address(ybuf, 0), address(data, 0)) > 0.0:
                 fired = True
+        if not fired and tc > t_new:
+            # past the surface: the flow there, the step size tried before the cut
+            t = tc
+            y[:] = xcut
+            flow(t, address(y, 0), address(f, 0), address(data, 0))
+            g_old = g_new
+            sw_old = switch(t, address(y, 0), address(data, 0))
+            h_abs = h_resume
+            h_resume = 0.0
+            code, npts = _record(monitor, t, y, data, out_row, stats, 0, T, X, OUT, npts, record)
+            if code != 0:
+                status = ST_MONITOR
+                break
+            continue
         if not fired:
             t = t_new
             y[:] = ynew
             for i in range(n):
                 f[i] = K[N_STAGES, i]
             g_old = g_new
+            if near:
+                sw_old = sw_end
+                if t_hint > t:  # the surface a little further on: the next step stops short of it
+                    h_abs = min(h_abs, (t_hint - t) * (1.0 - SWITCH_SHORT))
+                    aimed = True
+            else:
+                sw_old = switch(t, address(y, 0), address(data, 0))
             if t >= t_next:
                 # ---- time event: the sample at exactly t_next ----
                 t = t_next
@@ -383,6 +567,7 @@ def run_hybrid(
             status = ST_MONITOR
             break
         g_old = guard(t, address(y, 0), address(data, 0))
+        sw_old = switch(t, address(y, 0), address(data, 0))
         if nev >= max_events:
             status = ST_MAX_EVENTS
             break

@@ -17,7 +17,7 @@ from numba import cfunc
 from ..errors import InputError
 from ..interrupts import Interrupted, catching
 from . import _hybrid as H
-from .signatures import SAMPLE
+from .signatures import SAMPLE, SWITCH
 
 #: status of a run stopped by Ctrl-C (SIGINT) or SIGTERM between two calls of the compiled loop
 ST_INTERRUPTED = 100
@@ -66,12 +66,19 @@ class HybridSystem:
     codes: dict = field(default_factory=dict)
     sample: object = None
     t_sample: float = np.inf
+    switch: object = None
 
 
 @cfunc(SAMPLE, cache=True, nogil=True)
 def no_sample(t, x_, data_):
     """The time event of a system without one: never again."""
     return np.inf
+
+
+@cfunc(SWITCH, cache=True, nogil=True)
+def no_switch(t, x_, data_):
+    """The switching function of a system whose flow is smooth: one sign everywhere."""
+    return 1.0
 
 
 @dataclass(frozen=True)
@@ -217,6 +224,7 @@ def _chunk(system, x, t, t_end, max_events, total_events, rtol, atol, max_step, 
         x, t, float(t_end), ev_cap, system.data, float(rtol), float(atol),
         float(max_step), float(h), bool(record), int(min(steps_left, CHUNK_STEPS)),
         T, X, O, ET, EXM, EXP, EI, ES, EO, stats, xf, first, sample, t_next,
+        no_switch if system.switch is None else system.switch,
     )  # fmt: skip
     s0 = 0 if first else 1  # a resumed call repeats its starting point
     if record:

@@ -15,3 +15,4 @@ ARMED = GUARD
 RESET = types.int64(types.float64, _P, _P, _P, _P)
 MONITOR = types.int64(types.float64, _P, _P, _P, _P, types.int64)
 SAMPLE = GUARD  # float64(t, x*, data*) -> the next sample time
+SWITCH = GUARD  # float64(t, x*, data*): its sign changes where the flow is not smooth
