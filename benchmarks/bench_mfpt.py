@@ -12,10 +12,13 @@ controller on compass_disc, its one-step simulations in compiled batches
   footholds N(0, (6 mm)^2), 2 threads, measured; target < 120 s;
 * side by side in this process on a reduced mesh (5^2 x 20): the batched
   path's throughput against one walk at a time (a ratio, valid on a loaded
-  machine), and 2 threads against 1.
+  machine), 2 threads against 1, and against the batches as they were before
+  (``--old``: every walk integrated on its own, crawling through the law's
+  jumps: ``batch.SHARED`` and ``batch.SWITCHING`` off), with both MFPTs.
 
     python benchmarks/bench_mfpt.py           # docs mesh, ratios, and the 10^4-cell mesh
     python benchmarks/bench_mfpt.py --quick   # without the 10^4-cell mesh
+    python benchmarks/bench_mfpt.py --old     # also the 10^4-cell mesh the old way
 
 The machine's load average is printed with the numbers: the absolute times
 mean something only on a quiet machine.
@@ -23,6 +26,7 @@ mean something only on a quiet machine.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import sys
 import time
@@ -43,12 +47,26 @@ TARGET_DOCS_S = 10.0
 TARGET_FULL_S = 120.0
 
 
+@contextlib.contextmanager
+def old_batches():
+    """The batches as they were before (each walk its own integration, no
+    switching surfaces)."""
+    from discwalker.closedloop import batch
+
+    saved = batch.SHARED, batch.SWITCHING
+    batch.SHARED = batch.SWITCHING = False
+    try:
+        yield
+    finally:
+        batch.SHARED, batch.SWITCHING = saved
+
+
 def _box(walker, std):
     d = mfpt_study(walker, std, mesh=3, samples=2, trials=20, cap=200)["mesh"]
     return tuple((float(a), float(b)) for a, b in d["box"]), d["axes"]
 
 
-def main(full: bool = True) -> dict:
+def main(full: bool = True, old: bool = False) -> dict:
     walker = Experiment.from_values({})
     _, _, loop, chart, _ = _setup(walker)
     load = os.getloadavg()
@@ -81,18 +99,33 @@ def main(full: bool = True) -> dict:
     t0 = time.perf_counter()
     transitions(walker, small, 2, loop, chart, ax6)
     t2 = time.perf_counter() - t0
+    start6 = small.start(np.zeros(2), 0.0)
+    m_new = chain_mfpt(transitions(walker, small, 1, loop, chart, ax6), small.cells, start6)
+    with old_batches():
+        t0 = time.perf_counter()
+        r_old = transitions(walker, small, 1, loop, chart, ax6)
+        to = time.perf_counter() - t0
+    m_old = chain_mfpt(r_old, small.cells, start6)
     ac = AxesChart(chart, *ax6)
     t0 = time.perf_counter()
     chain_rows(small, range(small.cells), ac.state, lambda x, d: one_step(loop, ac, x, d))
     tw = time.perf_counter() - t0
     rows += [
         (f"reduced mesh {small.cells} x {SAMPLES}, one walk at a time", f"{tw:7.2f} s"),
+        (f"reduced mesh {small.cells} x {SAMPLES}, old batches, 1 thread", f"{to:7.2f} s"),
         (f"reduced mesh {small.cells} x {SAMPLES}, batched, 1 thread", f"{t1:7.2f} s"),
         (f"reduced mesh {small.cells} x {SAMPLES}, batched, 2 threads", f"{t2:7.2f} s"),
         ("batched (1 thread) against one walk at a time", f"{tw / t1:7.2f}x"),
+        ("batched against the old batches (1 thread each)", f"{to / t1:7.2f}x"),
+        (
+            "reduced mesh MFPT: batched, old batches",
+            f"{m_new.mfpt_steps:.6g}, {m_old.mfpt_steps:.6g} steps "
+            f"({(m_new.mfpt_steps / m_old.mfpt_steps - 1) * 100:+.3f} %)",
+        ),
         ("2 threads against 1", f"{t1 / t2:7.2f}x"),
     ]
-    out.update(walk_s=tw, batch1_s=t1, batch2_s=t2)
+    out.update(walk_s=tw, old_s=to, batch1_s=t1, batch2_s=t2)
+    out.update(mfpt_small=m_new.mfpt_steps, mfpt_small_old=m_old.mfpt_steps)
     if full:
         big = Mesh(FULL_N, box6, STD, SAMPLES)
         t0 = time.perf_counter()
@@ -103,15 +136,29 @@ def main(full: bool = True) -> dict:
             (
                 f"10^4-cell mesh {FULL_N}^2 x {SAMPLES} = {big.cells} states x {SAMPLES}, "
                 "2 threads, MEASURED",
-                f"{tf:7.1f} s (MFPT {ch.mfpt_steps:.4g}; target < {TARGET_FULL_S:.0f} s: "
+                f"{tf:7.1f} s (MFPT {ch.mfpt_steps:.6g}; target < {TARGET_FULL_S:.0f} s: "
                 f"{'MET' if tf < TARGET_FULL_S else 'NOT MET'})",
             )
         )
         out["full_s"] = tf
+        if old:
+            with old_batches():
+                t0 = time.perf_counter()
+                r = transitions(walker, big, 2, loop, chart, ax6)
+                cho = chain_mfpt(r, big.cells, big.start(np.zeros(2), 0.0))
+                tfo = time.perf_counter() - t0
+            rows.append(
+                (
+                    "10^4-cell mesh, the old batches, 2 threads, MEASURED",
+                    f"{tfo:7.1f} s (MFPT {cho.mfpt_steps:.6g}; batched {ch.mfpt_steps:.6g}; "
+                    f"{tfo / tf:.2f}x)",
+                )
+            )
+            out["full_old_s"] = tfo
     rows.append(("load average at the end", ", ".join(f"{v:.1f}" for v in os.getloadavg())))
     report("MFPT chain of the paper's controller (compiled batches of one-step walks)", rows)
     return out
 
 
 if __name__ == "__main__":
-    main(full="--quick" not in sys.argv[1:])
+    main(full="--quick" not in sys.argv[1:], old="--old" in sys.argv[1:])

@@ -240,3 +240,75 @@ def test_steps_cut_by_samples_keep_the_tolerance_and_the_exact_event_times():
     assert res.t[-1] == pytest.approx(0.5, abs=1e-12)
     np.testing.assert_allclose(res.x[-1], X[n - 1], rtol=1e-8, atol=1e-8)
     assert res.solver_steps >= 500
+
+
+# a jump in the acceleration across a surface: x'' = 1 below x = 1, -2 above
+_A_BELOW, _A_ABOVE, _X_JUMP = 1.0, -2.0, 1.0
+
+
+@cfunc(sig.FLOW, error_model="numpy")
+def _jump_flow(t, x_, dx_, data_):
+    dx_[0] = x_[1]
+    dx_[1] = _A_BELOW if x_[0] < _X_JUMP else _A_ABOVE
+
+
+@cfunc(sig.GUARD, error_model="numpy")
+def _never(t, x_, data_):
+    return 1.0
+
+
+@cfunc(sig.RESET, error_model="numpy")
+def _no_reset(t, xm_, xp_, data_, info_):
+    return 0
+
+
+@cfunc(sig.MONITOR, error_model="numpy")
+def _no_monitor(t, x_, data_, out_, stats_, first):
+    return 0
+
+
+@cfunc(sig.SWITCH, error_model="numpy")
+def _jump_switch(t, x_, data_):
+    return _X_JUMP - x_[0]
+
+
+@cfunc(sig.SWITCH, error_model="numpy")
+def _positive(t, x_, data_):
+    return 2.0 + x_[0] * x_[0]
+
+
+def _jump_system(switch):
+    from discwalker.sim.hybrid import HybridSystem
+
+    data = np.array([1.0])
+    return HybridSystem(_jump_flow, _never, _never, _no_reset, _no_monitor, 2, data, switch=switch)
+
+
+def test_a_switching_function_steps_across_a_jump_of_the_flow_instead_of_crawling():
+    """x'' = 1 until x = 1 (t1 = sqrt 2, v1 = sqrt 2), then -2: the exact
+    state 0.5 s later is (1 + v1 / 2 - 1 / 4, v1 - 1).  Without a switching
+    function the error control shrinks the steps onto the jump (the error of
+    a step across it scales with h, not h^8) and crawls through it; with one
+    (sign change at x = 1) the step is cut short of the surface, the surface
+    located on its interpolant and the integration goes on past it: as
+    accurate, in a fraction of the steps (each piece is a quadratic that
+    DOP853 integrates exactly).  A switch that keeps its sign changes no step."""
+    t_end = np.sqrt(2.0) + 0.5
+    exact = np.array([1.0 + np.sqrt(2.0) / 2 - 0.25, np.sqrt(2.0) - 1.0])
+    runs = {}
+    for name, sw in (("none", None), ("switch", _jump_switch), ("positive", _positive)):
+        res = simulate(_jump_system(sw), [0.0, 0.0], t_end=t_end, rtol=1e-9, atol=1e-9)
+        assert res.status.ok and res.status.reason == "reached the time limit"
+        runs[name] = res
+    err = {k: np.max(np.abs(r.x_final - exact)) for k, r in runs.items()}
+    steps = {k: r.solver_steps for k, r in runs.items()}
+    assert err["switch"] < 1e-12 and err["none"] < 1e-7
+    assert steps["none"] >= 20 and steps["switch"] * 3 <= steps["none"], steps
+    # the state just past the surface is on the far side: t1 to rounding
+    t = runs["switch"].t
+    x = runs["switch"].x[:, 0]
+    k = np.argmax(x >= _X_JUMP)
+    assert abs(t[k] - np.sqrt(2.0)) < 1e-12 and x[k - 1] < _X_JUMP
+    # a switch that never changes sign: the same steps, bit for bit
+    np.testing.assert_array_equal(runs["positive"].t, runs["none"].t)
+    np.testing.assert_array_equal(runs["positive"].x, runs["none"].x)

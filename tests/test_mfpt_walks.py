@@ -169,3 +169,53 @@ def test_the_batched_chain_rows_are_the_walk_by_walk_rows():
         np.testing.assert_allclose(a[2], b[2], rtol=0, atol=1e-12)
     # thresholds were bisected: rows where some next heights land and some fail
     assert sum(-1 in r[1] and len(set(r[1])) > 1 for r in new) >= 3
+
+
+def test_the_switching_walks_are_the_old_walks_to_their_tolerance():
+    """The chain's one-step walks step onto the law's switching surfaces
+    (``batch.SWITCHING``: the shape's tangent margins, the envelope's start and
+    end) instead of crawling through the jumps of the commanded accelerations.
+    On the states of a 3 x 3 mesh x 5 next heights of the paper's controller
+    (std 9 mm): the same walks fail, and the landings agree with a reference
+    of the old integration at a tolerance 100 times tighter (1e-11, which no
+    switching code touches) as closely as the old integration's own at the
+    chain's 1e-9: to a few 1e-6 of the coordinates, far below a mesh cell."""
+    from discwalker.analysis.mfpt import AxesChart, Mesh
+    from discwalker.app.experiment import Experiment
+    from discwalker.closedloop.batch import RTOL, one_steps
+
+    _, _, loop, chart, x0 = _setup(Experiment.from_values({}))
+    y0 = chart.coords(loop.simulate(x0, steps=1, record=False).steps[0].x_minus)
+    ax = AxesChart(chart, y0, np.diag([0.15, 0.08]))
+    m = Mesh(3, ((-1.0, 1.0), (-1.0, 1.0)), 0.009, 5)
+    nxt, _ = m.dh_nodes()
+    X, D = [], []
+    for i in range(m.cells):
+        *xs, dh = m.state(i)
+        try:
+            x = ax.state(xs, dh)
+        except ValueError:
+            continue
+        X += [x] * nxt.size
+        D += list(nxt)
+    X, D = np.array(X), np.array(D)
+    assert RTOL == 1e-9
+    ref, ok_ref, _ = one_steps(loop, X, D, switching=False, rtol=1e-11, atol=1e-11)
+    old, ok_old, _ = one_steps(loop, X, D, switching=False)
+    new, ok_new, _ = one_steps(loop, X, D, switching=True, workers=2)
+    assert (ok_new == ok_ref).all() and (ok_old == ok_ref).all()
+    assert 0 < ok_ref.sum() < len(X)  # some fail, some land
+    e_old = np.abs(old[ok_ref] - ref[ok_ref]).max(axis=1)
+    e_new = np.abs(new[ok_ref] - ref[ok_ref]).max(axis=1)
+    print(
+        f"landing error against 1e-11: old max {e_old.max():.2e} median {np.median(e_old):.2e}, "
+        f"switching max {e_new.max():.2e} median {np.median(e_new):.2e}"
+    )
+    assert e_new.max() < 1e-5 and np.median(e_new) <= np.median(e_old)
+    assert e_new.max() <= 2 * e_old.max()
+    # a state's next heights share one integration (batch.SHARED, the default
+    # above): the same walks as one integration each, bit for bit
+    sep, ok_sep, code_sep = one_steps(loop, X, D, switching=True, shared=False)
+    _, _, code_new = one_steps(loop, X, D, switching=True)
+    np.testing.assert_array_equal(new, sep)
+    assert (ok_sep == ok_new).all() and (code_sep == code_new).all()

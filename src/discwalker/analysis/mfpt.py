@@ -491,7 +491,9 @@ def chain_rows(mesh: Mesh, cells, state, step=None, split: int = 6, steps=None):
                 pairs.append((i, k, ok, bad))
     lo = np.array([nxt[p[2]] for p in pairs])  # lands
     hi = np.array([nxt[p[3]] for p in pairs])  # fails
-    for _ in range(split if pairs else 0):
+    if pairs and split and getattr(steps, "shared", False):
+        lo, hi = _bisect_as_tree(steps, np.array([X[p[0]] for p in pairs]), lo, hi, split)
+    for _ in range(split if pairs and not getattr(steps, "shared", False) else 0):
         mid = 0.5 * (lo + hi)
         res = steps(np.array([X[p[0]] for p in pairs]), mid)
         fails = np.array([r is None for r in res])
@@ -529,6 +531,41 @@ def chain_rows(mesh: Mesh, cells, state, step=None, split: int = 6, steps=None):
     return rows
 
 
+def _bisect_as_tree(steps, XP, lo, hi, split: int):
+    """The ``split`` bisection rounds of :func:`chain_rows` in one batch:
+    every midpoint a round could ask for (the bisection tree's ``2^split - 1``
+    nodes per threshold, each computed by the rounds' own operation ``0.5 (lo
+    + hi)`` on the interval that leads to it, so the same numbers bit for
+    bit), then each threshold's path down the tree: the same ``(lo, hi)`` as
+    the rounds one after another.  For a ``steps`` whose walks from one state
+    share their integration (:func:`batch_steps`: a state's heights cost
+    about one walk), where 63 heights cost little more than the 6 of the rounds."""
+    n_nodes = (1 << split) - 1
+    P = lo.size
+    LO = np.empty((P, n_nodes))
+    HI = np.empty((P, n_nodes))
+    MID = np.empty((P, n_nodes))
+    LO[:, 0], HI[:, 0] = lo, hi
+    for k in range(n_nodes):
+        MID[:, k] = 0.5 * (LO[:, k] + HI[:, k])
+        a, b = 2 * k + 1, 2 * k + 2  # the child where mid fails, where it lands
+        if b < n_nodes:
+            LO[:, a], HI[:, a] = LO[:, k], MID[:, k]
+            LO[:, b], HI[:, b] = MID[:, k], HI[:, k]
+    res = steps(np.repeat(XP, n_nodes, axis=0), MID.ravel())
+    fails = np.array([r is None for r in res]).reshape(P, n_nodes)
+    lo, hi = lo.copy(), hi.copy()
+    node = np.zeros(P, dtype=np.int64)
+    rows = np.arange(P)
+    for _ in range(split):
+        f = fails[rows, node]
+        mid = MID[rows, node]
+        hi = np.where(f, mid, hi)
+        lo = np.where(f, lo, mid)
+        node = np.where(f, 2 * node + 1, 2 * node + 2)
+    return lo, hi
+
+
 def batch_steps(loop, chart, workers: int = 1):
     """``steps(X, dh)`` of :func:`chain_rows` for a walker: the compiled
     batch of one-step walks (:func:`discwalker.closedloop.batch.one_steps`,
@@ -547,6 +584,9 @@ def batch_steps(loop, chart, workers: int = 1):
             j += bool(good)
         return out
 
+    from ..closedloop.batch import SHARED
+
+    steps.shared = SHARED
     return steps
 
 

@@ -17,6 +17,16 @@ stops it after the chunks under way and raises
 :class:`~discwalker.interrupts.Interrupted` (no partial batch is returned,
 so no study counts an unfinished walk as a fall).
 
+Two things make a batch cheap (both on by default, :data:`SWITCHING`,
+:data:`SHARED`): the walks step onto the law's switching surfaces instead
+of crawling through the jumps of its commands (``_glue.switch``, the cut
+steps of :mod:`discwalker.sim._hybrid`: the same walks to the tolerance),
+and the walks from one state (rows one after another with the same
+``X_minus``: a chain state's next heights, a threshold's bisection
+heights) are one integration, each walk's touchdown located on it
+(:func:`~discwalker.sim._batch.run_group`: bit for bit what one
+integration each gives).
+
 Not for sampled control (its time event) or a gait schedule: those raise.
 """
 
@@ -28,7 +38,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..sim import _hybrid as H
-from ..sim._batch import run_batch
+from ..sim._batch import run_batch, run_batch_grouped
 from . import layout as L
 from .terrain import Terrain
 
@@ -45,6 +55,12 @@ CHUNK = 64
 #: accelerations jump, and crawling through each jump took more than half
 #: of a walk's solver steps (one_step does the same)
 SWITCHING = True
+#: the walks from one state onto its next heights are one integration
+#: (:func:`~discwalker.sim._batch.run_group`): until its own touchdown each
+#: walk takes the same steps (only the guard and the impact read the
+#: foothold), so the 20 next heights of a chain's state cost about one walk
+#: (the same results bit for bit)
+SHARED = True
 
 
 def _template(loop):
@@ -76,11 +92,19 @@ def _template(loop):
     return lp, d, slots, fixed, int(dot), row
 
 
-def one_steps(loop, X_minus, dh, *, workers: int = 1):
+def one_steps(
+    loop, X_minus, dh, *, workers: int = 1, switching=None, rtol=None, atol=None, shared=None
+):
     """``(X_next (N, 2n), ok (N,), code (N,))``: one step of ``loop`` after
     the impact at each ``X_minus[i]`` onto a foothold ``dh[i]`` [m] (see the
     module docstring); ``X_next[i]`` is NaN where the walk failed, ``code``
-    its failure code (``layout.CODES``)."""
+    its failure code (``layout.CODES``).  ``switching``, ``rtol``,
+    ``atol``, ``shared``: :data:`SWITCHING`, :data:`RTOL`, :data:`ATOL`,
+    :data:`SHARED` unless given."""
+    switching = SWITCHING if switching is None else bool(switching)
+    shared = SHARED if shared is None else bool(shared)
+    rtol = RTOL if rtol is None else float(rtol)
+    atol = ATOL if atol is None else float(atol)
     X = np.ascontiguousarray(np.atleast_2d(X_minus), dtype=np.float64)
     dh = np.ascontiguousarray(np.broadcast_to(np.asarray(dh, dtype=np.float64), (X.shape[0],)))
     lp, d, slots, fixed, dot, row = _template(loop)
@@ -91,15 +115,29 @@ def one_steps(loop, X_minus, dh, *, workers: int = 1):
     out = np.full((N, nx), np.nan)
     status = np.zeros(N, dtype=np.int64)
     code = np.zeros(N, dtype=np.int64)
-    sys_ = lp.hybrid_system(switching=SWITCHING)
+    sys_ = lp.hybrid_system(switching=switching)
     from ..sim.hybrid import no_sample, no_switch
 
     switch = no_switch if sys_.switch is None else sys_.switch
 
+    # walks from one state, one after another (a state's next heights): one group
+    new = np.ones(N, dtype=bool)
+    new[1:] = np.any(X[1:] != X[:-1], axis=1)
+    starts = np.r_[np.flatnonzero(new), N].astype(np.int64)
+
     def run(a, b):
+        if shared:
+            st = starts[(starts >= a) & (starts <= b)] - a
+            run_batch_grouped(
+                sys_.flow, sys_.guard, sys_.armed, sys_.reset, sys_.monitor, switch,
+                X[a:b], d, slots, mods[a:b], 0, st, dot, row, 0.0, rtol, atol,
+                MAX_SOLVER_STEPS, sys_.n_out, sys_.n_info, sys_.n_stats,
+                out[a:b], status[a:b], code[a:b],
+            )  # fmt: skip
+            return
         run_batch(
             sys_.flow, sys_.guard, sys_.armed, sys_.reset, sys_.monitor, no_sample, switch,
-            X[a:b], d, slots, mods[a:b], True, dot, row, 0.0, np.inf, RTOL, ATOL, np.inf,
+            X[a:b], d, slots, mods[a:b], True, dot, row, 0.0, np.inf, rtol, atol, np.inf,
             MAX_SOLVER_STEPS, sys_.n_out, sys_.n_info, sys_.n_stats,
             out[a:b], status[a:b], code[a:b],
         )  # fmt: skip
@@ -107,7 +145,11 @@ def one_steps(loop, X_minus, dh, *, workers: int = 1):
     from ..interrupts import Interrupted
     from ..sim import hybrid
 
-    edges = [*range(0, N, CHUNK), N]
+    # pieces of about CHUNK walks, whole groups each
+    edges = [0]
+    for s0 in starts[1:]:
+        if s0 - edges[-1] >= CHUNK or s0 == N:
+            edges.append(int(s0))
     pieces = list(zip(edges[:-1], edges[1:], strict=True))
     workers = max(1, min(int(workers), len(pieces)))
     with hybrid.catching() as interrupted:

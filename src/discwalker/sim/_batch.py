@@ -8,7 +8,22 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ._hybrid import run_hybrid
+from ._dop853 import N_STAGES, N_STAGES_EXT, dense_coefficients, dense_eval, select_initial_step
+from ._hybrid import (
+    ST_MAX_EVENTS,
+    ST_MAX_STEPS,
+    ST_MONITOR,
+    ST_NONFINITE,
+    ST_RESET,
+    ST_STEP_TOO_SMALL,
+    ST_T_END,
+    SWITCH_SHORT,
+    advance_switch,
+    cross_switch,
+    locate_event,
+    locate_root,
+    run_hybrid,
+)
 from ._pointers import address
 
 
@@ -96,3 +111,268 @@ def run_batch(
         CODE[i] = code
         for k in range(n):
             XM[i, k] = EV_XM[0, k] if nev >= 1 else np.nan
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def run_group(
+    flow,
+    guard,
+    armed,
+    reset,
+    monitor,
+    switch,
+    x0,
+    data,
+    slot,
+    values,
+    t0,
+    rtol,
+    atol,
+    max_solver_steps,
+    n_out,
+    n_info,
+    n_stats,
+    XM,
+    STATUS,
+    CODE,
+):
+    """Runs ``j`` from one state ``x0`` that differ only in ``data[slot] =
+    values[j]``, a slot that only ``guard`` and ``reset`` read (the foothold
+    height of a one-step walk): until its event each run takes the same
+    steps, so one integration serves them all.  The steps are
+    :func:`~discwalker.sim._hybrid.run_hybrid`'s with ``max_events = 1``, no
+    time event and no recording (its cut and crossing of switching surfaces
+    included); each run's guard is followed along them, its event located on
+    the step's interpolant as there, and at it the run's own checks (the
+    monitor at the pre-event point, the reset on a copy of ``data``, the
+    monitor after it) give its status, as :func:`run_batch` writes it: so the
+    same ``XM``, ``STATUS``, ``CODE`` as one run each, bit for bit.  ``data``
+    is the state after any pre-event reset (the caller's); it is used as
+    workspace."""
+    n = x0.shape[0]
+    M = values.shape[0]
+    K = np.empty((N_STAGES_EXT, n))
+    F = np.empty((7, n))
+    y = x0.copy()
+    ynew = np.empty(n)
+    ytmp = np.empty(n)
+    ybuf = np.empty(n)
+    f = np.empty(n)
+    f1 = np.empty(n)
+    xplus = np.empty(n)
+    xcut = np.empty(n)
+    info = np.empty(n_info)
+    out_row = np.empty(n_out)
+    stats = np.zeros(n_stats)
+    work = np.empty_like(data)
+    g_old = np.empty(M)
+    done = np.zeros(M, dtype=np.bool_)
+    for j in range(M):
+        STATUS[j] = ST_T_END
+        CODE[j] = 0
+        for k in range(n):
+            XM[j, k] = np.nan
+    keep = data[slot]
+    t = t0
+    t_end = np.inf
+    flow(t, address(y, 0), address(f, 0), address(data, 0))
+    code = monitor(t, address(y, 0), address(data, 0), address(out_row, 0), address(stats, 0), 1)
+    if code != 0:
+        for j in range(M):
+            STATUS[j] = ST_MONITOR
+            CODE[j] = code
+        return
+    for j in range(M):
+        data[slot] = values[j]
+        g_old[j] = guard(t, address(y, 0), address(data, 0))
+    data[slot] = keep
+    sw_old = switch(t, address(y, 0), address(data, 0))
+    aimed = False
+    h_resume = 0.0
+    h_abs = select_initial_step(flow, t, y, f, t_end, np.inf, rtol, atol, data, ytmp, f1)
+    steps = 0
+    left = M
+    status = ST_T_END
+    while left > 0:
+        if steps >= max_solver_steps:
+            status = ST_MAX_STEPS
+            break
+        accepted, t_new, h, h_abs, cut, h_free = advance_switch(
+            flow, switch, sw_old, t, y, f, h_abs, t_end, np.inf, rtol, atol, K, data, ynew, ytmp
+        )  # fmt: skip
+        if not accepted:
+            status = ST_STEP_TOO_SMALL
+            for i in range(n):
+                if not (np.isfinite(f[i]) and np.isfinite(ynew[i])):
+                    status = ST_NONFINITE
+            break
+        steps += 1
+        finite = True
+        for i in range(n):
+            if not np.isfinite(ynew[i]):
+                finite = False
+        if not finite:
+            status = ST_NONFINITE
+            break
+        tc = -np.inf
+        t_hint = -np.inf
+        near = cut or aimed
+        aimed = False
+        if cut and not h_resume > 0.0:
+            h_resume = h_free
+        elif not near:
+            h_resume = 0.0
+        sw_end = 0.0
+        have_F = False
+        if near:
+            dense_coefficients(flow, t, h, y, ynew, K[N_STAGES], K, data, F, ytmp)
+            have_F = True
+            sw_end = switch(t_new, address(ynew, 0), address(data, 0))
+            tc, t_hint = cross_switch(switch, t, h, F, y, sw_end, t_end, data, xcut)
+        crossed = tc > t_new
+        # ---- each run's guard on this step: its event, or the step goes on
+        for j in range(M):
+            if done[j]:
+                continue
+            data[slot] = values[j]
+            if crossed:
+                g_new = guard(tc, address(xcut, 0), address(data, 0))
+            else:
+                g_new = guard(t_new, address(ynew, 0), address(data, 0))
+            fired = False
+            te = 0.0
+            if g_old[j] > 0.0 and g_new <= 0.0:
+                if crossed:
+                    te = locate_root(guard, t, tc, g_old[j], g_new, t, h, F, y, data, ybuf)
+                else:
+                    if not have_F:
+                        dense_coefficients(flow, t, h, y, ynew, K[N_STAGES], K, data, F, ytmp)
+                        have_F = True
+                    te = locate_event(guard, t, h, F, y, g_old[j], g_new, data, ybuf)
+                dense_eval(F, y, (te - t) / h, ybuf)
+                if armed(te, address(ybuf, 0), address(data, 0)) > 0.0:
+                    fired = True
+            g_old[j] = g_new
+            if not fired:
+                continue
+            # ---- run j's event at te, pre-event state ybuf: its own checks
+            done[j] = True
+            left -= 1
+            for k in range(data.shape[0]):
+                work[k] = data[k]
+            c = monitor(
+                te, address(ybuf, 0), address(work, 0), address(out_row, 0), address(stats, 0), 0
+            )
+            if c != 0:
+                STATUS[j] = ST_MONITOR
+                CODE[j] = c
+                continue
+            c = reset(te, address(ybuf, 0), address(xplus, 0), address(work, 0), address(info, 0))
+            for k in range(n):
+                XM[j, k] = ybuf[k]
+            if c != 0:
+                STATUS[j] = ST_RESET
+                CODE[j] = c
+                continue
+            flow(te, address(xplus, 0), address(f1, 0), address(work, 0))
+            c = monitor(
+                te, address(xplus, 0), address(work, 0), address(out_row, 0), address(stats, 0), 1
+            )
+            STATUS[j] = ST_MONITOR if c != 0 else ST_MAX_EVENTS
+            CODE[j] = c
+        data[slot] = keep
+        if left == 0:
+            break
+        # ---- the step goes on for the runs still walking
+        if crossed:
+            t = tc
+            y[:] = xcut
+            flow(t, address(y, 0), address(f, 0), address(data, 0))
+            sw_old = switch(t, address(y, 0), address(data, 0))
+            h_abs = h_resume
+            h_resume = 0.0
+        else:
+            t = t_new
+            y[:] = ynew
+            for i in range(n):
+                f[i] = K[N_STAGES, i]
+            if near:
+                sw_old = sw_end
+                if t_hint > t:
+                    h_abs = min(h_abs, (t_hint - t) * (1.0 - SWITCH_SHORT))
+                    aimed = True
+            else:
+                sw_old = switch(t, address(y, 0), address(data, 0))
+        code = monitor(
+            t, address(y, 0), address(data, 0), address(out_row, 0), address(stats, 0), 0
+        )
+        if code != 0:
+            status = ST_MONITOR
+            break
+    for j in range(M):
+        if not done[j]:
+            STATUS[j] = status
+            CODE[j] = code if status == ST_MONITOR else 0
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def run_batch_grouped(
+    flow,
+    guard,
+    armed,
+    reset,
+    monitor,
+    switch,
+    X0,
+    template,
+    mod_idx,
+    mod_val,
+    vary,
+    starts,
+    dot_idx,
+    dot_row,
+    t0,
+    rtol,
+    atol,
+    max_solver_steps,
+    n_out,
+    n_info,
+    n_stats,
+    XM,
+    STATUS,
+    CODE,
+):
+    """:func:`run_batch` (``pre_reset`` on, no time event) for runs in groups:
+    the rows ``starts[g] .. starts[g + 1] - 1`` share ``X0`` and every
+    modification but column ``vary`` (a slot only ``guard`` and ``reset``
+    read), and each group is one :func:`run_group`: the same results as
+    :func:`run_batch`, bit for bit, for about one run's integration a group."""
+    n = X0.shape[1]
+    m = mod_idx.shape[0]
+    xp = np.empty(n)
+    info = np.empty(n_info)
+    x = np.empty(n)
+    for g in range(starts.shape[0] - 1):
+        a = starts[g]
+        b = starts[g + 1]
+        data = template.copy()
+        for j in range(m):
+            data[mod_idx[j]] = mod_val[a, j]
+        for k in range(n):
+            x[k] = X0[a, k]
+        reset(t0, address(x, 0), address(xp, 0), address(data, 0), address(info, 0))
+        for j in range(m):
+            data[mod_idx[j]] = mod_val[a, j]
+        for k in range(n):
+            x[k] = xp[k]
+        if dot_idx >= 0:
+            s = 0.0
+            for k in range(dot_row.shape[0]):
+                s += dot_row[k] * x[k]
+            data[dot_idx] = s
+        values = mod_val[a:b, vary].copy()
+        run_group(
+            flow, guard, armed, reset, monitor, switch, x, data, mod_idx[vary], values, t0,
+            rtol, atol, max_solver_steps, n_out, n_info, n_stats, XM[a:b], STATUS[a:b],
+            CODE[a:b],
+        )  # fmt: skip

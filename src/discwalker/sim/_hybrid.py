@@ -54,7 +54,10 @@ smooth, its interpolant continued a little past its end
 (:data:`SWITCH_REACH`) locates the surface by Brent's method, and the
 integration goes on from the interpolant's point just past it (the state is
 continuous there, only the flow changes: the flow is evaluated anew) with the
-step size tried before the cut.  A switch that keeps its sign changes
+step size tried before the cut.  Where the cut step ends further short (the
+secant misjudged: the switch's value past the surface is the other branch's),
+its interpolant continued by up to a step says where the surface is, and the
+next step is aimed to end :data:`SWITCH_SHORT` of the way short of that.  A switch that keeps its sign changes
 nothing: the steps are those without one, bit for bit.
 """
 
