@@ -57,8 +57,9 @@ continuous there, only the flow changes: the flow is evaluated anew) with the
 step size tried before the cut.  Where the cut step ends further short (the
 secant misjudged: the switch's value past the surface is the other branch's),
 its interpolant continued by up to a step says where the surface is, and the
-next step is aimed to end :data:`SWITCH_SHORT` of the way short of that.  A switch that keeps its sign changes
-nothing: the steps are those without one, bit for bit.
+next step is aimed to end :data:`SWITCH_SHORT` of the way short of that.  A
+switch that keeps its sign changes nothing: the steps are those without one,
+bit for bit.
 """
 
 from __future__ import annotations
