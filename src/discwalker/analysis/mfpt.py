@@ -270,7 +270,10 @@ class PaperChart:
         self.section = section
         #: put the disc angle on the gait's ``h_d(q_N)`` (a law that regulates it: HZD)
         self.disc_on_reference = disc_on_reference
-        self._landing = {}  # dh -> (q_N, q_d): the landing point depends on dh only
+        # dh -> (q_N, q_d), or the ValueError of a height the reference shape
+        # never reaches: the landing point depends on dh only (a 10^4-cell
+        # mesh asked again for each of its 529 states at such a height: 50 s)
+        self._landing = {}
 
     def names(self) -> list[str]:
         """Names of the chart coordinates."""
@@ -302,10 +305,16 @@ class PaperChart:
     def state(self, coords, dh: float) -> np.ndarray:
         """The pre-impact state of ``coords`` striking a foothold ``dh`` [m]."""
         if dh not in self._landing:
-            qN = landing_qN(self.section, dh)
+            try:
+                qN = landing_qN(self.section, dh)
+            except ValueError as exc:  # no landing at this height: remembered too
+                self._landing[dh] = exc
+                raise
             g = self.section.gait
             q_d = float(np.ravel(g.disc_reference(qN))[0]) if self.disc_on_reference else 0.0
             self._landing[dh] = qN, q_d
+        if isinstance(self._landing[dh], ValueError):
+            raise ValueError(str(self._landing[dh]))
         qN, q_d = self._landing[dh]
         return pre_impact_state(self.section, float(coords[0]), float(coords[1]), dh, qN, q_d)
 
