@@ -60,6 +60,12 @@ its interpolant continued by up to a step says where the surface is, and the
 next step is aimed to end :data:`SWITCH_SHORT` of the way short of that.  A
 switch that keeps its sign changes nothing: the steps are those without one,
 bit for bit.
+
+Length: about 600 lines: one integration loop (DOP853 steps, the time
+event's Cash-Karp steps, Brent's event location, the switching surfaces'
+cut and crossing) that every simulation of the package runs through, kept
+in one module so that the batches of :mod:`discwalker.sim._batch` take the
+same steps by calling the same functions.
 """
 
 from __future__ import annotations
