@@ -239,8 +239,19 @@ def test_readme_starts_with_the_two_commands_and_ci_runs_the_second():
     first, second = blocks[0].strip(), blocks[1].strip()
     assert "discwalker reproduce" in first and "python3.11 -m venv" in first
     assert "pytest" in second and "python3.11 -m venv" in second
+    # .ci/run takes them from the README (the fenced blocks' non-empty lines,
+    # first and second) and runs them: the same extraction here
     ci = (ROOT / ".ci" / "run").read_text()
-    assert second in ci
+    extract = "awk '/^```/{f=!f; next} f && NF' README.md | sed -n %dp"
+    assert f"first=$({extract % 1})" in ci and f"second=$({extract % 2})" in ci
+    assert 'bash -c "$second"' in ci and 'bash -c "$first"' in ci
+    fenced, inside = [], False
+    for line in text.splitlines():
+        if line.startswith("```"):
+            inside = not inside
+        elif inside and line.split():
+            fenced.append(line)
+    assert fenced[:2] == [first, second]
     assert text.index(first) < 1200  # at the top
 
 
