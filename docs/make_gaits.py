@@ -3,6 +3,7 @@
     python docs/make_gaits.py             # the runs (about 15 min on 2 loaded cores), then the page
     python docs/make_gaits.py --render    # the page and figures from docs/gaits.json only
     python docs/make_gaits.py --limits    # the terrain limits only (into gaits.json), then the page
+    python docs/make_gaits.py --mfpt-design  # the MFPT design only (into gaits.json), then the page
 
 The runs (:func:`compute`): the gait family of ``compass_disc`` at
 :data:`SPEEDS` (``discwalker gaits``: every member's analysis and every
@@ -76,7 +77,6 @@ def compute(workers: int = 2, log=print) -> dict:
     from discwalker.app.experiment import Experiment
     from discwalker.app.gaits import design_family, family_table
     from discwalker.app.manifest import json_default
-    from discwalker.app.mfpt_design import mfpt_design
     from discwalker.app.runs import run_walk
     from discwalker.app.transitions import family_transitions
     from discwalker.gait.family import family_values
@@ -93,11 +93,7 @@ def compute(workers: int = 2, log=print) -> dict:
         p.write_text(PLAN)
         run = run_walk(exp.replace(plan=str(p), steps=60), model=model)
     animate(run.plant, run.trajectory, ANIMATION, formats=("gif",), progress=False)
-    log("the MFPT design (minutes) ...")
-    md = mfpt_design(
-        exp, MFPT_STD, trials=MC_TRIALS, cap=MC_CAP, workers=workers,
-        gain_evaluations=GAIN_EVALUATIONS, gait_evaluations=GAIT_EVALUATIONS, log=log,
-    )  # fmt: skip
+    md = compute_mfpt_design(log, workers, exp)
     log("the terrain limits ...")
     lim = compute_limits(log)
     out = {
@@ -118,6 +114,21 @@ def compute(workers: int = 2, log=print) -> dict:
         "limits": lim,
     }
     return json.loads(json.dumps(out, default=json_default))
+
+
+def compute_mfpt_design(log=print, workers: int = 2, exp=None) -> dict:
+    """``design --objective mfpt`` of the page (JSON-ready)."""
+    from discwalker.app.experiment import Experiment
+    from discwalker.app.manifest import json_default
+    from discwalker.app.mfpt_design import mfpt_design
+
+    exp = exp or Experiment.from_values(dict(IDEAL))
+    log("the MFPT design (minutes) ...")
+    md = mfpt_design(
+        exp, MFPT_STD, trials=MC_TRIALS, cap=MC_CAP, workers=workers,
+        gain_evaluations=GAIN_EVALUATIONS, gait_evaluations=GAIT_EVALUATIONS, log=log,
+    )  # fmt: skip
+    return json.loads(json.dumps(md, default=json_default))
 
 
 #: the terrain limits (``terrain-limits``): robot, options, edge (None: the
@@ -401,6 +412,11 @@ def main(argv=None) -> None:
     if "--limits" in argv:  # only the terrain limits, into the stored runs
         res = json.loads(RESULTS.read_text())
         res["limits"] = json.loads(json.dumps(compute_limits(lambda m: print(m, file=sys.stderr))))
+        RESULTS.write_text(json.dumps(res, indent=1) + "\n")
+        argv = ["--render"]
+    if "--mfpt-design" in argv:  # only the MFPT design, into the stored runs
+        res = json.loads(RESULTS.read_text())
+        res["mfpt_design"] = compute_mfpt_design(lambda m: print(m, file=sys.stderr))
         RESULTS.write_text(json.dumps(res, indent=1) + "\n")
         argv = ["--render"]
     run_generator(

@@ -143,9 +143,11 @@ class ExternalLoop(ClosedLoop):
             "label_differs": int(e[K.XB_LABEL_DIFF]),
         }
 
-    def hybrid_system(self, t0: float = 0.0, q0=None, state=None):
-        """The rigid engine's system with the external sample as its time event."""
-        return replace(super().hybrid_system(t0, q0, state), sample=self.external.sample)
+    def hybrid_system(self, t0: float = 0.0, q0=None, state=None, switching: bool = False):
+        """The rigid engine's system with the external sample as its time event
+        (``switching``: as :meth:`ClosedLoop.hybrid_system`)."""
+        sys_ = super().hybrid_system(t0, q0, state, switching=switching)
+        return replace(sys_, sample=self.external.sample)
 
     def simulate(self, x0, **kwargs):
         """Walk on the rigid engine (:func:`discwalker.closedloop.simulate.simulate`)."""
