@@ -89,8 +89,8 @@ def measure(tests: bool, log=None) -> dict:
         cmd += " -p no:cacheprovider"
         with open(log or os.devnull, "w") as out:
             res["tests"] = _timed(cmd, False, cwd=ROOT, stdout=out, stderr=subprocess.STDOUT)
-    elif "tests" in old:
-        res["tests"] = old["tests"]
+    elif "tests" in old and old.get("test_command") == test_command():
+        res["tests"], res["test_command"] = old["tests"], old["test_command"]  # still true
     return res
 
 
