@@ -539,6 +539,15 @@ def _arm_tools():
     return missing_tools()
 
 
+#: the Cortex-M4F tests: skipped only without the cross toolchain and QEMU
+#: (.ci/run installs them, so CI runs these)
+needs_arm = pytest.mark.skipif(
+    bool(_arm_tools()),
+    reason=f"no Cortex-M4F toolchain: {', '.join(_arm_tools())} "
+    "(apt-get install gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm)",
+)
+
+
 @functools.cache
 def arm_runs(robot):
     from discwalker.export.arm import run_arm, run_host_float, vectors
@@ -549,11 +558,7 @@ def arm_runs(robot):
     return run_arm(e, v), run_host_float(e, v)
 
 
-@pytest.mark.skipif(
-    bool(_arm_tools()),
-    reason=f"no Cortex-M4F toolchain: {', '.join(_arm_tools())} "
-    "(apt-get install gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm)",
-)
+@needs_arm
 @pytest.mark.parametrize("robot, budget", [("compass_disc", 16_800), ("rabbit_disc", 168_000)])
 def test_cortex_m4f_prints_the_host_float_torques_within_its_budget(robot, budget):
     """Cross-compiled for a Cortex-M4F, run under QEMU (mps2-an386,
@@ -583,11 +588,7 @@ def arm_runs_ekf(robot="compass_disc"):
     return run_arm(e, v), run_host_float(e, v)
 
 
-@pytest.mark.skipif(
-    bool(_arm_tools()),
-    reason=f"no Cortex-M4F toolchain: {', '.join(_arm_tools())} "
-    "(apt-get install gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm)",
-)
+@needs_arm
 def test_cortex_m4f_runs_the_ekf_within_a_millisecond():
     """The export with the EKF (compass_disc's suite) on the Cortex-M4F under
     QEMU: 1000 samples of dw_step on an ideal IMU's readings through a
