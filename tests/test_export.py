@@ -84,6 +84,24 @@ def test_exported_law_of_a_kneed_robot_with_a_torso():
     assert errf.max() <= FLOAT_TOL["rabbit_disc"], errf.max()
 
 
+def test_exported_law_holds_the_knee_as_the_python_law_does():
+    """rabbit_disc's gait with the landing rule ``hold-knee`` (the swing knee
+    levels off past the end of the step: seeded states reach 0.1 rad past it),
+    2,000 states, double, to 1e-12."""
+    _, m, g, c = setup("rabbit_disc", "paper", landing="hold-knee")
+    assert g.hold_rows()
+    t, q, dq = seeded_states(m, g, 2_000, seed=2)
+    assert (q[:, -1] > g.q_minus + g.tangent_margin * g.width).sum() > 100
+    codes_py, u_py = python_law(m, c, t, q, dq)
+    codes, u, _ = build_host(export_controller(c), "double").law(q, dq, t)
+    assert np.array_equal(codes, codes_py)
+    err = np.abs(u - u_py) / np.maximum(1.0, np.abs(u_py))
+    assert err.max() <= 1e-12, err.max()
+    # and the tangent rule's law differs there: the held row reaches the C code
+    codes_t, u_t, _ = library("rabbit_disc", "paper").law(q, dq, t)
+    assert np.abs(u_t - u).max() > 1e-3
+
+
 @pytest.mark.parametrize(
     "robot, controller",
     [

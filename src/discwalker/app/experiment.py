@@ -148,6 +148,18 @@ OPTIONS: tuple[Option, ...] = (
         robot="knees",
     ),
     Option(
+        "landing",
+        str,
+        "tangent",
+        "the tracked shape past the end of the step (a late landing, a step down): "
+        "'tangent' continues every shape coordinate along its tangent, 'hold-knee' slows the "
+        "swing knee to a stop short of its limit instead (the nominal step unchanged; "
+        "docs/gaits.md)",
+        "gait",
+        ("tangent", "hold-knee"),
+        robot="knees",
+    ),
+    Option(
         "no_cache",
         bool,
         False,
@@ -656,13 +668,14 @@ class Experiment:
         if self["gait"] is not None:
             g = Gait.load(self["gait"])
             g.check_robot(model)
-            return g
+            return g if self["landing"] == "tangent" else g.with_landing(self["landing"])
         if self["objective"] == "mfpt":
             raise InputError(
                 "--objective mfpt: a search over the gait and the gains with 'discwalker design "
                 "--objective mfpt --terrain-std S'; walk its gait file with --gait and its gains"
             )
-        return cached_gait(model, self.design_settings(), use_cache=not self["no_cache"])
+        g = cached_gait(model, self.design_settings(), use_cache=not self["no_cache"])
+        return g.with_landing(self["landing"])
 
     def controller(self, model, gait):
         """The controller named by ``controller`` (its registered class,

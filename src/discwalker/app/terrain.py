@@ -22,6 +22,7 @@ def _limits(exp, limit, steps: int, resolution: float, extra: dict, **bounds) ->
         "controller": exp["controller"],
         "ideal_ground": bool(exp["ideal_ground"]),
         "friction_guard": bool(exp["friction_guard"]),
+        "landing": exp["landing"],
         **extra,
         "steps": steps,
         "resolution": resolution,

@@ -25,7 +25,10 @@ and last ``speed_form``: 0 when the speed coefficients are those of ``V``,
 1 when they are those of ``W = V^2`` (a stopping step,
 :mod:`discwalker.gait.stopping`: ``V = sqrt(W)`` falls to 0 at ``q_minus``,
 ``V' = W' / (2 V)``; inside ``[q_plus - m_t w, q_minus]`` only, and 0
-where ``W <= 0``).
+where ``W <= 0``); ``hold_rows``: a bit mask of the shape rows that level
+off past the end instead of continuing along their tangent (the swing knee
+under the landing rule ``"hold-knee"``, :attr:`discwalker.gait.gait.Gait.landing`;
+0: every row along its tangent), over ``hold_settle`` (units of ``s``).
 
 Extensions outside ``[q_plus, q_minus]`` (a perturbed robot leaves the
 nominal interval; the landing rule of ``docs/gait-design.md``): for ``s`` in
@@ -79,6 +82,8 @@ GAIT_HEADER = Layout(
         "tangent_margin",
         "speed_settle",
         "speed_form",
+        "hold_rows",
+        "hold_settle",
     ],
 )
 G_Q_PLUS = GAIT_HEADER["q_plus"]
@@ -95,6 +100,8 @@ G_MARGIN = GAIT_HEADER["margin"]
 G_TANGENT_MARGIN = GAIT_HEADER["tangent_margin"]
 G_SPEED_SETTLE = GAIT_HEADER["speed_settle"]
 G_SPEED_FORM = GAIT_HEADER["speed_form"]
+G_HOLD_ROWS = GAIT_HEADER["hold_rows"]
+G_HOLD_SETTLE = GAIT_HEADER["hold_settle"]
 
 #: head of a piecewise-Chebyshev block; the first piece follows it
 CHEB_HEAD = Layout("piecewise-Chebyshev head", ["n_pieces"])
@@ -157,6 +164,7 @@ def shape_eval(data, o, qN, h, dh, ddh):
     elif s > 1.0 + mg:
         se = 1.0 + mg
     ds = (s - se) * w
+    hold = int(data[o + G_HOLD_ROWS])
     for i in range(nr):
         v, d1, d2 = bezier(data, oc + i * (deg + 1), deg, se)
         d1 /= w
@@ -165,6 +173,12 @@ def shape_eval(data, o, qN, h, dh, ddh):
             h[i] = v
             dh[i] = d1
             ddh[i] = d2
+        elif ds > 0.0 and (hold >> i) & 1:  # past the end, held (landing rule "hold-knee")
+            L = data[o + G_HOLD_SETTLE] * w
+            e = math.exp(-ds / L)
+            h[i] = v + d1 * L * (1.0 - e)
+            dh[i] = d1 * e
+            ddh[i] = -d1 * e / L
         else:  # the tangent extension (landing rule)
             h[i] = v + d1 * ds
             dh[i] = d1

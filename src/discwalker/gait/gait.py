@@ -51,6 +51,23 @@ TANGENT_MARGIN = 0.02
 #: per rad at ``q_N^-`` for ``compass_disc``): after a late landing the
 #: controller accelerated the fall and the stance foot slipped
 SPEED_SETTLE = 0.02
+#: the landing rules of the tracked shape past the end of the step
+#: (:attr:`Gait.landing`): ``"tangent"``, every row along its tangent (the
+#: default); ``"hold-knee"``, the swing knee's row levels off instead (C1,
+#: ``h' = h'_e exp(-(q_N - q_e) / L)``, :meth:`Gait.hold_settle`): the knee
+#: goes on at its landing rate, slowing, and stops short of its limit.  Along
+#: the tangent a kneed leg reaching for lower ground straightens
+#: (``rabbit_disc``: 0.25 rad designed, 0.116 rad when it lands 15 mm low,
+#: and through its limit further down) and the impact on the nearly straight
+#: leg stops ``q_N`` (``dq_N^+ = -0.013`` rad/s against the orbit's 0.280;
+#: docs/gaits.md)
+LANDING_RULES = ("tangent", "hold-knee")
+#: ``"hold-knee"``: the share of the knee's distance to its limit (at the
+#: tangent margin's end, in the direction it moves) it keeps however late the
+#: foot lands: ``L = (1 - KNEE_RESERVE) |k_lim - h_e| / |h'_e|``
+KNEE_RESERVE = 0.1
+#: the shape coordinate the ``"hold-knee"`` rule holds
+SWING_KNEE = "q_kw"
 
 
 #: a gait's ``period`` agrees with its speed reference to this relative
@@ -189,10 +206,68 @@ class Gait:
         """Analytic margin of the shape (units of ``s``): ``min(margin, TANGENT_MARGIN)``."""
         return min(self.margin, TANGENT_MARGIN)
 
+    @property
+    def landing(self) -> str:
+        """The landing rule of the tracked shape past the end of the step
+        (:data:`LANDING_RULES`; the gait's ``settings["landing"]``, default
+        ``"tangent"``)."""
+        return str(self.settings.get("landing", "tangent"))
+
+    def hold_rows(self) -> int:
+        """Bit mask of the shape rows that level off past the end (the compiled
+        ``hold_rows``): the swing knee's under ``"hold-knee"``, else 0."""
+        if self.landing != "hold-knee":
+            return 0
+        shape = [c for c in self.coordinates if c not in ("q_d", "q_N")]
+        return 1 << shape.index(SWING_KNEE) if SWING_KNEE in shape else 0
+
+    def hold_settle(self) -> float:
+        """The length ``L / w`` (units of ``s``) over which the held row levels
+        off (the compiled ``hold_settle``; 0 when no row is held): the knee
+        moving at ``h'_e`` from ``h_e`` at the tangent margin's end towards
+        its limit ``k_lim`` (the gait's robot's knee limits) covers at most
+        ``h'_e L``, a share ``1 - KNEE_RESERVE`` of the way."""
+        rows = self.hold_rows()
+        if not rows:
+            return 0.0
+        i = rows.bit_length() - 1
+        se = 1.0 + self.tangent_margin
+        h = float(bezier_eval(self.shape[i], se)[0])
+        dh = float(bezier_eval(self.shape[i], se, 1)[0]) / self.width
+        knee = self.robot_params.get("knee") or {}
+        lim = knee.get("min_angle", 0.0) if dh < 0 else knee.get("max_angle", np.pi)
+        room = abs(float(lim) - h)
+        if dh == 0.0 or room == 0.0:
+            return 1.0  # nothing moves (or nothing may): any length
+        return (1.0 - KNEE_RESERVE) * room / abs(dh) / self.width
+
+    def with_landing(self, rule: str) -> Gait:
+        """This gait with the landing rule ``rule`` (:data:`LANDING_RULES`):
+        the same nominal step (its orbit, period and references inside the
+        step and over the tangent margin are unchanged), another tracked
+        shape past the end.  ``"hold-knee"`` needs a swing knee."""
+        from dataclasses import replace
+
+        if rule not in LANDING_RULES:
+            raise InputError(f"landing rule {rule!r}: one of {', '.join(LANDING_RULES)}")
+        if rule == self.landing:
+            return self
+        if rule == "hold-knee" and SWING_KNEE not in self.coordinates:
+            raise InputError(
+                f"landing rule 'hold-knee': the gait of {self.robot_name!r} has no swing knee "
+                f"({SWING_KNEE}; its coordinates are {', '.join(self.coordinates)})"
+            )
+        settings = {k: v for k, v in self.settings.items() if k != "landing"}
+        if rule != "tangent":  # absent for the tangent: the digests of earlier gait files hold
+            settings["landing"] = rule
+        return replace(self, settings=settings)
+
     def shape_ref(self, qN, analytic: bool = False):
         """``(h, dh/dq_N, d2h/dq_N2)``, each ``(len(qN), n_r)``: the Bezier
         polynomial continued over :attr:`tangent_margin`, then along its
-        tangent (the landing rule; the compiled ``shape_eval``).  ``analytic``:
+        tangent (the landing rule; the compiled ``shape_eval``), past the end
+        the swing knee's row levelling off instead under :attr:`landing`
+        ``"hold-knee"`` (:meth:`hold_settle`).  ``analytic``:
         the design's continuation instead (Bezier over :attr:`margin`, then
         C2 Taylor), along which ``S`` and ``h_d`` are integrated."""
         s = self._s(qN)
@@ -201,11 +276,20 @@ class Gait:
         d = (s - se) * self.width
         w = self.width
         c2 = 1.0 if analytic else 0.0
+        hold = 0 if analytic else self.hold_rows()
+        L = self.hold_settle() * w if hold else 1.0
         h, dh, ddh = [], [], []
-        for row in self.shape:
+        for i, row in enumerate(self.shape):
             v = bezier_eval(row, se)
             d1 = bezier_eval(row, se, 1) / w
             d2 = bezier_eval(row, se, 2) / w**2
+            if (hold >> i) & 1:  # past the end it levels off (the compiled shape_eval)
+                e = np.exp(-np.maximum(d, 0.0) / L)
+                past = d > 0.0
+                h.append(np.where(past, v + d1 * L * (1.0 - e), v + d1 * d))
+                dh.append(np.where(past, d1 * e, d1))
+                ddh.append(np.where(d == 0.0, d2, np.where(past, -d1 * e / L, 0.0)))
+                continue
             h.append(v + d1 * d + c2 * 0.5 * d2 * d**2)
             dh.append(d1 + c2 * d2 * d)
             ddh.append(np.where(d == 0.0, d2, c2 * d2))
@@ -288,6 +372,8 @@ class Gait:
         head[G["tangent_margin"]] = self.tangent_margin
         head[G["speed_settle"]] = SPEED_SETTLE
         head[G["speed_form"]] = float(self.speed_form == "V^2")
+        head[G["hold_rows"]] = float(self.hold_rows())
+        head[G["hold_settle"]] = self.hold_settle()
         return np.concatenate([head, *blocks])
 
     # ---- persistence -----------------------------------------------------------

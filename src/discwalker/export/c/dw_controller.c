@@ -68,6 +68,7 @@ static void shape_eval(dw_real qN, dw_real h[DW_NR], dw_real dh[DW_NR], dw_real 
     const dw_real w = qm - qp;
     const dw_real s = (qN - qp) / w;
     dw_real se = s, ds;
+    const int hold = (int)GAIT(HOLD_ROWS);
     int i;
     if (s < -mg)
         se = -mg;
@@ -83,6 +84,11 @@ static void shape_eval(dw_real qN, dw_real h[DW_NR], dw_real dh[DW_NR], dw_real 
             h[i] = v;
             dh[i] = d1;
             ddh[i] = d2;
+        } else if (ds > DW_C(0.0) && ((hold >> i) & 1)) { /* held past the end ("hold-knee") */
+            const dw_real L = GAIT(HOLD_SETTLE) * w, e = DW_EXP(-ds / L);
+            h[i] = v + d1 * L * (DW_C(1.0) - e);
+            dh[i] = d1 * e;
+            ddh[i] = -d1 * e / L;
         } else { /* the tangent extension (landing rule) */
             h[i] = v + d1 * ds;
             dh[i] = d1;

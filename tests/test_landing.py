@@ -1,0 +1,133 @@
+"""The landing rule ``hold-knee`` (``Gait.landing``, ``--landing``): a kneed
+gait's swing knee past the end of the step.
+
+Along the tangent (the default rule) ``rabbit_disc``'s swing knee straightens
+while the foot reaches for lower ground; the impact on the nearly straight
+leg stops ``q_N`` and the walk ends "falls backwards" on a step down of 15 mm
+(docs/gaits.md).  Holding the knee lands it.  The walks are short (8 steps,
+the step at the end of step 1) and share one scenario per rule.
+"""
+
+import numpy as np
+import pytest
+
+from discwalker.app.experiment import Experiment
+from discwalker.app.scenario import build_scenario
+from discwalker.closedloop.terrain import Profile, Terrain
+from discwalker.errors import InputError
+from discwalker.gait import _kernels as K
+from discwalker.gait.gait import KNEE_RESERVE, Gait
+
+LEG = 0.8  # rabbit_disc's leg [m] (its preset)
+STEPS = 8
+
+
+def scenario(landing):
+    exp = Experiment.from_values(
+        {"motors": "ideal", "robot": "rabbit_disc", "friction_guard": True, "landing": landing}
+    )
+    return build_scenario(exp, start="orbit")
+
+
+@pytest.fixture(scope="module")
+def held():
+    return scenario("hold-knee")
+
+
+@pytest.fixture(scope="module")
+def tangent():
+    return scenario("tangent")
+
+
+def walk(sc, dh, edge=None, record=False):
+    """``STEPS`` steps from the orbit, one step ``dh`` [m] at the end of step 1
+    (footholds) or with its edge ``edge`` of a step ahead of step 1's stance
+    foot (a real step)."""
+    from discwalker.analysis.terrain import edge_position
+
+    if edge is None:
+        ground = Terrain.single(dh, 1)
+    else:
+        ground = Profile.step(edge_position(sc.loop, sc.x0, 1, edge), dh)
+    return sc.loop.with_terrain(ground).simulate(sc.x0, steps=STEPS, record=record)
+
+
+def test_along_the_tangent_the_straightened_knee_stops_q_N_at_a_15_mm_step_down(tangent):
+    tr = walk(tangent, -0.015, record=True)
+    assert not tr.status.ok and tr.status.code == 34, tr.status  # falls backwards
+    land = tr.steps[1]  # the impact on the lower foothold
+    i_kw, i_N = 4, 5  # q_kw, q_N in (q_d, q_r, q_t, q_ks, q_kw, q_N)
+    orbit = tr.steps[0]
+    # the swing knee landed far straighter than designed (0.25 rad) ...
+    assert orbit.x_minus[i_kw] == pytest.approx(0.25, abs=1e-6)
+    assert land.x_minus[i_kw] < 0.15
+    # ... and the impact left q_N still (the orbit's impact leaves it at 0.28 rad/s)
+    assert orbit.x_plus[6 + i_N] > 0.25
+    assert land.x_plus[6 + i_N] < 0.0
+
+
+@pytest.mark.parametrize(
+    "dh, edge",
+    [
+        (-0.015, None),  # the step the tangent rule falls on
+        (-0.08, None),  # 10 % of the leg, footholds
+        (-0.04, 0.5),  # 5 % of the leg, a real step, edge mid-swing
+        (0.04, 0.5),  # 5 % of the leg up
+    ],
+)
+def test_holding_the_knee_lands_steps_down_and_keeps_the_knees_in_their_limits(held, dh, edge):
+    tr = walk(held, dh, edge, record=True)
+    assert tr.status.ok, (dh, edge, tr.status)
+    assert len(tr.steps) == STEPS
+    # the walk's knees never pass the robot's limits (the rigid engine does not check them)
+    lo, hi = 0.0, 2.5  # rabbit_disc's [knee] min_angle, max_angle
+    knees = tr.q[:, 3:5]
+    assert knees.min() > lo and knees.max() < hi, (knees.min(), knees.max())
+
+
+def test_the_held_knee_is_the_compiled_one_and_stops_short_of_its_limit(held):
+    g = held.gait
+    assert g.landing == "hold-knee" and g.hold_rows() == 1 << 3  # q_kw, the 4th shape row
+    blk = g.pack()
+    n = g.n_shape
+    h, dh, ddh = np.zeros(n), np.zeros(n), np.zeros(n)
+    plain = g.with_landing("tangent")
+    for x in np.linspace(g.q_plus - 0.3, g.q_minus + 0.6, 181):
+        K.shape_eval(blk, 0, x, h, dh, ddh)
+        hn, dhn, ddhn = g.shape_ref(x)
+        np.testing.assert_allclose(h, hn[0], rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(dh, dhn[0], rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(ddh, ddhn[0], rtol=1e-12, atol=1e-12)
+        # only the swing knee past the end differs from the tangent rule
+        ht = plain.shape_ref(x)[0][0]
+        np.testing.assert_array_equal(hn[0, :3], ht[:3])
+        if x <= g.q_minus + g.tangent_margin * g.width:
+            assert hn[0, 3] == ht[3]
+    # C1 across the tangent margin's end; far out the knee keeps KNEE_RESERVE of
+    # its distance to the straight knee (0 rad), where the tangent passes it
+    qe = g.q_minus + g.tangent_margin * g.width
+    e = 1e-7
+    a, b = g.shape_ref(qe - e), g.shape_ref(qe + e)
+    assert abs(a[0][0, 3] - b[0][0, 3]) < 1e-6 and abs(a[1][0, 3] - b[1][0, 3]) < 1e-5
+    he = float(g.shape_ref(qe)[0][0, 3])
+    far = float(g.shape_ref(g.q_minus + 2.0)[0][0, 3])
+    assert far == pytest.approx(KNEE_RESERVE * he, rel=1e-6)
+    assert float(plain.shape_ref(g.q_minus + 2.0)[0][0, 3]) < 0.0
+
+
+def test_the_rule_is_a_gait_setting_absent_by_default(held, tangent):
+    g = tangent.gait
+    assert g.landing == "tangent" and "landing" not in g.settings
+    assert g.with_landing("tangent") is g
+    head = g.pack()[: len(K.GAIT_HEADER)]
+    assert head[K.GAIT_HEADER["hold_rows"]] == 0.0
+    # the rule travels with the gait file, and changes its digest
+    d = held.gait.to_dict()
+    back = Gait.from_dict(d)
+    assert back.landing == "hold-knee" and d["content_digest"] != g.to_dict()["content_digest"]
+    assert d["shape"] == g.to_dict()["shape"]  # the same nominal step
+    with pytest.raises(InputError, match="landing rule 'sideways'"):
+        g.with_landing("sideways")
+    comp = Experiment.from_values({"robot": "compass_disc"})
+    with pytest.raises(InputError, match="no swing knee"):
+        comp.gait(comp.model()).with_landing("hold-knee")
