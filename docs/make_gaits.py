@@ -131,18 +131,27 @@ def compute_mfpt_design(log=print, workers: int = 2, exp=None) -> dict:
     return json.loads(json.dumps(md, default=json_default))
 
 
+#: rabbit_disc's options of the terrain limits: the friction guard; with the
+#: landing rule hold-knee (the swing knee slows to a stop past the end of the
+#: step); and a gait designed for 60 mm of swing-foot clearance (design's
+#: ``clearance``, 7.5 % of the 0.8 m leg; the default is 0.5 %)
+GUARD = {"friction_guard": True}
+HOLD = {**GUARD, "landing": "hold-knee"}
+CLEAR = {**HOLD, "clearance": 0.06}
 #: the terrain limits (``terrain-limits``): robot, options, edge (None: the
-#: foothold model), engine; each walk 15 steps, bisection to 1 mm
+#: foothold model; MuJoCo takes the ground as geometry only), engine; each
+#: walk 15 steps, bisection to 1 mm
 LIMITS = (
     ("compass_disc", {}, None, "rigid"),
     ("compass_disc", {}, 0.5, "rigid"),
     ("compass_disc", {}, 0.75, "rigid"),
     ("compass_disc", {}, 0.75, "mujoco"),
     ("rabbit_disc", {}, None, "rigid"),
-    ("rabbit_disc", {"friction_guard": True}, None, "rigid"),
-    ("rabbit_disc", {"friction_guard": True}, 0.5, "rigid"),
-    ("rabbit_disc", {"friction_guard": True}, 0.75, "rigid"),
+    *(("rabbit_disc", o, e, "rigid") for o in (GUARD, HOLD, CLEAR) for e in (None, 0.5, 0.75)),
+    *(("rabbit_disc", o, e, "mujoco") for o in (GUARD, HOLD, CLEAR) for e in (0.5, 0.75)),
 )
+#: the step down (footholds) of the cause: the guard's walk fails at 15 mm
+CAUSE_STEP = -0.015
 LIMIT_STEPS, LIMIT_RESOLUTION, LIMIT_MAX = 15, 0.001, 0.2
 #: Monte Carlo on tiles against footholds (compass_disc): std [m], tile width [m], walks, cap
 TILES = (0.006, 0.05, 20, 100)
@@ -172,6 +181,67 @@ def clearance_tries() -> list[dict]:
     return out
 
 
+def landing_cause() -> dict:
+    """Why rabbit_disc (friction guard, rigid) falls backwards after a step
+    down of :data:`CAUSE_STEP` (footholds) along the tangent, and the same
+    step with the swing knee held: the landing impact's pre-impact swing knee
+    ``q_kw`` and post-impact ``dq_N``, the orbit's, the same impact with only
+    ``q_kw`` set back to its designed value, and how long the guard bound in
+    the landing step [s]."""
+    from discwalker.app.experiment import Experiment
+    from discwalker.app.scenario import build_scenario
+    from discwalker.closedloop.terrain import Terrain
+    from discwalker.impact.plastic import impact_map
+
+    out = {"step": CAUSE_STEP}
+    for landing in ("tangent", "hold-knee"):
+        exp = Experiment.from_values({**IDEAL, "robot": "rabbit_disc", **GUARD,
+                                      "landing": landing})  # fmt: skip
+        sc = build_scenario(exp, start="orbit")
+        tr = sc.loop.with_terrain(Terrain.single(CAUSE_STEP, 1)).simulate(sc.x0, steps=15)
+        kw, qn = sc.plant.index("q_kw"), sc.plant.index("q_N")
+        n = sc.plant.n
+        orbit, land = tr.steps[0], tr.steps[1]
+        x = land.x_minus.copy()
+        x[kw] = orbit.x_minus[kw]
+        reset = impact_map(sc.plant, x[:n], x[n:])
+        out[landing] = {
+            "status": tr.status.to_dict(),
+            "orbit_kw": float(orbit.x_minus[kw]),
+            "orbit_dqN_plus": float(orbit.x_plus[n + qn]),
+            "kw_minus": float(land.x_minus[kw]),
+            "qN_minus": float(land.x_minus[qn]),
+            "dqN_minus": float(land.x_minus[n + qn]),
+            "dqN_plus": float(land.x_plus[n + qn]),
+            "dqN_plus_designed_knee": float(reset.dq[qn]),
+            "guard_time_landing_step": float(land.limited_time),
+            "q_minus": float(sc.gait.q_minus),
+        }
+    return out
+
+
+def hold_failure(rows: list) -> dict:
+    """rabbit_disc's walk (friction guard, hold-knee, footholds, rigid) at
+    its row's smallest failing step down: where the walk fails (the landing
+    or a later step)."""
+    from discwalker.app.experiment import Experiment
+    from discwalker.app.scenario import build_scenario
+    from discwalker.closedloop.terrain import Terrain
+
+    d = next(r for r in rows if r["robot"] == "rabbit_disc" and r.get("landing") == "hold-knee"
+             and r.get("clearance") is None and "edge" not in r)  # fmt: skip
+    h = d["down"]["failing"]
+    sc = build_scenario(Experiment.from_values({**IDEAL, "robot": "rabbit_disc", **HOLD}),
+                        start="orbit")  # fmt: skip
+    tr = sc.loop.with_terrain(Terrain.single(h, 1)).simulate(sc.x0, steps=LIMIT_STEPS)
+    return {
+        "height": h,
+        "status": tr.status.to_dict(),
+        "periods": [float(s.period) for s in tr.steps],
+        "nominal_period": float(sc.gait.period),
+    }
+
+
 def compute_limits(log=print) -> dict:
     """The terrain limits of :data:`LIMITS`, rabbit_disc's flat walk in
     MuJoCo, and the Monte Carlo on tiles of :data:`TILES`."""
@@ -187,6 +257,7 @@ def compute_limits(log=print) -> dict:
         d = terrain_limits(exp, steps=LIMIT_STEPS, resolution=LIMIT_RESOLUTION, h_max=LIMIT_MAX,
                            edge=edge)  # fmt: skip
         d["leg"] = exp.model().params.leg.length
+        d["clearance"] = opts.get("clearance")
         rows.append(d)
     exp = Experiment.from_values({**IDEAL, "robot": "rabbit_disc", "engine": "mujoco"})
     sc = build_scenario(exp, start="orbit")
@@ -197,6 +268,8 @@ def compute_limits(log=print) -> dict:
     tiles = tiles_study(w, std, width, trials, cap)
     return {
         "rows": rows,
+        "landing_cause": landing_cause(),
+        "hold_failure": hold_failure(rows),
         "clearance_tries": clearance_tries(),
         "rabbit_mujoco_flat": flat.status.to_dict(),
         "tiles": {"footholds": feet, "tiles": tiles, "std": std, "width": width},
@@ -340,6 +413,10 @@ def limits_values(res: dict) -> dict:
     for d in lim["rows"]:
         ground = "footholds" if "edge" not in d else f"edge at {d['edge']:g} of a step"
         ctrl = "paper" + (" + friction guard" if d.get("friction_guard") else "")
+        if d.get("landing", "tangent") != "tangent":
+            ctrl += f", landing {d['landing']}"
+        if d.get("clearance") is not None:
+            ctrl += f", gait with {1000 * d['clearance']:g} mm clearance"
 
         def cell(k, d=d):
             s = d[k]
@@ -358,8 +435,13 @@ def limits_values(res: dict) -> dict:
             f"{dn} | {dnf} |"
         )
         if d["robot"] == "rabbit_disc" and d.get("friction_guard"):
+            eng = d.get("engine", "rigid")
             for k in ("up", "down"):
-                goal[k] = max(goal.get(k, 0.0), 100 * abs(d[k]["height"]) / d["leg"])
+                for g in ("edge" if "edge" in d else "footholds",):
+                    pct = 100 * abs(d[k]["height"]) / d["leg"]
+                    key = (eng, g, k)
+                    if pct > goal.get(key, (0.0, ""))[0]:
+                        goal[key] = (pct, ctrl.replace("paper + friction guard", "guard"))
     t = lim["tiles"]
 
     def mc(m):
@@ -379,14 +461,48 @@ def limits_values(res: dict) -> dict:
         "clearance_tries": clr,
         "limits_table": "\n".join(rows),
         "limit_steps": LIMIT_STEPS,
-        "rabbit_up_pct": f"{goal.get('up', 0.0):.2g}",
-        "rabbit_down_pct": f"{goal.get('down', 0.0):.2g}",
+        **goal_values(goal),
+        **cause_values(lim["landing_cause"]),
+        "hold_fail_mm": f"{-1000 * lim['hold_failure']['height']:.3g}",
+        "hold_fail_status": lim["hold_failure"]["status"]["message"],
+        "hold_fail_periods": ", ".join(f"{t:.3g}" for t in lim["hold_failure"]["periods"]),
+        "nominal_period": f"{lim['hold_failure']['nominal_period']:.3g}",
         "rabbit_mujoco_flat": lim["rabbit_mujoco_flat"]["message"],
         "tiles_std_mm": f"{1000 * t['std']:g}",
         "tiles_width_mm": f"{1000 * t['width']:g}",
         "tiles_feet": mc(t["footholds"]),
         "tiles_tiles": mc(t["tiles"]),
         "tiles_trials": t["tiles"]["trials"],
+    }
+
+
+def goal_values(goal: dict) -> dict:
+    """``rabbit_{engine}_{ground}_{up|down}``: the best percentage of the leg
+    over rabbit_disc's rows with the friction guard, and its settings."""
+    out = {}
+    for (eng, g, k), (pct, how) in goal.items():
+        out[f"rabbit_{eng}_{g}_{k}"] = f"{pct:.2g} % ({how})"
+    return out
+
+
+def cause_values(c: dict) -> dict:
+    """The landing cause's numbers (:func:`landing_cause`)."""
+    t, h = c["tangent"], c["hold-knee"]
+    return {
+        "cause_step_mm": f"{-1000 * c['step']:g}",
+        "cause_orbit_kw": f"{t['orbit_kw']:.3g}",
+        "cause_orbit_dqn": f"{t['orbit_dqN_plus']:.3f}",
+        "cause_kw": f"{t['kw_minus']:.3f}",
+        "cause_qn": f"{t['qN_minus']:.3f}",
+        "cause_qminus": f"{t['q_minus']:.3f}",
+        "cause_dqn_minus": f"{t['dqN_minus']:.3f}",
+        "cause_dqn": f"{t['dqN_plus']:.3f}",
+        "cause_dqn_knee": f"{t['dqN_plus_designed_knee']:.3f}",
+        "cause_guard": f"{t['guard_time_landing_step']:.3g}",
+        "cause_status": t["status"]["message"],
+        "hold_kw": f"{h['kw_minus']:.3f}",
+        "hold_dqn": f"{h['dqN_plus']:.3f}",
+        "hold_status": h["status"]["message"],
     }
 
 
