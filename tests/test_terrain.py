@@ -182,3 +182,15 @@ def test_step_limit_brackets_the_largest_surviving_step(walk):
     ok = loop.with_terrain(Terrain.single(lim.height, 1)).simulate(x0, steps=8, record=False)
     bad = loop.with_terrain(Terrain.single(lim.failing, 1)).simulate(x0, steps=8, record=False)
     assert ok.status.ok and not bad.status.ok and lim.reason == bad.status.reason
+
+
+def test_the_bisection_tries_its_bound_when_the_doubling_steps_over_it():
+    # sizes survive below 0.083; the doubling from 0.002 reaches 0.064, then
+    # 0.128 > x_max = 0.1: the bound itself is tried, so the limit is found
+    # (it used to stop at 0.064, "survives every height tried")
+    from discwalker.analysis.terrain import _bisect
+
+    ok, bad, reason = _bisect(lambda x: (x < 0.083, "fails"), 0.1, 0.002, "height")
+    assert bad is not None and ok < 0.083 <= bad and bad - ok <= 0.002 and reason == "fails"
+    ok, bad, reason = _bisect(lambda x: (True, ""), 0.1, 0.002, "height")
+    assert (ok, bad) == (0.1, None) and reason == "survives every height tried"

@@ -109,8 +109,9 @@ def _tilt_walk(loop, x0, angle, at_step, steps):
 def _bisect(survives, x_max: float, resolution: float, what: str):
     """``(ok, bad, reason)``: the largest surviving size ``ok`` and the
     smallest failing ``bad`` (``None``: none up to ``x_max``), doubling from
-    ``resolution``, then bisecting to ``resolution``; ``survives(x)`` gives
-    ``(ok, reason)``; ``what``: the size's name in the reason of no failure."""
+    ``resolution`` (and ``x_max`` itself last), then bisecting to
+    ``resolution``; ``survives(x)`` gives ``(ok, reason)``; ``what``: the
+    size's name in the reason of no failure."""
     ok, bad, reason = 0.0, None, f"survives every {what} tried"
     x = resolution
     while x <= x_max * (1 + 1e-12):
@@ -120,6 +121,12 @@ def _bisect(survives, x_max: float, resolution: float, what: str):
             break
         ok = x
         x *= 2
+    if bad is None and ok < x_max:  # the doubling stepped over x_max: try x_max itself
+        good, why = survives(x_max)
+        if good:
+            ok = x_max
+        else:
+            bad, reason = x_max, why
     if bad is not None:
         while bad - ok > resolution:
             mid = 0.5 * (ok + bad)

@@ -128,6 +128,8 @@ def run(args) -> int:
             if "edge" not in d
             else f"one step edge {d['edge']:g} of a step ahead of step 1's stance foot"
         ) + (f" ({d['engine']})" if "engine" in d else "")
+        if d.get("landing", "tangent") != "tangent":
+            where += f", landing rule {d['landing']}"
         print(
             f"{d['controller']} controller on {d['robot']}: {where}, "
             f"then flat ground, {d['steps']} steps (resolution {d['resolution'] * 1000:.3g} mm)"
