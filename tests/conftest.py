@@ -27,6 +27,8 @@ if "OPENBLAS_CORETYPE" not in os.environ and _avx2():
     os.environ["OPENBLAS_CORETYPE"] = "Haswell"
 
 import functools  # noqa: E402
+import json  # noqa: E402
+from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
@@ -41,6 +43,85 @@ def pytest_xdist_auto_num_workers(config):
     process may use, at most 4 (each worker compiles the kernels its tests
     need on a cold cache; beyond that they mostly compile the same ones)."""
     return max(1, min(4, len(os.sched_getaffinity(0))))
+
+
+#: test files that share an expensive session fixture (``reproduction``: the
+#: paper's reproduction, about a minute on a cold cache): under pytest-xdist
+#: they form one unit of work, so one worker builds the fixture once
+_SHARED_UNITS = {
+    "tests/test_docs.py": "reproduction",
+    "tests/test_reproduce_golden.py": "reproduction",
+    "tests/test_startup.py": "reproduction",
+}
+
+#: seconds each test file took in a recorded run (``DISCWALKER_RECORD_DURATIONS=
+#: tests/durations.json``, the README's test command): the units of work are
+#: handed out longest first, so the last ones, which decide how long the
+#: other worker waits at the end, are short
+_DURATIONS = Path(__file__).with_name("durations.json")
+
+
+def _unit(nodeid: str) -> str:
+    """The unit of work (a file, or a group of files) of a test."""
+    path = nodeid.split("::", 1)[0]
+    return _SHARED_UNITS.get(path, path)
+
+
+def _unit_seconds(items) -> dict[str, float]:
+    """Each unit's recorded seconds; a unit with no record (a new file) counts
+    as the longest, so it is started early rather than left for the end."""
+    try:
+        recorded = json.loads(_DURATIONS.read_text())
+    except (OSError, ValueError):
+        recorded = {}
+    seconds: dict[str, float] = {}
+    for path in {item.nodeid.split("::", 1)[0] for item in items}:
+        unit = _unit(path)
+        seconds[unit] = seconds.get(unit, 0.0) + recorded.get(path, float("inf"))
+    return seconds
+
+
+def pytest_configure(config):
+    if hasattr(config.option, "loadscopereorder"):  # keep the order set below
+        config.option.loadscopereorder = False
+
+
+def pytest_collection_modifyitems(session, config, items):
+    """Order the tests by unit of work, longest first (stable: a file's tests
+    keep their order, a unit's files stay together)."""
+    seconds = _unit_seconds(items)
+    items.sort(key=lambda item: (-seconds[_unit(item.nodeid)], _unit(item.nodeid)))
+
+
+def pytest_xdist_make_scheduler(config, log):
+    """``--dist loadfile`` with :data:`_SHARED_UNITS` grouped into one unit."""
+    if config.getoption("dist") != "loadfile":
+        return None
+    from xdist.scheduler import LoadFileScheduling
+
+    class Scheduler(LoadFileScheduling):
+        def _split_scope(self, nodeid: str) -> str:
+            return _unit(nodeid)
+
+    return Scheduler(config, log)
+
+
+_recorded: dict[str, float] = {}
+
+
+def pytest_runtest_logreport(report):
+    path = report.nodeid.split("::", 1)[0]
+    _recorded[path] = _recorded.get(path, 0.0) + report.duration
+
+
+def pytest_sessionfinish(session, exitstatus):
+    """With ``DISCWALKER_RECORD_DURATIONS=FILE``, write each test file's
+    seconds (setup + call + teardown of its tests) to FILE (the process that
+    ran or scheduled the tests; not in an xdist worker)."""
+    target = os.environ.get("DISCWALKER_RECORD_DURATIONS")
+    if target and not hasattr(session.config, "workerinput") and _recorded:
+        rounded = {k: round(v, 1) for k, v in sorted(_recorded.items())}
+        Path(target).write_text(json.dumps(rounded, indent=1) + "\n")
 
 
 @functools.cache
