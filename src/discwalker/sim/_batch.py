@@ -10,21 +10,47 @@ from numba import njit
 
 from ._dop853 import N_STAGES, N_STAGES_EXT, dense_coefficients, dense_eval, select_initial_step
 from ._hybrid import (
+    GO_ON,
     ST_MAX_EVENTS,
     ST_MAX_STEPS,
     ST_MONITOR,
-    ST_NONFINITE,
     ST_RESET,
-    ST_STEP_TOO_SMALL,
     ST_T_END,
-    SWITCH_SHORT,
     advance_switch,
     cross_switch,
     locate_event,
     locate_root,
+    near_switch,
     run_hybrid,
+    step_failure,
+    step_on,
 )
 from ._pointers import address
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _start(reset, t0, x0, template, mod_idx, mod_row, pre_reset, dot_idx, dot_row, x, xp, info):
+    """A run's ``data`` (a fresh copy of ``template``, ``data[mod_idx] =
+    mod_row``) and its start in ``x``: ``x0``, or with ``pre_reset`` the
+    reset of ``x0`` (the slots set again after it, and ``data[dot_idx]`` the
+    product ``dot_row . x`` where ``dot_idx >= 0``)."""
+    data = template.copy()
+    for j in range(mod_idx.shape[0]):
+        data[mod_idx[j]] = mod_row[j]
+    for k in range(x.shape[0]):
+        x[k] = x0[k]
+    if pre_reset:
+        reset(t0, address(x, 0), address(xp, 0), address(data, 0), address(info, 0))
+        for j in range(mod_idx.shape[0]):
+            data[mod_idx[j]] = mod_row[j]
+        for k in range(x.shape[0]):
+            x[k] = xp[k]
+        if dot_idx >= 0:
+            s = 0.0
+            for k in range(dot_row.shape[0]):
+                s += dot_row[k] * x[k]
+            data[dot_idx] = s
+    return data
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -84,24 +110,11 @@ def run_batch(
     xp = np.empty(n)
     info = np.empty(n_info)
     x = np.empty(n)
-    m = mod_idx.shape[0]
     for i in range(N):
-        data = template.copy()
-        for j in range(m):
-            data[mod_idx[j]] = mod_val[i, j]
-        for k in range(n):
-            x[k] = X0[i, k]
-        if pre_reset:
-            reset(t0, address(x, 0), address(xp, 0), address(data, 0), address(info, 0))
-            for j in range(m):
-                data[mod_idx[j]] = mod_val[i, j]
-            for k in range(n):
-                x[k] = xp[k]
-            if dot_idx >= 0:
-                s = 0.0
-                for k in range(dot_row.shape[0]):
-                    s += dot_row[k] * x[k]
-                data[dot_idx] = s
+        data = _start(
+            reset, t0, X0[i], template, mod_idx, mod_val[i], pre_reset, dot_idx, dot_row, x, xp,
+            info,
+        )  # fmt: skip
         status, code, npts, nev, t, h, steps, tn = run_hybrid(
             flow, guard, armed, reset, monitor, x, t0, t_end, 1, data, rtol, atol, max_step,
             0.0, False, max_solver_steps, T, X, OUT, EV_T, EV_XM, EV_XP, EV_INFO, EV_STATS,
@@ -200,28 +213,16 @@ def run_group(
         accepted, t_new, h, h_abs, cut, h_free = advance_switch(
             flow, switch, sw_old, t, y, f, h_abs, t_end, np.inf, rtol, atol, K, data, ynew, ytmp
         )  # fmt: skip
-        if not accepted:
-            status = ST_STEP_TOO_SMALL
-            for i in range(n):
-                if not (np.isfinite(f[i]) and np.isfinite(ynew[i])):
-                    status = ST_NONFINITE
-            break
-        steps += 1
-        finite = True
-        for i in range(n):
-            if not np.isfinite(ynew[i]):
-                finite = False
-        if not finite:
-            status = ST_NONFINITE
+        if accepted:
+            steps += 1
+        stop = step_failure(accepted, f, ynew)
+        if stop != GO_ON:
+            status = stop
             break
         tc = -np.inf
         t_hint = -np.inf
-        near = cut or aimed
+        near, h_resume = near_switch(cut, aimed, h_resume, h_free)
         aimed = False
-        if cut and not h_resume > 0.0:
-            h_resume = h_free
-        elif not near:
-            h_resume = 0.0
         sw_end = 0.0
         have_F = False
         if near:
@@ -284,25 +285,10 @@ def run_group(
         if left == 0:
             break
         # ---- the step goes on for the runs still walking
-        if crossed:
-            t = tc
-            y[:] = xcut
-            flow(t, address(y, 0), address(f, 0), address(data, 0))
-            sw_old = switch(t, address(y, 0), address(data, 0))
-            h_abs = h_resume
-            h_resume = 0.0
-        else:
-            t = t_new
-            y[:] = ynew
-            for i in range(n):
-                f[i] = K[N_STAGES, i]
-            if near:
-                sw_old = sw_end
-                if t_hint > t:
-                    h_abs = min(h_abs, (t_hint - t) * (1.0 - SWITCH_SHORT))
-                    aimed = True
-            else:
-                sw_old = switch(t, address(y, 0), address(data, 0))
+        t, sw_old, h_abs, h_resume, aimed = step_on(
+            flow, switch, t_new, tc, y, ynew, xcut, f, K, data, near, sw_end, t_hint, h_abs,
+            h_resume,
+        )  # fmt: skip
         code = monitor(
             t, address(y, 0), address(data, 0), address(out_row, 0), address(stats, 0), 0
         )
@@ -348,28 +334,15 @@ def run_batch_grouped(
     read), and each group is one :func:`run_group`: the same results as
     :func:`run_batch`, bit for bit, for about one run's integration a group."""
     n = X0.shape[1]
-    m = mod_idx.shape[0]
     xp = np.empty(n)
     info = np.empty(n_info)
     x = np.empty(n)
     for g in range(starts.shape[0] - 1):
         a = starts[g]
         b = starts[g + 1]
-        data = template.copy()
-        for j in range(m):
-            data[mod_idx[j]] = mod_val[a, j]
-        for k in range(n):
-            x[k] = X0[a, k]
-        reset(t0, address(x, 0), address(xp, 0), address(data, 0), address(info, 0))
-        for j in range(m):
-            data[mod_idx[j]] = mod_val[a, j]
-        for k in range(n):
-            x[k] = xp[k]
-        if dot_idx >= 0:
-            s = 0.0
-            for k in range(dot_row.shape[0]):
-                s += dot_row[k] * x[k]
-            data[dot_idx] = s
+        data = _start(
+            reset, t0, X0[a], template, mod_idx, mod_val[a], True, dot_idx, dot_row, x, xp, info
+        )  # fmt: skip
         values = mod_val[a:b, vary].copy()
         run_group(
             flow, guard, armed, reset, monitor, switch, x, data, mod_idx[vary], values, t0,

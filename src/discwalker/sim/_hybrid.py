@@ -187,6 +187,25 @@ def _record(monitor, t, x, data, out_row, stats, first, T, X, OUT, npts, record)
     return code, npts
 
 
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _error_control(K, h, y, ynew, rtol, atol, h_abs, rejected):
+    """The verdict on a trial step of size ``h_abs`` (stages ``K``, end
+    ``ynew``): ``(accepted, h_abs)``, the size to go on with (accepted: the
+    next step's, never larger after a rejection; rejected: the retry's)."""
+    err = error_norm(K, h, y, ynew, rtol, atol)
+    if not np.isfinite(err):
+        err = 1e10
+    if err < 1.0:
+        if err == 0.0:
+            factor = MAX_FACTOR
+        else:
+            factor = min(MAX_FACTOR, SAFETY * err**ERROR_EXPONENT)
+        if rejected:
+            factor = min(1.0, factor)
+        return True, h_abs * factor
+    return False, h_abs * max(MIN_FACTOR, SAFETY * err**ERROR_EXPONENT)
+
+
 @njit(cache=True, nogil=True, error_model="numpy")
 def advance(flow, t, y, f, h_abs, t_end, max_step, rtol, atol, K, data, ynew, ytmp):
     """One *accepted* DOP853 step from ``(t, y)`` (scipy's ``_step_impl``).
@@ -209,18 +228,9 @@ def advance(flow, t, y, f, h_abs, t_end, max_step, rtol, atol, K, data, ynew, yt
         h = t_new - t
         h_abs = abs(h)
         rk_step(flow, t, y, f, h, K, data, ynew, ytmp)
-        err = error_norm(K, h, y, ynew, rtol, atol)
-        if not np.isfinite(err):
-            err = 1e10
-        if err < 1.0:
-            if err == 0.0:
-                factor = MAX_FACTOR
-            else:
-                factor = min(MAX_FACTOR, SAFETY * err**ERROR_EXPONENT)
-            if rejected:
-                factor = min(1.0, factor)
-            return True, t_new, h, h_abs * factor
-        h_abs *= max(MIN_FACTOR, SAFETY * err**ERROR_EXPONENT)
+        ok, h_abs = _error_control(K, h, y, ynew, rtol, atol, h_abs, rejected)
+        if ok:
+            return True, t_new, h, h_abs
         rejected = True
 
 
@@ -276,18 +286,9 @@ def advance_switch(
                 cut = True
                 h_abs = h_cut
                 continue
-        err = error_norm(K, h, y, ynew, rtol, atol)
-        if not np.isfinite(err):
-            err = 1e10
-        if err < 1.0:
-            if err == 0.0:
-                factor = MAX_FACTOR
-            else:
-                factor = min(MAX_FACTOR, SAFETY * err**ERROR_EXPONENT)
-            if rejected:
-                factor = min(1.0, factor)
-            return True, t_new, h, h_abs * factor, cut, h_free
-        h_abs *= max(MIN_FACTOR, SAFETY * err**ERROR_EXPONENT)
+        ok, h_abs = _error_control(K, h, y, ynew, rtol, atol, h_abs, rejected)
+        if ok:
+            return True, t_new, h, h_abs, cut, h_free
         rejected = True
 
 
@@ -332,6 +333,72 @@ def cross_switch(switch, t, h, F, y, sw_end, t_stop, data, ybuf):
         tc += step
         step *= 2.0
     return -np.inf, -np.inf
+
+
+#: :func:`step_failure`'s verdict for a step the run goes on from
+GO_ON = -1
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def step_failure(accepted, f, ynew):
+    """The status that ends a run after :func:`advance_switch`, or
+    :data:`GO_ON`: no step could be taken (``ST_NONFINITE`` where the flow or
+    the trial state is not finite, else ``ST_STEP_TOO_SMALL``), or the
+    accepted step ends on a state that is not finite."""
+    n = ynew.shape[0]
+    if not accepted:
+        status = ST_STEP_TOO_SMALL
+        for i in range(n):
+            if not (np.isfinite(f[i]) and np.isfinite(ynew[i])):
+                status = ST_NONFINITE
+        return status
+    for i in range(n):
+        if not np.isfinite(ynew[i]):
+            return ST_NONFINITE
+    return GO_ON
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def near_switch(cut, aimed, h_resume, h_free):
+    """After an accepted step: ``(near, h_resume)``.  ``near``, a switching
+    surface is just ahead (the step was cut, or aimed at it); ``h_resume``, the
+    step size to go on with past it (the size tried before the first cut of
+    the approach; 0 once away from it)."""
+    near = cut or aimed
+    if cut and not h_resume > 0.0:
+        h_resume = h_free
+    elif not near:
+        h_resume = 0.0
+    return near, h_resume
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def step_on(
+    flow, switch, t_new, tc, y, ynew, xcut, f, K, data, near, sw_end, t_hint, h_abs, h_resume
+):
+    """Move a run to the end of an accepted step with no event on it: past the
+    switching surface (``tc > t_new``: to ``tc`` on the interpolant, state
+    ``xcut``, with the step size tried before the cut) or to ``t_new`` (the
+    stages' last row is the flow there; a surface a little further on, at
+    ``t_hint``, is aimed at).  ``y`` and ``f`` become the new state and flow.
+    Returns ``(t, sw_old, h_abs, h_resume, aimed)``."""
+    if tc > t_new:
+        y[:] = xcut
+        flow(tc, address(y, 0), address(f, 0), address(data, 0))
+        return tc, switch(tc, address(y, 0), address(data, 0)), h_resume, 0.0, False
+    t = t_new
+    y[:] = ynew
+    for i in range(y.shape[0]):
+        f[i] = K[N_STAGES, i]
+    aimed = False
+    if near:
+        sw_old = sw_end
+        if t_hint > t:  # the surface a little further on: the next step stops short of it
+            h_abs = min(h_abs, (t_hint - t) * (1.0 - SWITCH_SHORT))
+            aimed = True
+    else:
+        sw_old = switch(t, address(y, 0), address(data, 0))
+    return t, sw_old, h_abs, h_resume, aimed
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -470,28 +537,17 @@ def run_hybrid(
         accepted, t_new, h, h_abs, cut, h_free = advance_switch(
             flow, switch, sw_old, t, y, f, h_abs, t_stop, max_step, rtol, atol, K, data, ynew, ytmp
         )  # fmt: skip
-        if not accepted:
-            status = ST_STEP_TOO_SMALL
-            for i in range(n):
-                if not (np.isfinite(f[i]) and np.isfinite(ynew[i])):
-                    status = ST_NONFINITE
-            break
-        steps += 1
-        finite = True
-        for i in range(n):
-            if not np.isfinite(ynew[i]):
-                finite = False
-        if not finite:
-            status = ST_NONFINITE
+        if accepted:
+            steps += 1
+        stop = step_failure(accepted, f, ynew)
+        if stop != GO_ON:
+            status = stop
             break
         tc = -np.inf
         t_hint = -np.inf
-        near = cut or aimed
+        near, h_resume = near_switch(cut, aimed, h_resume, h_free)
         aimed = False
-        if cut and not h_resume > 0.0:
-            h_resume = h_free
-        elif not near:
-            h_resume = 0.0
+        sw_end = 0.0
         if near:
             # the switching surface just ahead: across it on the interpolant
             dense_coefficients(flow, t, h, y, ynew, K[N_STAGES], K, data, F, ytmp)
@@ -511,34 +567,14 @@ def run_hybrid(
             dense_eval(F, y, (te - t) / h, ybuf)
             if armed(te, address(ybuf, 0), address(data, 0)) > 0.0:
                 fired = True
-        if not fired and tc > t_new:
-            # past the surface: the flow there, the step size tried before the cut
-            t = tc
-            y[:] = xcut
-            flow(t, address(y, 0), address(f, 0), address(data, 0))
-            g_old = g_new
-            sw_old = switch(t, address(y, 0), address(data, 0))
-            h_abs = h_resume
-            h_resume = 0.0
-            code, npts = _record(monitor, t, y, data, out_row, stats, 0, T, X, OUT, npts, record)
-            if code != 0:
-                status = ST_MONITOR
-                break
-            continue
         if not fired:
-            t = t_new
-            y[:] = ynew
-            for i in range(n):
-                f[i] = K[N_STAGES, i]
+            crossed = tc > t_new
+            t, sw_old, h_abs, h_resume, aimed = step_on(
+                flow, switch, t_new, tc, y, ynew, xcut, f, K, data, near, sw_end, t_hint, h_abs,
+                h_resume,
+            )  # fmt: skip
             g_old = g_new
-            if near:
-                sw_old = sw_end
-                if t_hint > t:  # the surface a little further on: the next step stops short of it
-                    h_abs = min(h_abs, (t_hint - t) * (1.0 - SWITCH_SHORT))
-                    aimed = True
-            else:
-                sw_old = switch(t, address(y, 0), address(data, 0))
-            if t >= t_next:
+            if not crossed and t >= t_next:
                 # ---- time event: the sample at exactly t_next ----
                 t = t_next
                 t_next = sample(t, address(y, 0), address(data, 0))
