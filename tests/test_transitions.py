@@ -184,24 +184,40 @@ def test_a_bad_plan_file_is_one_clear_error(tmp_path, text, match):
         Plan.load(p)
 
 
-def test_a_stop_is_claimed_only_where_the_links_are_at_rest(family, tmp_path):
-    """The stop's reference reaching its rest speed is not enough: with the
-    presets' motor model the same plan's stopping step left the links at
-    0.27 rad/s when its reference was at rest, and the walk was called "at
-    rest".  Now a stop is claimed only where every link is at rest as well
-    (at most closedloop._glue.REST_SLACK times the rest speed)."""
+def test_a_planned_stop_comes_to_rest_within_the_presets_motors(family, tmp_path):
+    """With the presets' motor model (torque-speed lines, rotors) the same
+    plan stops at rest standing, every check on, and the stopping step never
+    leaves its law: the constrained law's limits did not bind on it.  Before
+    the stopping step was designed within the motors' envelopes (it kept
+    only ``|u| <= stall``) the disc motor's line bound in the step's last
+    0.06 s, ``q_N`` arrived at 0.27 rad/s and the walk ended "stopped: the
+    stopping step's swing foot landed before its rest speed"."""
     from discwalker.app.runs import run_walk
     from discwalker.closedloop.layout import STOPS
+    from discwalker.gait.constraints import envelope_margins
 
     exp, model, fam, _ = family
     p = tmp_path / "plan.toml"
     p.write_text(PLAN)
     run = run_walk(exp.replace(plan=str(p), steps=20, motors="model"), model=model)
-    tr = run.trajectory
+    tr, rep = run.trajectory, run.plan
+    assert tr.status.ok and tr.status.code == STOPS["at_rest"][0], tr.status.message
+    assert [s.member for s in tr.steps] == [0, 0, 1, 1, 0, 0]
     n = model.n
-    links = np.abs(tr.x_final[n + 1 :]).max()
+    q, dq = tr.x_final[:n], tr.x_final[n:]
     rest = 1e-3 * float(fam.members[0].V(fam.members[0].q_plus)[0][0])
-    if tr.status.code == STOPS["at_rest"][0]:
-        assert links <= 2.0 * rest, links
-    else:
-        assert links > 2.0 * rest or not tr.status.ok, (tr.status.message, links)
+    assert np.abs(dq[1:]).max() < 1.5 * rest  # the links at rest
+    assert 0 <= model.swing_foot_height(q) < 1e-6  # both feet down
+    st = rep["stance"]
+    assert st["can_stand"] and st["braking_time"] > 0
+    assert rep["stop_walk"]["required_friction"] < model.params.environment.friction
+    # the design keeps its reserve inside every motor's envelope ...
+    stop = rep["stopping_step"]
+    assert stop["envelope_margin"] >= stop["motor_reserve"] - 1e-6 > 0
+    # ... and the walk's stopping step stays inside them without the law giving way
+    k = tr.step_index == tr.step_index.max()
+    assert tr.limited is not None and not tr.limited[k].any()
+    assert not tr.saturated[k].any()
+    # the plant's torques (its model has the rotors: no N^2 J ddq to add) on every line
+    walked = envelope_margins(model, tr.u[k], tr.dq[k], np.zeros_like(tr.dq[k]))
+    assert min(walked) > 0, min(walked)

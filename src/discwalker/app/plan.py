@@ -375,7 +375,8 @@ def plan_report(tr, fam, plan: Plan, targets, stop_gait, model) -> dict:
         "stopping_step": None if stop_gait is None else {
             k: stop_gait.info[k]
             for k in ("period", "speed_factor", "sigma_plus", "sigma_end", "end_dq_d",
-                      "max_abs_dq_d", "required_friction", "max_torque", "landing_deceleration")
+                      "max_abs_dq_d", "required_friction", "max_torque", "landing_deceleration",
+                      "motor_reserve", "envelope_margin")
         },
     }  # fmt: skip
     if at_rest:  # the stopping step ends without an impact: no step record of its own

@@ -185,13 +185,17 @@ def motor_torques(robot, u, ddq) -> np.ndarray:
     return out
 
 
-def envelope_margins(robot, u, dq, ddq, disc_shift: float = 0.0) -> list[float]:
+def envelope_margins(
+    robot, u, dq, ddq, disc_shift: float = 0.0, reserve: float = 0.0
+) -> list[float]:
     """Margins (``>= 0`` inside) of an orbit's ``u``, ``dq``, ``ddq`` (``(N,
     .)`` each) to the robot's motors and disc-speed limit: per motor and
     point ``1 - r - t``, ``1 + r + t`` (the torque-speed line, ``r = dq_i /
     no_load_speed``, ``t = u_i / stall_torque``), ``1 - t``, ``1 + t`` (the
-    current limit); per point ``1 - |dq_d + disc_shift| / max_disc_speed``.
-    Empty without motors and disc-speed limit."""
+    current limit), each less ``reserve`` (a share of the stall torque kept
+    free: the stopping step's, :data:`discwalker.gait.stopping.MOTOR_RESERVE`);
+    per point ``1 - |dq_d + disc_shift| / max_disc_speed``.  Empty without
+    motors and disc-speed limit."""
     p = robot.params
     c = []
     ut = motor_torques(robot, u, ddq) if p.motors else u
@@ -202,7 +206,12 @@ def envelope_margins(robot, u, dq, ddq, disc_shift: float = 0.0) -> list[float]:
         w = dq[:, i] + (disc_shift if name == "q_d" else 0.0)
         r = w / m.no_load_speed
         t = ut[:, i] / m.stall_torque
-        c += list(1.0 - r - t) + list(1.0 + r + t) + list(1.0 - t) + list(1.0 + t)
+        c += [
+            *(1.0 - reserve - r - t),
+            *(1.0 - reserve + r + t),
+            *(1.0 - reserve - t),
+            *(1.0 - reserve + t),
+        ]
     if p.limits is not None and p.limits.max_disc_speed is not None and robot.has_disc:
         c += list(1.0 - np.abs(dq[:, 0] + disc_shift) / p.limits.max_disc_speed)
     return c

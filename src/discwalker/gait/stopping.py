@@ -30,13 +30,28 @@ speed; the end's included) plus ``C_SMOOTH int (c - 1)^2``, subject to, along
 the step, the gait design's margins (:mod:`discwalker.gait.constraints`):
 the ground reaction inside ``FRICTION_MARGIN`` of the cone, the normal force
 above ``NORMAL_FORCE_FRACTION`` of the weight, the declared torque limits
-(``[limits]``; with ``[motors]`` the stall torques), and ``c >= C_MIN``.  The
+(``[limits]``), each motor's envelope (below), and ``c >= C_MIN``.  The
 robot lingers before midstance, where gravity takes momentum away (the
 centre of mass behind the stance foot), and crosses the second half fast.
 The integrals are regular in ``u = sqrt(1 - s)``: ``int k_2 / V_stop dq_N =
 2 w int_0^1 k_2 / (V c) du``.  The disc's remaining speed is braked
 afterwards in double support, a torque the two feet react
 (:func:`discwalker.app.plan.standing_check`).
+
+**Within the motors.**  With ``[motors]`` the step keeps, at every node,
+each motor's torque-speed line and current limit at the orbit's joint
+speed, the torque including the rotor's reflected inertia ``N^2 J ddq``
+(:func:`~discwalker.gait.constraints.envelope_margins`, the gait design's
+own rows), with :data:`MOTOR_RESERVE` of the stall torque left free.  A
+stall-torque bound alone is not enough: at the end of the step the disc
+spins fast in the direction of the torque that holds the robot's
+deceleration against gravity, where the line leaves the motor much less
+than its stall torque; the constrained law (``control.envelope``) then
+gives way on ``v_N``, ``q_N`` arrives with speed left and the swing foot
+lands with an impact (docs/gaits.md has the numbers).  The reserve is
+room for the law's feedback: a walk with the motor model enters the step
+off the design (the rotors take part in the impacts, which the gait does
+not know), and a step designed on the line's edge binds there again.
 
 ``W = V_stop^2 = V^2 c^2 (1 - s)`` is a Bezier polynomial of degree
 ``2 (deg_V + C_DEGREE) + 1``, stored as such (``Gait.speed_form = "V^2"``).
@@ -69,6 +84,12 @@ REST_FRACTION = 1e-3
 C_DEGREE = 7
 C_MIN = 0.15
 C_SMOOTH = 1e-3
+#: share of each motor's stall torque the stopping step leaves free at every
+#: point of its envelope (the torque-speed line and the current limit, the
+#: rotors' reflected inertia included): the law's feedback needs room where
+#: the walk enters the step off its design (module docstring, "Within the
+#: motors")
+MOTOR_RESERVE = 0.1
 #: Gauss-Legendre nodes in ``u = sqrt(1 - s)`` of the momentum integral and
 #: the constraints
 N_STOP = 48
@@ -150,8 +171,15 @@ class StopProblem:
         )
 
     def constraints(self, z) -> np.ndarray:
-        """``>= 0`` feasible: friction, normal force, torque and disc-speed limits."""
-        from .constraints import FORCE_FLOOR, FRICTION_MARGIN, NORMAL_FORCE_FRACTION
+        """``>= 0`` feasible: friction, normal force, torque limits, and the
+        motors' envelopes with :data:`MOTOR_RESERVE` kept free (and the
+        disc-speed limit of the description)."""
+        from .constraints import (
+            FORCE_FLOOR,
+            FRICTION_MARGIN,
+            NORMAL_FORCE_FRACTION,
+            envelope_margins,
+        )
 
         r = self.r
         env = r.params.environment
@@ -164,6 +192,7 @@ class StopProblem:
         names = list(r.coordinates[:-1])
         for k, v in torque_limits(r).items():
             c.append(1.0 - np.abs(o.u[:, names.index(k)]) / v)
+        c.append(envelope_margins(r, o.u, o.dq, o.ddq, reserve=MOTOR_RESERVE))
         return np.concatenate([np.atleast_1d(a) for a in c])
 
     def disc_scale(self) -> float:
@@ -203,13 +232,11 @@ class StopProblem:
 
 
 def torque_limits(robot) -> dict:
-    """The torque bound of each actuated coordinate [N m] the stopping step
-    keeps: ``limits.torque``, else the ``[motors]`` stall torque."""
-    out = {k: float(m.stall_torque) for k, m in (robot.params.motors or {}).items()}
+    """The description's torque limits ``limits.torque`` [N m] the stopping
+    step keeps (the motors' stall torques are in their envelopes:
+    :func:`~discwalker.gait.constraints.envelope_margins`)."""
     lim = robot.params.limits
-    if lim is not None:
-        out.update({k: float(v) for k, v in lim.torque.items()})
-    return out
+    return {} if lim is None else {k: float(v) for k, v in lim.torque.items()}
 
 
 def stop_speed_points(speed, c_points) -> np.ndarray:
@@ -231,6 +258,8 @@ def stopping_gait(robot, gait: Gait) -> Gait:
     step within the friction cone and the torque limits."""
     if gait.speed_form != "V":
         raise DesignError("a stopping step stops a walking gait, not another stopping step")
+    from .constraints import envelope_margins
+
     gait.check_robot(robot)
     prob = StopProblem(robot, gait)
     z, peak, res = prob.solve()
@@ -238,8 +267,9 @@ def stopping_gait(robot, gait: Gait) -> Gait:
     if not worst >= -1e-6:
         raise DesignError(
             f"no stopping step from {gait.info.get('speed', float('nan')):.3g} m/s stays inside "
-            f"the robot's friction cone and torque limits (worst constraint {worst:.3g}; "
-            f"SLSQP: {res.message})"
+            f"the robot's friction cone, torque limits and motors with {MOTOR_RESERVE:.0%} of "
+            f"their stall torques in reserve (worst constraint {worst:.3g}; SLSQP: "
+            f"{res.message})"
         )
     cp = _c_points(z)
     W = stop_speed_points(gait.speed, cp)
@@ -247,6 +277,7 @@ def stopping_gait(robot, gait: Gait) -> Gait:
     # period = 2 w int_0^1 du / (V c) (regular in u = sqrt(1 - s))
     period = float(2 * w * prob.wu @ (1.0 / (prob.V * bezier_eval(cp, prob.s))))
     o = prob.orbit(z)
+    margins = envelope_margins(robot, o.u, o.dq, o.ddq)  # without the reserve
     length = float(gait.info.get("step_length", np.nan))
     info = {
         "stopping_step": True,
@@ -264,6 +295,8 @@ def stopping_gait(robot, gait: Gait) -> Gait:
         "max_torque": np.abs(o.u).max(axis=0).tolist(),
         "max_abs_disc_speed": float(np.abs(o.disc_speed).max()) if robot.has_disc else None,
         "rest_fraction": REST_FRACTION,
+        "motor_reserve": MOTOR_RESERVE if robot.params.motors else None,
+        "envelope_margin": None if not margins else float(min(margins)),
     }
     return Gait(
         gait.robot_name,
