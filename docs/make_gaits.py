@@ -4,16 +4,21 @@
     python docs/make_gaits.py --render    # the page and figures from docs/gaits.json only
     python docs/make_gaits.py --limits    # the terrain limits only (into gaits.json), then the page
     python docs/make_gaits.py --mfpt-design  # the MFPT design only (into gaits.json), then the page
+    python docs/make_gaits.py --family-plan  # the family, switches and planned walk only (the
+                                             # parts with the motors), then the page and figures
 
 The runs (:func:`compute`): the gait family of ``compass_disc`` at
 :data:`SPEEDS` (``discwalker gaits``: every member's analysis and every
 neighbouring transition, both ways), the planned walk of :data:`PLAN` from
 standing to a stop (``discwalker simulate --plan``; its animation), and the
 MFPT design at :data:`MFPT_STD` against the effort-optimal gait (``discwalker
-design --objective mfpt``).  Their results go to ``docs/gaits.json``; the
-page is ``docs/gaits.md.in`` with every ``{{name}}`` filled from it
-(:func:`render`), so ``tests/test_gaits_doc.py`` re-renders the page from the
-stored json and recomputes some of it from the code.
+design --objective mfpt``).  The planned walk runs with the preset's motor
+model (:data:`PLAN_MOTORS`), with the stopping step designed as the code does
+and as :data:`STOP_DESIGNS` compares; every other run on ideal actuators.
+Their results go to ``docs/gaits.json``; the page is ``docs/gaits.md.in``
+with every ``{{name}}`` filled from it (:func:`render`), so
+``tests/test_gaits_doc.py`` re-renders the page from the stored json and
+recomputes some of it from the code.
 """
 
 from __future__ import annotations
@@ -65,37 +70,28 @@ MC_TRIALS = 200
 MC_CAP = 500
 
 
-#: every run of the page on the paper's ideal actuators (as computed; the
-#: motor model of the presets is docs/motors.md's subject)
+#: the page's runs on the paper's ideal actuators (the family, the switches, the
+#: MFPT design, the terrain limits)
 IDEAL = {"motors": "ideal"}
+#: the planned walk with the preset's motor model (docs/motors.md), as the robot walks it
+PLAN_MOTORS = {"motors": "model"}
+#: the stopping step's designs compared on the page's plan with the motor model
+#: (``gait.stopping.stopping_gait``'s keywords; None: its default)
+STOP_DESIGNS = (
+    ("the stall torques as bare torque bounds (the design before)", {"envelope": False}),
+    ("the motors' envelopes, no reserve", {"reserve": 0.0}),
+    ("the motors' envelopes, 5 % of stall in reserve", {"reserve": 0.05}),
+    ("the motors' envelopes, the default reserve", None),
+    ("the motors' envelopes, 15 % of stall in reserve", {"reserve": 0.15}),
+)
 
 
 def compute(workers: int = 2, log=print) -> dict:
     """Every run of the page (see the module docstring): a JSON-ready dict."""
-    import tempfile
-
     from discwalker.app.experiment import Experiment
-    from discwalker.app.gaits import design_family, family_table
     from discwalker.app.manifest import json_default
-    from discwalker.app.runs import run_walk
-    from discwalker.app.transitions import family_transitions
-    from discwalker.gait.family import family_values
-    from discwalker.viz.animation import animate
 
     exp = Experiment.from_values(dict(IDEAL))
-    model = exp.model()
-    log("the gait family ...")
-    fam = design_family(exp, "speed", family_values(SPEEDS, "speeds"), model=model)
-    trans = family_transitions(exp, fam, model=model)
-    log("the planned walk ...")
-    with tempfile.TemporaryDirectory() as tmp:
-        p = Path(tmp) / "plan.toml"
-        p.write_text(PLAN)
-        run = run_walk(exp.replace(plan=str(p), steps=60), model=model)
-    animate(run.plant, run.trajectory, ANIMATION, formats=("gif",), progress=False)
-    md = compute_mfpt_design(log, workers, exp)
-    log("the terrain limits ...")
-    lim = compute_limits(log)
     out = {
         "settings": {
             "speeds": SPEEDS,
@@ -106,12 +102,93 @@ def compute(workers: int = 2, log=print) -> dict:
             "mc_trials": MC_TRIALS,
             "mc_cap": MC_CAP,
         },  # fmt: skip
+        **compute_family_plan(log),
+        "mfpt_design": compute_mfpt_design(log, workers, exp),
+    }
+    log("the terrain limits ...")
+    out["limits"] = compute_limits(log)
+    return json.loads(json.dumps(out, default=json_default))
+
+
+def _plan_limits(tr) -> dict:
+    """The constrained law's limits that bound, by step (``{step: names}``)."""
+    import numpy as np
+
+    from discwalker.control.envelope import limit_names
+
+    if tr.limited is None:
+        return {}
+    out = {}
+    for k in np.unique(tr.step_index):
+        bits = int(np.bitwise_or.reduce(tr.limited[tr.step_index == k].astype(np.int64)))
+        if bits:
+            out[str(int(k))] = limit_names(bits)
+    return out
+
+
+def compute_family_plan(log=print) -> dict:
+    """The family and its transitions (ideal actuators, the motors' use
+    measured against the robot file's), the robot file's motors, and the
+    planned walk with the motor model, its animation and the stopping-step
+    designs of :data:`STOP_DESIGNS` walked on the same plan (JSON-ready)."""
+    import tempfile
+    from dataclasses import asdict
+
+    import numpy as np
+
+    from discwalker.app.experiment import Experiment
+    from discwalker.app.gaits import design_family, family_table
+    from discwalker.app.manifest import json_default
+    from discwalker.app.plan import plan_walk
+    from discwalker.app.runs import run_walk
+    from discwalker.app.transitions import family_transitions
+    from discwalker.errors import DesignError
+    from discwalker.gait.family import family_values
+    from discwalker.viz.animation import animate
+
+    exp = Experiment.from_values(dict(IDEAL))
+    model = exp.model()
+    log("the gait family ...")
+    fam = design_family(exp, "speed", family_values(SPEEDS, "speeds"), model=model)
+    trans = family_transitions(exp, fam, model=model)
+    mexp = Experiment.from_values(dict(PLAN_MOTORS))
+    n = model.n
+    designs = []
+    with tempfile.TemporaryDirectory() as tmp:
+        p = Path(tmp) / "plan.toml"
+        p.write_text(PLAN)
+        log("the planned walk (motor model) ...")
+        run = run_walk(mexp.replace(plan=str(p), steps=60), model=model)
+        for label, kw in STOP_DESIGNS:
+            log(f"the plan with the stopping step of {label} ...")
+            row = {"label": label, "design": kw}
+            try:
+                _, tr, _, rep = plan_walk(mexp.replace(plan=str(p), steps=60), model=model,
+                                          stop_design=kw)  # fmt: skip
+            except DesignError as exc:
+                designs.append({**row, "error": str(exc)})
+                continue
+            last = tr.step_index == tr.step_index.max()
+            designs.append({
+                **row,
+                "stopping_step": rep["stopping_step"],
+                "status": tr.status.message,
+                "stopped_at_rest": rep["stopped_at_rest"],
+                "link_speed_end": float(np.abs(tr.x_final[n + 1:]).max()),
+                "disc_speed_end": float(tr.x_final[n]),
+                "limits_on_stop": _plan_limits(tr).get(str(int(tr.step_index.max())), []),
+                "stop_duration": float(tr.t[-1] - tr.t[last][0]),
+            })  # fmt: skip
+    animate(run.plant, run.trajectory, ANIMATION, formats=("gif",), progress=False)
+    out = {
         "family": {"table": family_table(fam), "file": fam.to_dict()},
         "transitions": trans,
+        "motors": {k: asdict(m) for k, m in (model.params.motors or {}).items()},
         "plan": run.plan,
+        "plan_actuators": run.actuators,
         "plan_status": run.trajectory.status.to_dict(),
-        "mfpt_design": md,
-        "limits": lim,
+        "plan_limits": _plan_limits(run.trajectory),
+        "stop_designs": designs,
     }
     return json.loads(json.dumps(out, default=json_default))
 
@@ -207,6 +284,17 @@ def _g(v, d=3):
     return f"{v:.{d}g}"
 
 
+def _ranges(ks) -> str:
+    """``[0, 10, 11, 12]`` -> ``"0, 10-12"``."""
+    ks, out = sorted(ks), []
+    for k in ks:
+        if out and k == out[-1][1] + 1:
+            out[-1][1] = k
+        else:
+            out.append([k, k])
+    return ", ".join(f"{a}" if a == b else f"{a}-{b}" for a, b in out)
+
+
 def values_from(res: dict) -> dict:
     """The page's ``{{name}}`` values from the stored runs."""
     from discwalker.gait.family import GaitFamily
@@ -266,18 +354,74 @@ def values_from(res: dict) -> dict:
     lo_o, hi_b = o["monte_carlo"]["ci95"][0], b["monte_carlo"]["ci95"][1]
     st = res["settings"]
     from discwalker.app.plan import STAND_MIN_NORMAL
-    from discwalker.description.loader import params_from_dict
+    from discwalker.control.envelope import DEFAULT_DISC_MARGIN
     from discwalker.gait.constraints import DEFAULT_CLEARANCE
-    from discwalker.gait.stopping import REST_FRACTION
+    from discwalker.gait.stopping import MOTOR_RESERVE, REST_FRACTION
 
-    params = params_from_dict(fam.members[0].robot_params, "docs/gaits.json")
-    mot = params.motors["q_d"]
+    # the robot file's motors as run (the members' recorded robot_params are
+    # the shipped reference gaits', which the motors do not key)
+    mot = res["motors"]["q_d"]
+    srow = ["| stopping step | designed: peak disc speed, at the end [rad/s] | period [s] | "
+            "friction need | the motors' envelopes (no reserve) | the plan with the motor model | "
+            "links at the end [rad/s] | the law's limits on the stopping step |",
+            "|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    before = None
+    for d in res["stop_designs"]:
+        if "error" in d:
+            srow.append(f"| {d['label']} | - | - | - | - | no design: {d['error']} | - | - |")
+            continue
+        sd = d["stopping_step"]
+        inside = (
+            sd["envelope_breach"]
+            if sd["envelope_breach"]
+            else f"inside (margin {100 * sd['envelope_margin']:.1f} % of stall)"
+        )
+        if d["design"] == {"envelope": False}:
+            before = d
+        srow.append(
+            f"| {d['label']} | {sd['max_abs_dq_d']:.0f}, {sd['end_dq_d']:.0f} | "
+            f"{sd['period']:.3f} | {sd['required_friction']:.3f} | {inside} | {d['status']} | "
+            f"{d['link_speed_end']:.2g} | {', '.join(d['limits_on_stop']) or 'none'} |"
+        )
+    plim = res["plan_limits"]
+    by_names: dict = {}
+    for k, names in plim.items():
+        by_names.setdefault(", ".join(names), []).append(int(k))
+
+    def members_of(ks):
+        sp = sorted({plan["steps"][k]["member_speed"] for k in ks} - {None})
+        return ", ".join(f"{v:g}" for v in sp) + " m/s"
+
+    plan_limits = "; ".join(
+        f"`{names}` on step{'s' if len(ks) > 1 else ''} {_ranges(ks)} (member {members_of(ks)})"
+        for names, ks in by_names.items()
+    )
+    stop_step = str(len(plan["steps"]) - 1)
+    res_ok, res_fail = [], []
+    for d in res["stop_designs"]:
+        kw = d["design"] or {"reserve": MOTOR_RESERVE}
+        if "reserve" in kw:
+            (res_ok if d.get("stopped_at_rest") else res_fail).append(100 * kw["reserve"])
     cs = []
     for p, m in zip(tr["pairs"], [fam.members[p["b"]] for p in tr["pairs"]], strict=True):
         cs.append(100 * abs(p["y_at_switch"][-1]) / float(m.V(m.q_plus)[0][0]))
     return {
-        "disc_stall": f"{mot.stall_torque:g}",
-        "disc_no_load": f"{mot.no_load_speed:g}",
+        "disc_stall": f"{mot['stall_torque']:g}",
+        "disc_no_load": f"{mot['no_load_speed']:g}",
+        "motor_reserve_pct": f"{100 * MOTOR_RESERVE:g}",
+        "plan_actuators": "the motor model"
+        if res["plan_actuators"] == "model"
+        else "ideal actuators",  # fmt: skip
+        "reserves_ok": ", ".join(f"{v:g}" for v in sorted(res_ok)) or "none",
+        "reserves_fail": ", ".join(f"{v:g}" for v in sorted(res_fail)) or "none",
+        "disc_range": f"{(1 - DEFAULT_DISC_MARGIN) * mot['no_load_speed']:g}",
+        "plan_limits": plan_limits or "none",
+        "plan_stop_limits": ", ".join(plim.get(stop_step, [])) or "none",
+        "stop_designs_table": "\n".join(srow),
+        "before_breach": before["stopping_step"]["envelope_breach"] if before else "-",
+        "before_status": before["status"] if before else "-",
+        "before_links": _g(before["link_speed_end"], 2) if before else "-",
+        "before_disc_end": _g(before["disc_speed_end"]) if before else "-",
         "c_pct_min": f"{min(cs):.2g}",
         "c_pct_max": f"{max(cs):.2g}",
         "rest_fraction": f"{REST_FRACTION:g}",
@@ -412,6 +556,11 @@ def main(argv=None) -> None:
     if "--limits" in argv:  # only the terrain limits, into the stored runs
         res = json.loads(RESULTS.read_text())
         res["limits"] = json.loads(json.dumps(compute_limits(lambda m: print(m, file=sys.stderr))))
+        RESULTS.write_text(json.dumps(res, indent=1) + "\n")
+        argv = ["--render"]
+    if "--family-plan" in argv:  # only the family, switches and plan, into the stored runs
+        res = json.loads(RESULTS.read_text())
+        res.update(compute_family_plan(lambda m: print(m, file=sys.stderr)))
         RESULTS.write_text(json.dumps(res, indent=1) + "\n")
         argv = ["--render"]
     if "--mfpt-design" in argv:  # only the MFPT design, into the stored runs

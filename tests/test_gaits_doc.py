@@ -3,6 +3,8 @@
 * the page = docs/gaits.md.in filled from docs/gaits.json (cheap);
 * one family member's analysis recomputed (its spectrum and cost of
   transport) equals the stored one;
+* the planned walk ran with the motor model and stopped at rest, and its
+  stopping step designed again is the stored one;
 * the MFPT design: the stored MFPT-optimal gait and gains walk longer than
   the effort-optimal gait on footholds N(0, (9 mm)^2), both in the chain
   (recomputed on the stored mesh frame, and equal to the stored values) and
@@ -56,6 +58,28 @@ def test_a_members_stored_analysis_is_the_codes(stored):
     b = fam.analysis[1]
     for k in ("spectral_radius", "cot_positive", "required_friction", "effort"):
         assert a[k] == pytest.approx(b[k], rel=1e-9), k
+
+
+def test_the_pages_planned_stop_is_the_codes_and_came_to_rest_within_the_motors(stored):
+    """The page's plan ran with the motor model and stopped at rest; its
+    stopping step, designed again from the stored slowest member, is the
+    stored one (the design within the motors' envelopes, with its reserve)."""
+    from discwalker.app.experiment import Experiment
+    from discwalker.gait.family import GaitFamily
+    from discwalker.gait.stopping import MOTOR_RESERVE, stopping_gait
+
+    mg, res = stored
+    plan = res["plan"]
+    assert res["plan_actuators"] == "model" and plan["stopped_at_rest"], res["plan_status"]
+    fam = GaitFamily.from_dict(res["family"]["file"], "docs/gaits.json")
+    model = Experiment.from_values(mg.PLAN_MOTORS).model()
+    st = stopping_gait(model, fam.members[0]).info
+    stored_st = plan["stopping_step"]
+    assert stored_st["motor_reserve"] == MOTOR_RESERVE
+    # SLSQP's stopping point moves with the BLAS build's rounding (app/gait_cache.py): loose
+    np.testing.assert_allclose(st["speed_factor"], stored_st["speed_factor"], rtol=1e-3, atol=1e-5)
+    assert st["max_abs_dq_d"] == pytest.approx(stored_st["max_abs_dq_d"], rel=1e-4)
+    assert st["envelope_margin"] >= MOTOR_RESERVE - 1e-6 and not st["envelope_breach"]
 
 
 def test_the_mfpt_optimal_gait_walks_longer_in_the_chain_and_in_monte_carlo(stored):

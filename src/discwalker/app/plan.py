@@ -197,10 +197,13 @@ class PlannedWalk:
     report: dict
 
 
-def plan_scenario(exp, plan: Plan, model=None):
+def plan_scenario(exp, plan: Plan, model=None, stop_design=None):
     """``(scenario, family, stop_gait, initial, targets)`` of a planned walk:
     the :class:`~discwalker.app.scenario.Scenario` of its first member (gait,
-    controller, start) whose loop switches members at impacts."""
+    controller, start) whose loop switches members at impacts.
+    ``stop_design``: keyword arguments of
+    :func:`~discwalker.gait.stopping.stopping_gait` (``reserve``,
+    ``envelope``; default: its own)."""
     from ..closedloop.schedule import STOP, Schedule
     from ..gait.stopping import REST_FRACTION, stopping_gait
     from .gaits import design_family, member_controller
@@ -223,7 +226,7 @@ def plan_scenario(exp, plan: Plan, model=None):
     stop_gait = stop = None
     rest = 0.0
     if STOP in targets:
-        stop_gait = stopping_gait(model, fam.members[0])
+        stop_gait = stopping_gait(model, fam.members[0], **(stop_design or {}))
         stop = ctrls[0].stopping_blocks(stop_gait)
         rest = REST_FRACTION * float(stop_gait.V(stop_gait.q_plus)[0][0])
     first = [t for sp, t in zip(plan.setpoints, targets, strict=True) if sp.at == 0 and t >= 0]
@@ -376,7 +379,7 @@ def plan_report(tr, fam, plan: Plan, targets, stop_gait, model) -> dict:
             k: stop_gait.info[k]
             for k in ("period", "speed_factor", "sigma_plus", "sigma_end", "end_dq_d",
                       "max_abs_dq_d", "required_friction", "max_torque", "landing_deceleration",
-                      "motor_reserve", "envelope_margin")
+                      "motor_reserve", "envelope_margin", "envelope_breach")
         },
     }  # fmt: skip
     if at_rest:  # the stopping step ends without an impact: no step record of its own
@@ -410,16 +413,17 @@ def plan_report(tr, fam, plan: Plan, targets, stop_gait, model) -> dict:
     return out
 
 
-def plan_walk(exp, plan_path=None, model=None):
+def plan_walk(exp, plan_path=None, model=None, stop_design=None):
     """Simulate ``exp``'s plan (``exp["plan"]``, or ``plan_path``):
     ``(scenario, trajectory, metrics, report)``, the scenario with the first
     member's gait and controller and the switching loop
-    (:func:`discwalker.app.runs.run_walk` makes it a ``WalkRun``)."""
+    (:func:`discwalker.app.runs.run_walk` makes it a ``WalkRun``);
+    ``stop_design``: as :func:`plan_scenario`'s."""
     from ..analysis.metrics import walk_metrics
 
     plan = Plan.load(plan_path or exp["plan"])
     model = model or exp.model()
-    sc, fam, stop_gait, initial, targets = plan_scenario(exp, plan, model)
+    sc, fam, stop_gait, initial, targets = plan_scenario(exp, plan, model, stop_design)
     tr = sc.simulate()
     m = walk_metrics(tr, sc.plant, sc.gait.period)
     report = plan_report(tr, fam, plan, targets, stop_gait, model)

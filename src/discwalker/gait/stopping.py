@@ -101,11 +101,24 @@ def _c_points(z) -> np.ndarray:
 
 class StopProblem:
     """The stopping step of ``gait`` on ``robot`` as a function of the free
-    points ``z = (c_1, ..., c_3)`` of ``c`` (see the module docstring)."""
+    points ``z = (c_1, ..., c_7)`` of ``c`` (see the module docstring).
+    ``reserve``: share of each motor's stall torque left free;
+    ``envelope=False``: the motors as bare torque bounds ``|u| <= stall``
+    (the design before the motors' envelopes were kept: a comparison)."""
 
-    def __init__(self, robot, gait: Gait, n: int = N_STOP):
+    def __init__(
+        self,
+        robot,
+        gait: Gait,
+        n: int = N_STOP,
+        reserve: float = MOTOR_RESERVE,
+        envelope: bool = True,
+    ):
         from .orbit import gravity_k2, orbit_configurations
 
+        if not (np.isfinite(reserve) and 0.0 <= reserve < 1.0):
+            raise DesignError(f"stopping step: reserve = {reserve!r}: a share in [0, 1)")
+        self.reserve, self.envelope = float(reserve), bool(envelope)
         self.r, self.g = robot, gait
         x, wts = np.polynomial.legendre.leggauss(n)
         self.u = 0.5 * (x + 1.0)  # u in (0, 1)
@@ -172,8 +185,8 @@ class StopProblem:
 
     def constraints(self, z) -> np.ndarray:
         """``>= 0`` feasible: friction, normal force, torque limits, and the
-        motors' envelopes with :data:`MOTOR_RESERVE` kept free (and the
-        disc-speed limit of the description)."""
+        motors' envelopes with :attr:`reserve` of the stall torque kept free
+        (and the disc-speed limit of the description)."""
         from .constraints import (
             FORCE_FLOOR,
             FRICTION_MARGIN,
@@ -190,9 +203,13 @@ class StopProblem:
         c.append(fn / mg - NORMAL_FORCE_FRACTION)
         c.append(bezier_eval(_c_points(z), np.linspace(0, 1, 41)) - C_MIN)
         names = list(r.coordinates[:-1])
-        for k, v in torque_limits(r).items():
+        lim = torque_limits(r)
+        if not self.envelope:  # the motors as bare torque bounds (the comparison)
+            lim = {k: float(m.stall_torque) for k, m in (r.params.motors or {}).items()} | lim
+        for k, v in lim.items():
             c.append(1.0 - np.abs(o.u[:, names.index(k)]) / v)
-        c.append(envelope_margins(r, o.u, o.dq, o.ddq, reserve=MOTOR_RESERVE))
+        if self.envelope:
+            c.append(envelope_margins(r, o.u, o.dq, o.ddq, reserve=self.reserve))
         return np.concatenate([np.atleast_1d(a) for a in c])
 
     def disc_scale(self) -> float:
@@ -252,22 +269,22 @@ def stop_speed_points(speed, c_points) -> np.ndarray:
     return pts
 
 
-def stopping_gait(robot, gait: Gait) -> Gait:
+def stopping_gait(robot, gait: Gait, reserve: float = MOTOR_RESERVE, envelope: bool = True) -> Gait:
     """The stopping step of ``gait`` on ``robot`` (see the module docstring).
     Raises :class:`~discwalker.errors.DesignError` when no ``c`` keeps the
     step within the friction cone and the torque limits."""
     if gait.speed_form != "V":
         raise DesignError("a stopping step stops a walking gait, not another stopping step")
-    from .constraints import envelope_margins
+    from .constraints import envelope_margins, envelope_message
 
     gait.check_robot(robot)
-    prob = StopProblem(robot, gait)
+    prob = StopProblem(robot, gait, reserve=reserve, envelope=envelope)
     z, peak, res = prob.solve()
     worst = float(prob.constraints(z).min())
     if not worst >= -1e-6:
         raise DesignError(
             f"no stopping step from {gait.info.get('speed', float('nan')):.3g} m/s stays inside "
-            f"the robot's friction cone, torque limits and motors with {MOTOR_RESERVE:.0%} of "
+            f"the robot's friction cone, torque limits and motors with {reserve:.0%} of "
             f"their stall torques in reserve (worst constraint {worst:.3g}; SLSQP: "
             f"{res.message})"
         )
@@ -295,8 +312,9 @@ def stopping_gait(robot, gait: Gait) -> Gait:
         "max_torque": np.abs(o.u).max(axis=0).tolist(),
         "max_abs_disc_speed": float(np.abs(o.disc_speed).max()) if robot.has_disc else None,
         "rest_fraction": REST_FRACTION,
-        "motor_reserve": MOTOR_RESERVE if robot.params.motors else None,
+        "motor_reserve": reserve if robot.params.motors and envelope else None,
         "envelope_margin": None if not margins else float(min(margins)),
+        "envelope_breach": envelope_message(robot, o.u, o.dq, o.ddq) or None,
     }
     return Gait(
         gait.robot_name,
