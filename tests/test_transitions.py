@@ -16,7 +16,11 @@ what:
   foot on the ground), every check of the loop on (friction cone, normal
   force), and the disc's final momentum is the stopping step's designed
   ``sigma_end`` (the simulation integrates the dynamics, the design the
-  gravity impulse along the nominal step).
+  gravity impulse along the nominal step);
+* the stop within the presets' motors (the motor model): the stopping step
+  designed within the motors' envelopes comes to rest with no limit of the
+  constrained law binding on it, and every plant torque inside its motor's
+  line; the one designed with bare stall-torque bounds lands at speed.
 """
 
 from __future__ import annotations
@@ -221,3 +225,29 @@ def test_a_planned_stop_comes_to_rest_within_the_presets_motors(family, tmp_path
     # the plant's torques (its model has the rotors: no N^2 J ddq to add) on every line
     walked = envelope_margins(model, tr.u[k], tr.dq[k], np.zeros_like(tr.dq[k]))
     assert min(walked) > 0, min(walked)
+
+
+def test_a_stall_only_stopping_step_lands_at_speed_within_the_motors(family, tmp_path):
+    """The cause, kept as a check: the stopping step designed with the
+    motors as bare bounds ``|u| <= stall`` (``envelope=False``, the design
+    before) asks the disc motor beyond its torque-speed line at the step's
+    end; with the motor model the law gives way there (``motor`` bit), the
+    foot lands with the links moving, and the walk is not called "at rest"
+    (a stop is claimed only where every link is at rest)."""
+    from discwalker.app.plan import plan_walk
+    from discwalker.closedloop.layout import STOPS
+    from discwalker.control.envelope import LIMIT_BITS
+
+    exp, model, fam, _ = family
+    p = tmp_path / "plan.toml"
+    p.write_text(PLAN)
+    _, tr, _, rep = plan_walk(
+        exp.replace(plan=str(p), steps=20, motors="model"), model=model,
+        stop_design={"envelope": False},
+    )  # fmt: skip
+    assert rep["stopping_step"]["envelope_breach"]  # the design leaves the line
+    assert tr.status.code == STOPS["landed"][0], tr.status.message
+    k = tr.step_index == tr.step_index.max()
+    assert (tr.limited[k].astype(int) & LIMIT_BITS["motor"]).any()
+    rest = 1e-3 * float(fam.members[0].V(fam.members[0].q_plus)[0][0])
+    assert np.abs(tr.x_final[model.n + 1 :]).max() > 2.0 * rest
