@@ -253,6 +253,7 @@ def compute(workers: int = 1, log=print) -> dict:
         }
     res["passive_map"] = passive_map()
     res["wall_s"] = time.perf_counter() - t0
+    res["workers"] = workers
     return res
 
 
@@ -345,6 +346,7 @@ def values_from(res: dict) -> dict:
         "leg_disc": f"{res['legs']['paper']:g} m",
         "leg_passive": f"{res['legs']['passive']:g} m",
         "wall_min": f"{res['wall_s'] / 60:.0f}",
+        "wall_workers": res.get("workers", 2),
     }
     sd = res["step_down"]
     v["sd_height"] = _mm(sd["height"])
