@@ -23,6 +23,11 @@ at its nominal landing rate without the controller speeding up the fall,
 so a step down lands on real ground.  ``S`` and ``h_d`` are integrals
 along the analytic continuation (``shape_ref(..., analytic=True)``,
 ``V(..., analytic=True)``, the design's definition).
+
+Length: one frozen class holds a gait's evaluation (the numpy twins of the
+compiled kernels, landing rules included), its packing for them and its
+file format with validation; split, the twins and the packing that must
+agree would live apart.
 """
 
 from __future__ import annotations
