@@ -24,6 +24,7 @@ SAMPLE = {
     "mean_disc_speed": 1.0,
     "torso_angle": 5.0,
     "knee_angle": 10.0,
+    "landing": "hold-knee",
     "beta0": 5.0,
     "gamma": 0.3,
     "regulate_disc": True,
