@@ -14,7 +14,12 @@ controller on compass_disc, its one-step simulations in compiled batches
   path's throughput against one walk at a time (a ratio, valid on a loaded
   machine), 2 threads against 1, and against the batches as they were before
   (``--old``: every walk integrated on its own, crawling through the law's
-  jumps: ``batch.SHARED`` and ``batch.SWITCHING`` off), with both MFPTs.
+  jumps: ``batch.SHARED`` and ``batch.SWITCHING`` off), with both MFPTs;
+* side by side on the reduced mesh, 1 thread: the chain's Python side on
+  arrays (``analysis.mfpt.VECTORIZED``, :data:`batch.CHUNK` = 512 walks a
+  compiled call) against its loops as they were (state by state, landing
+  by landing, 64 walks a call): wall and CPU time, the time outside the
+  compiled batches (``one_steps``) and the rows, equal bit for bit.
 
     python benchmarks/bench_mfpt.py           # docs mesh, ratios, and the 10^4-cell mesh
     python benchmarks/bench_mfpt.py --quick   # without the 10^4-cell mesh
@@ -59,6 +64,44 @@ def old_batches():
         yield
     finally:
         batch.SHARED, batch.SWITCHING = saved
+
+
+@contextlib.contextmanager
+def python_loops():
+    """The chain's Python side as it was: state by state, landing by landing
+    (``mfpt.VECTORIZED`` off), 64 walks a compiled call."""
+    from discwalker.analysis import mfpt
+    from discwalker.closedloop import batch
+
+    saved = mfpt.VECTORIZED, batch.CHUNK
+    mfpt.VECTORIZED, batch.CHUNK = False, 64
+    try:
+        yield
+    finally:
+        mfpt.VECTORIZED, batch.CHUNK = saved
+
+
+def timed_batches(func):
+    """``(result, wall, cpu, wall inside one_steps)`` of ``func()``."""
+    from discwalker.closedloop import batch
+
+    inner = [0.0]
+    orig = batch.one_steps
+
+    def one_steps(*a, **k):
+        t0 = time.perf_counter()
+        try:
+            return orig(*a, **k)
+        finally:
+            inner[0] += time.perf_counter() - t0
+
+    batch.one_steps = one_steps
+    try:
+        t0, c0 = time.perf_counter(), time.process_time()
+        out = func()
+        return out, time.perf_counter() - t0, time.process_time() - c0, inner[0]
+    finally:
+        batch.one_steps = orig
 
 
 def _box(walker, std):
@@ -106,6 +149,27 @@ def main(full: bool = True, old: bool = False) -> dict:
         r_old = transitions(walker, small, 1, loop, chart, ax6)
         to = time.perf_counter() - t0
     m_old = chain_mfpt(r_old, small.cells, start6)
+    # the Python side on arrays against its loops as they were, 1 thread each
+    run = lambda: transitions(walker, small, 1, loop, chart, ax6)  # noqa: E731
+    with python_loops():
+        r_loops, wl, cl, il = timed_batches(run)
+    r_arr, wa, ca, ia = timed_batches(run)
+    rows += [
+        (
+            "reduced mesh, Python loops as before: wall, CPU, outside one_steps",
+            f"{wl:7.2f} s, {cl:7.2f} s, {wl - il:6.2f} s",
+        ),
+        (
+            "reduced mesh, Python side on arrays: wall, CPU, outside one_steps",
+            f"{wa:7.2f} s, {ca:7.2f} s, {wa - ia:6.2f} s",
+        ),
+        (
+            "arrays against loops (wall, CPU, outside one_steps)",
+            f"{wl / wa:7.2f}x, {cl / ca:.2f}x, {(wl - il) / max(wa - ia, 1e-9):.1f}x; "
+            f"rows {'equal bit for bit' if r_arr == r_loops else 'DIFFER'}",
+        ),
+    ]
+    out.update(loops_s=wl, arrays_s=wa, loops_py_s=wl - il, arrays_py_s=wa - ia)
     ac = AxesChart(chart, *ax6)
     t0 = time.perf_counter()
     chain_rows(small, range(small.cells), ac.state, lambda x, d: one_step(loop, ac, x, d))

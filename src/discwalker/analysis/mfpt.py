@@ -52,9 +52,18 @@ like a landing), what the walks measure.
 
 **Monte Carlo**: :mod:`discwalker.analysis.mfpt_walks`.
 
-Length: about 680 lines, one algorithm (charts, mesh, one-step simulations,
+**Cost.**  The one-step walks run in compiled batches
+(:mod:`discwalker.closedloop.batch`); the Python around them works on
+arrays (:data:`VECTORIZED`): every state's pre-impact state at once
+(:meth:`PaperChart.states`), every landing located at once
+(:func:`multilinear_many`), the rows cut from one table, the chain's
+matrix from arrays; bit for bit the state-by-state loops it replaced.
+
+Length: about 1000 lines, one algorithm (charts, mesh, one-step simulations,
 the chain's rows, its eigen-solve, the return map's Jacobian and singular axes), each part
-short; the Monte Carlo side is its own module.
+short, the chain's rows and matrix entries twice (on arrays, and the loops they replaced,
+kept as the reference of the bit-for-bit tests and the benchmark); the Monte Carlo side is
+its own module.
 """
 
 from __future__ import annotations
@@ -111,6 +120,30 @@ def multilinear(nodes, point) -> tuple[np.ndarray, np.ndarray, bool]:
     i, w = idx[-1], wts[-1]
     keep = w > 0
     return i[keep], w[keep], outside
+
+
+def multilinear_many(nodes, points) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`multilinear` of each row of ``points (N, d)`` at once: ``(flat
+    vertex indices (N, 2^d), weights (N, 2^d), outside (N,))``, the ``2^d``
+    columns in :func:`multilinear`'s order with the zero weights kept (its
+    ``keep = w > 0`` is the caller's mask).  The same operations elementwise,
+    so the same numbers bit for bit."""
+    P = np.atleast_2d(np.asarray(points, dtype=float))
+    N = P.shape[0]
+    idx, wts = np.zeros((N, 1), dtype=np.int64), np.ones((N, 1))
+    outside = np.zeros(N, dtype=bool)
+    for a, e in enumerate(nodes):
+        e = np.asarray(e, dtype=float)
+        n = e.size
+        v = P[:, a]
+        out = ~((e[0] <= v) & (v <= e[-1]))
+        outside |= out
+        v = np.where(out, np.minimum(np.maximum(v, e[0]), e[-1]), v)
+        k = np.clip(np.searchsorted(e, v, side="right") - 1, 0, n - 2)
+        t = (v - e[k]) / (e[k + 1] - e[k])
+        idx = (idx[:, :, None] * n + np.stack([k, k + 1], axis=1)[:, None, :]).reshape(N, -1)
+        wts = (wts[:, :, None] * np.stack([1.0 - t, t], axis=1)[:, None, :]).reshape(N, -1)
+    return idx, wts, outside
 
 
 @dataclass(frozen=True)
@@ -202,11 +235,28 @@ class Mesh:
             xs.append(float(e[k]))
         return (*reversed(xs), float(self.dh_nodes()[0][j]))
 
+    def states(self, cells) -> np.ndarray:
+        """:meth:`state` of each of ``cells``, one row ``(coordinates..., dh)``
+        each (the same numbers)."""
+        cells = np.asarray(cells, dtype=np.int64).reshape(-1)
+        v, j = np.divmod(cells, self.n_dh)
+        nodes = self.nodes()
+        ks = np.unravel_index(v, tuple(e.size for e in nodes))
+        cols = [e[k] for e, k in zip(nodes, ks, strict=True)]
+        return np.column_stack([*cols, self.dh_nodes()[0][j]]).reshape(cells.size, -1)
+
     def locate(self, coords, j: int) -> tuple[np.ndarray, np.ndarray, bool]:
         """States and weights of chart point ``coords`` at height node ``j``
         (:func:`multilinear`; ``outside``: projected onto the box)."""
         v, w, out = multilinear(self.nodes(), coords)
         return v * self.n_dh + j, w, out
+
+    def locate_many(self, coords, j) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`locate` of each row of ``coords (N, d)`` at height node
+        ``j[i]``: ``(states (N, 2^d), weights (N, 2^d), outside (N,))``, the
+        zero weights kept (:func:`multilinear_many`)."""
+        v, w, out = multilinear_many(self.nodes(), coords)
+        return v * self.n_dh + np.asarray(j, dtype=np.int64).reshape(-1, 1), w, out
 
     def start(self, coords, dh: float = 0.0) -> list:
         """``[(state, weight), ...]`` of ``(coords, dh)``, linear in ``dh`` too
@@ -302,8 +352,10 @@ class PaperChart:
         c = dqN - V - ctrl.gamma / ctrl.beta0 * dS * b
         return np.column_stack([b, c])
 
-    def state(self, coords, dh: float) -> np.ndarray:
-        """The pre-impact state of ``coords`` striking a foothold ``dh`` [m]."""
+    def landing(self, dh: float) -> tuple[float, float]:
+        """``(q_N, q_d)`` of a pre-impact state striking a foothold ``dh`` [m]
+        (:func:`landing_qN`; ``ValueError``: the reference shape never reaches
+        it), remembered."""
         if dh not in self._landing:
             try:
                 qN = landing_qN(self.section, dh)
@@ -315,8 +367,38 @@ class PaperChart:
             self._landing[dh] = qN, q_d
         if isinstance(self._landing[dh], ValueError):
             raise ValueError(str(self._landing[dh]))
-        qN, q_d = self._landing[dh]
+        return self._landing[dh]
+
+    def state(self, coords, dh: float) -> np.ndarray:
+        """The pre-impact state of ``coords`` striking a foothold ``dh`` [m]."""
+        qN, q_d = self.landing(dh)
         return pre_impact_state(self.section, float(coords[0]), float(coords[1]), dh, qN, q_d)
+
+    def states(self, C, dh) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`state` of each row of ``C (N, 2)`` striking ``dh[i]``: ``(X (N,
+        2n), valid (N,))`` (NaN rows, not valid: no landing at that height),
+        the same numbers bit for bit (:meth:`PaperController.states_from_y
+        <discwalker.control.controllers.PaperController.states_from_y>`, one
+        call per height)."""
+        C = np.atleast_2d(np.asarray(C, dtype=float))
+        dh = np.asarray(dh, dtype=float).reshape(-1)
+        sec = self.section
+        nr, n = sec.plant.n_shape, sec.ctrl.model.n  # those of pre_impact_state
+        X = np.full((C.shape[0], 2 * n), np.nan)
+        valid = np.zeros(C.shape[0], dtype=bool)
+        for h in np.unique(dh):
+            try:
+                qN, q_d = self.landing(float(h))
+            except ValueError:
+                continue
+            rows = np.flatnonzero(dh == h)
+            Y = np.zeros((rows.size, 2 * nr + 2))
+            Y[:, 2 * nr] = C[rows, 0]
+            Y[:, 2 * nr + 1] = C[rows, 1]
+            Q, DQ = sec.ctrl.states_from_y(Y, qN, q_d=q_d)
+            X[rows] = np.hstack([Q, DQ])
+            valid[rows] = True
+        return X, valid
 
 
 class AxesChart:
@@ -347,6 +429,14 @@ class AxesChart:
     def state(self, coords, dh: float) -> np.ndarray:
         """The pre-impact state of ``u = coords`` striking a foothold ``dh`` [m]."""
         return self.base.state(self.centre + self.M @ np.asarray(coords, dtype=float), dh)
+
+    def states(self, U, dh) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`state` of each row of ``U (N, d)`` striking ``dh[i]``:
+        ``(X (N, 2n), valid (N,))`` (:func:`chart_states` on the base chart;
+        ``y = centre + M u`` row by row, the same operation as :meth:`state`)."""
+        U = np.atleast_2d(np.asarray(U, dtype=float))
+        Y = np.array([self.centre + self.M @ u for u in U]).reshape(U.shape[0], -1)
+        return chart_states(self.base, Y, dh)
 
 
 class PassiveChart:
@@ -456,21 +546,154 @@ def singular_axes(loop, chart, y0, eps: float = 1e-6):
     return y0.copy(), V, s
 
 
-def chain_rows(mesh: Mesh, cells, state, step=None, split: int = 6, steps=None):
+#: :func:`chain_rows` on arrays (every state's pre-impact state at once,
+#: every landing located at once, the rows cut from one table) and
+#: :func:`chain_mfpt`'s matrix from arrays; ``False``: state by state and
+#: landing by landing in Python, as before (the same rows and MFPT bit for
+#: bit; kept as the reference of ``tests/test_mfpt_arrays.py`` and
+#: ``benchmarks/bench_mfpt.py``).  Profiled (cProfile, a 5^2 x 20 mesh):
+#: the loops took about a third of a run, the compiled walks the rest.
+VECTORIZED = True
+
+
+def chain_rows(mesh: Mesh, cells, state, step=None, split: int = 6, steps=None, states=None):
     """Transitions of the states ``cells``: a list of ``(state, [next state
     or -1 (failure), ...], [probability, ...], [outside, ...])``, one entry
     per vertex of each landing's cell (``outside``: the landing was projected
     onto the box).  ``state(coords, dh)``: the system's state at a mesh
-    point (``ValueError``: none, a failure); ``step(x, dh_next)``: the chart
-    coordinates after one step onto ``dh_next``, or ``None`` on a failure;
-    or ``steps(X, dh)``, the same for a batch (rows of ``X``, one height
-    each; a list of coordinates or ``None``), which is what is called: all
-    the landings of all the states in one batch, then each bisection round
-    of every failure threshold in one batch (the same simulations as state
-    by state).  ``split``: bisections of a failure threshold between two
-    neighbouring next heights (0: none; see the module docstring)."""
+    point (``ValueError``: none, a failure), or ``states(C, dh)``, the same
+    for all the states at once (``(X, valid)``, :func:`chart_states`);
+    ``step(x, dh_next)``: the chart coordinates after one step onto
+    ``dh_next``, or ``None`` on a failure; or ``steps(X, dh)``, the same for
+    a batch (rows of ``X``, one height each; a list of coordinates or
+    ``None``; or ``steps.arrays(X, dh)``: ``(coordinates (N, d), landed
+    (N,))``), which is what is called: all the landings of all the states in
+    one batch, then each bisection round of every failure threshold in one
+    batch (the same simulations as state by state).  ``split``: bisections
+    of a failure threshold between two neighbouring next heights (0: none;
+    see the module docstring)."""
     if steps is None:
         steps = lambda X, D: [step(x, float(d)) for x, d in zip(X, D, strict=True)]  # noqa: E731
+    if not VECTORIZED:
+        return _chain_rows_one_by_one(mesh, cells, state, split, steps)
+    cells = list(cells)
+    nxt, wts = mesh.dh_nodes()
+    nn, d = nxt.size, mesh.dims
+    P = mesh.states(cells)
+    if states is None:
+        states = lambda C, D: states_by_rows(state, C, D)  # noqa: E731
+    X, valid = states(P[:, :-1], P[:, -1]) if cells else (np.zeros((0, 0)), np.zeros(0, bool))
+    vi = np.flatnonzero(valid)
+    nv = vi.size
+    XV = X[vi]
+    if nv:
+        CL, OK = _landings(steps, np.repeat(XV, nn, axis=0), np.tile(nxt, nv), d)
+    else:
+        CL, OK = np.zeros((0, d)), np.zeros(0, dtype=bool)
+    OK2 = OK.reshape(nv, nn)
+    # failure thresholds between neighbouring next heights (row, k), row by row
+    if split and nv:
+        r, k = np.nonzero(OK2[:, :-1] != OK2[:, 1:])
+    else:
+        r = k = np.zeros(0, dtype=np.int64)
+    first = OK2[r, k]
+    okn, bad = np.where(first, k, k + 1), np.where(first, k + 1, k)
+    lo, hi = nxt[okn], nxt[bad]  # lands, fails
+    if r.size and getattr(steps, "shared", False):
+        lo, hi = _bisect_as_tree(lambda Xb, Db: _fails(steps, Xb, Db), XV[r], lo, hi, split)
+    for _ in range(split if r.size and not getattr(steps, "shared", False) else 0):
+        mid = 0.5 * (lo + hi)
+        f = _fails(steps, XV[r], mid)
+        hi = np.where(f, mid, hi)
+        lo = np.where(f, lo, mid)
+    # the parts of each state's next-height law: (row, order in the row, landing or -1, node, p)
+    z = np.linspace(-4.0, 4.0, nn + 1)
+    land = np.arange(nv * nn)
+    part = [
+        np.repeat(np.arange(nv), nn),
+        np.tile(np.arange(nn), nv),
+        np.where(OK, land, -1),
+        np.tile(np.arange(nn), nv),
+        np.tile(np.asarray(wts, dtype=float), nv),
+    ]
+    if r.size:
+        tau, edge = 0.5 * (lo + hi), mesh.std * z[k + 1]
+        q = np.abs(norm.cdf(edge / mesh.std) - norm.cdf(tau / mesh.std))
+        far = (tau - edge) * (nxt[okn] - edge) > 0  # in the landing bin: its far part fails
+        rank = np.arange(r.size) - np.searchsorted(r, r, side="left")
+        src = r * nn + okn
+        # far: (landing, ok, -q), (failure, bad, q); else (failure, bad, -q), (landing, ok, q)
+        for half, land_first in ((0, True), (1, False)):
+            is_land = far == land_first
+            part[0] = np.r_[part[0], r]
+            part[1] = np.r_[part[1], nn + 2 * rank + half]
+            part[2] = np.r_[part[2], np.where(is_land, src, -1)]
+            part[3] = np.r_[part[3], np.where(is_land, okn, bad)]
+            part[4] = np.r_[part[4], -q if half == 0 else q]
+    order = np.lexsort((part[1], part[0]))
+    prow, _, psrc, pnode, pw = (a[order] for a in part)
+    # each landing's cell, once (an extra part lands where its node's landing does)
+    at = np.full(nv * nn, -1, dtype=np.int64)
+    at[OK] = np.arange(int(OK.sum()))
+    LJ, LW, LO = mesh.locate_many(CL[OK], land[OK] % nn)
+    is_land = psrc >= 0
+    g = at[np.where(is_land, psrc, 0)] if psrc.size else np.zeros(0, dtype=np.int64)
+    V2 = 1 << d
+    J = np.full((psrc.size, V2), -1, dtype=np.int64)
+    W = np.zeros((psrc.size, V2))
+    F = np.zeros((psrc.size, V2), dtype=bool)
+    M = np.zeros((psrc.size, V2), dtype=bool)
+    if is_land.any():
+        gl = g[is_land]
+        J[is_land] = LJ[gl]
+        W[is_land] = pw[is_land, None] * LW[gl]
+        F[is_land] = LO[gl, None]
+        M[is_land] = LW[gl] > 0
+    W[~is_land, 0] = pw[~is_land]
+    M[~is_land, 0] = True
+    ends = np.r_[0, np.cumsum(np.bincount(np.repeat(prow, M.sum(axis=1)), minlength=nv))]
+    Jf, Wf, Ff = J[M].tolist(), W[M].tolist(), F[M].tolist()
+    rows, slot = [], np.full(len(cells), -1, dtype=np.int64)
+    slot[vi] = np.arange(nv)
+    for i, s in zip(cells, slot.tolist(), strict=True):
+        if s < 0:
+            rows.append((i, [-1], [1.0], [False]))
+            continue
+        a, b = ends[s], ends[s + 1]
+        rows.append((i, Jf[a:b], Wf[a:b], Ff[a:b]))
+    return rows
+
+
+def _landings(steps, X, D, d: int):
+    """``(coordinates (N, d), landed (N,))`` of ``steps`` (its ``arrays``
+    where it has them; NaN rows: the walk failed)."""
+    f = getattr(steps, "arrays", None)
+    if f is not None:
+        return f(X, D)
+    out = steps(X, D)
+    ok = np.array([s is not None for s in out], dtype=bool)
+    C = np.full((len(out), d), np.nan)
+    for k, s in enumerate(out):
+        if s is not None:
+            C[k] = s
+    return C, ok
+
+
+def _fails(steps, X, D) -> np.ndarray:
+    """Which walks of ``steps(X, D)`` fail (``steps.landed`` where it has it:
+    no chart coordinates computed)."""
+    f = getattr(steps, "landed", None)
+    if f is not None:
+        return ~f(X, D)
+    f = getattr(steps, "arrays", None)
+    if f is not None:
+        return ~f(X, D)[1]
+    return np.array([s is None for s in steps(X, D)], dtype=bool)
+
+
+def _chain_rows_one_by_one(mesh: Mesh, cells, state, split: int, steps):
+    """:func:`chain_rows` as it was (:data:`VECTORIZED` off): state by state,
+    landing by landing."""
     nxt, wts = mesh.dh_nodes()
     nn = nxt.size
     z = np.linspace(-4.0, 4.0, nn + 1)
@@ -500,14 +723,14 @@ def chain_rows(mesh: Mesh, cells, state, step=None, split: int = 6, steps=None):
                 pairs.append((i, k, ok, bad))
     lo = np.array([nxt[p[2]] for p in pairs])  # lands
     hi = np.array([nxt[p[3]] for p in pairs])  # fails
+    fails = lambda Xb, Db: np.array([s is None for s in steps(Xb, Db)], dtype=bool)  # noqa: E731
     if pairs and split and getattr(steps, "shared", False):
-        lo, hi = _bisect_as_tree(steps, np.array([X[p[0]] for p in pairs]), lo, hi, split)
+        lo, hi = _bisect_as_tree(fails, np.array([X[p[0]] for p in pairs]), lo, hi, split)
     for _ in range(split if pairs and not getattr(steps, "shared", False) else 0):
         mid = 0.5 * (lo + hi)
-        res = steps(np.array([X[p[0]] for p in pairs]), mid)
-        fails = np.array([r is None for r in res])
-        hi = np.where(fails, mid, hi)
-        lo = np.where(fails, lo, mid)
+        f = fails(np.array([X[p[0]] for p in pairs]), mid)
+        hi = np.where(f, mid, hi)
+        lo = np.where(f, lo, mid)
     extra = {i: [] for i in valid}
     for (i, k, ok, bad), a, b in zip(pairs, lo, hi, strict=True):
         tau, edge = 0.5 * (a + b), mesh.std * z[k + 1]
@@ -540,7 +763,7 @@ def chain_rows(mesh: Mesh, cells, state, step=None, split: int = 6, steps=None):
     return rows
 
 
-def _bisect_as_tree(steps, XP, lo, hi, split: int):
+def _bisect_as_tree(fails_of, XP, lo, hi, split: int):
     """The ``split`` bisection rounds of :func:`chain_rows` in one batch:
     every midpoint a round could ask for (the bisection tree's ``2^split - 1``
     nodes per threshold, each computed by the rounds' own operation ``0.5 (lo
@@ -548,7 +771,8 @@ def _bisect_as_tree(steps, XP, lo, hi, split: int):
     bit), then each threshold's path down the tree: the same ``(lo, hi)`` as
     the rounds one after another.  For a ``steps`` whose walks from one state
     share their integration (:func:`batch_steps`: a state's heights cost
-    about one walk), where 63 heights cost little more than the 6 of the rounds."""
+    about one walk), where 63 heights cost little more than the 6 of the
+    rounds.  ``fails_of(X, dh)``: which of those walks fail."""
     n_nodes = (1 << split) - 1
     P = lo.size
     LO = np.empty((P, n_nodes))
@@ -561,8 +785,7 @@ def _bisect_as_tree(steps, XP, lo, hi, split: int):
         if b < n_nodes:
             LO[:, a], HI[:, a] = LO[:, k], MID[:, k]
             LO[:, b], HI[:, b] = MID[:, k], HI[:, k]
-    res = steps(np.repeat(XP, n_nodes, axis=0), MID.ravel())
-    fails = np.array([r is None for r in res]).reshape(P, n_nodes)
+    fails = fails_of(np.repeat(XP, n_nodes, axis=0), MID.ravel()).reshape(P, n_nodes)
     lo, hi = lo.copy(), hi.copy()
     node = np.zeros(P, dtype=np.int64)
     rows = np.arange(P)
@@ -579,22 +802,33 @@ def batch_steps(loop, chart, workers: int = 1):
     """``steps(X, dh)`` of :func:`chain_rows` for a walker: the compiled
     batch of one-step walks (:func:`discwalker.closedloop.batch.one_steps`,
     ``workers`` threads) and the chart's coordinates of each landing
-    (``None``: the walk failed)."""
-    from ..closedloop.batch import one_steps
+    (``None``: the walk failed); ``steps.arrays(X, dh)``: the same as
+    ``(coordinates (N, d), landed (N,))`` (NaN rows where a walk failed);
+    ``steps.landed(X, dh)``: ``landed`` alone (the threshold bisections)."""
+    from ..closedloop.batch import SHARED, one_steps
+
+    d = len(chart.names())
+
+    def arrays(X, dh):
+        if len(X) == 0:
+            return np.zeros((0, d)), np.zeros(0, dtype=bool)
+        Y, ok, _ = one_steps(loop, X, dh, workers=workers)
+        C = np.full((len(X), d), np.nan)
+        if ok.any():
+            C[ok] = chart_coords(chart, Y[ok])
+        return C, ok
+
+    def landed(X, dh):
+        if len(X) == 0:
+            return np.zeros(0, dtype=bool)
+        return one_steps(loop, X, dh, workers=workers)[1]
 
     def steps(X, dh):
-        if len(X) == 0:
-            return []
-        Y, ok, _ = one_steps(loop, X, dh, workers=workers)
-        C = chart_coords(chart, Y[ok]) if ok.any() else np.zeros((0, 0))
-        out, j = [], 0
-        for good in ok:
-            out.append(C[j] if good else None)
-            j += bool(good)
-        return out
+        C, ok = arrays(X, dh)
+        return [c if good else None for c, good in zip(C, ok, strict=True)]
 
-    from ..closedloop.batch import SHARED
-
+    steps.arrays = arrays
+    steps.landed = landed
     steps.shared = SHARED
     return steps
 
@@ -608,13 +842,53 @@ def chart_coords(chart, X) -> np.ndarray:
     return np.array([chart.coords(x) for x in X])
 
 
+def chart_states(chart, C, dh) -> tuple[np.ndarray, np.ndarray]:
+    """``(X (N, 2n), valid (N,))``: the states of the chart points ``C (N,
+    d)`` striking ``dh[i]`` (``chart.states`` where the chart has one, else
+    :func:`states_by_rows` of ``chart.state``)."""
+    f = getattr(chart, "states", None)
+    return f(C, dh) if f is not None else states_by_rows(chart.state, C, dh)
+
+
+def states_by_rows(state, C, dh) -> tuple[np.ndarray, np.ndarray]:
+    """``(X (N, 2n), valid (N,))`` of ``state(coords, dh)`` row by row (not
+    valid, a NaN row: its ``ValueError``)."""
+    C = np.atleast_2d(np.asarray(C, dtype=float))
+    dh = np.asarray(dh, dtype=float).reshape(-1)
+    rows, valid = [], np.zeros(C.shape[0], dtype=bool)
+    for k, (c, h) in enumerate(zip(C, dh, strict=True)):
+        try:
+            rows.append(np.asarray(state(c, float(h)), dtype=float))
+            valid[k] = True
+        except ValueError:
+            rows.append(None)
+    width = next((r.size for r in rows if r is not None), 0)
+    X = np.full((C.shape[0], width), np.nan)
+    for k, r in enumerate(rows):
+        if r is not None:
+            X[k] = r
+    return X, valid
+
+
 def transition_rows(loop, chart, mesh: Mesh, cells, workers: int = 1):
     """:func:`chain_rows` of a walker: the state of ``chart``, one step of
     ``loop`` (compiled batches, :func:`batch_steps`; with sampled control
     one :func:`one_step` at a time)."""
     if loop.sampling is not None:
-        return chain_rows(mesh, cells, chart.state, lambda x, d: one_step(loop, chart, x, d))
-    return chain_rows(mesh, cells, chart.state, steps=batch_steps(loop, chart, workers))
+        return chain_rows(
+            mesh,
+            cells,
+            chart.state,
+            lambda x, d: one_step(loop, chart, x, d),
+            states=lambda C, D: chart_states(chart, C, D),
+        )
+    return chain_rows(
+        mesh,
+        cells,
+        chart.state,
+        steps=batch_steps(loop, chart, workers),
+        states=lambda C, D: chart_states(chart, C, D),
+    )
 
 
 #: a failure rate ``1 - lambda_2`` below this is round-off (the eigen-solver's
@@ -663,17 +937,33 @@ def _perron(sub):
     return min(lam, 1.0), (v / s if s > 0 else v)
 
 
-def chain_mfpt(rows, n_cells: int, start) -> ChainResult:
-    """The Byl-Tedrake estimate from transition ``rows`` (see the module
-    docstring; a row's fourth list, the ``outside`` flags, may be left out).
-    ``start``: a state, or ``[(state, weight), ...]``."""
-    import warnings
+def _chain_entries(rows, n_cells: int):
+    """``(I, J, V, X, fail, exit, total, nfail)`` of :func:`chain_mfpt`'s
+    ``rows``: the transient entries (row, column, probability, outside) in
+    the rows' order, each state's failure and box-exit probability (summed
+    in the rows' order, as one by one), the number of entries and of
+    failing ones."""
+    from itertools import chain
 
-    import scipy.sparse as sp
-    from scipy.sparse.csgraph import breadth_first_order
-    from scipy.sparse.linalg import spsolve
+    lens = np.array([len(r[1]) for r in rows], dtype=np.int64)
+    total = int(lens.sum())
+    Ia = np.repeat(np.array([r[0] for r in rows], dtype=np.int64), lens)
+    Ja = np.fromiter(chain.from_iterable(r[1] for r in rows), dtype=np.int64, count=total)
+    Wa = np.fromiter(chain.from_iterable(r[2] for r in rows), dtype=float, count=total)
+    flags = (r[3] if len(r) > 3 else [False] * len(r[1]) for r in rows)
+    Fa = np.fromiter(chain.from_iterable(flags), dtype=bool, count=total)
+    bad = Ja < 0
+    fail = np.zeros(n_cells)
+    np.add.at(fail, Ia[bad], Wa[bad])  # in order, as fail[i] += w one by one
+    good = ~bad
+    I, J, V, X = Ia[good], Ja[good], Wa[good], Fa[good]
+    exit_ = np.zeros(n_cells)
+    np.add.at(exit_, I[X], V[X])
+    return I, J, V, X, fail, exit_, total, int(bad.sum())
 
-    starts = [(int(start), 1.0)] if np.isscalar(start) else [(int(i), w) for i, w in start]
+
+def _chain_entries_one_by_one(rows, n_cells: int):
+    """:func:`_chain_entries` as it was (:data:`VECTORIZED` off)."""
     I, J, V, X = [], [], [], []
     fail = np.zeros(n_cells)
     exit_ = np.zeros(n_cells)
@@ -692,7 +982,24 @@ def chain_mfpt(rows, n_cells: int, start) -> ChainResult:
                 V.append(w)
                 X.append(bool(f))
                 exit_[i] += w if f else 0.0
-    V, X = np.array(V, dtype=float), np.array(X, dtype=bool)
+    return I, J, np.array(V, dtype=float), np.array(X, dtype=bool), fail, exit_, total, nfail
+
+
+def chain_mfpt(rows, n_cells: int, start) -> ChainResult:
+    """The Byl-Tedrake estimate from transition ``rows`` (see the module
+    docstring; a row's fourth list, the ``outside`` flags, may be left out).
+    ``start``: a state, or ``[(state, weight), ...]``."""
+    import warnings
+
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import breadth_first_order
+    from scipy.sparse.linalg import spsolve
+
+    starts = [(int(start), 1.0)] if np.isscalar(start) else [(int(i), w) for i, w in start]
+    if VECTORIZED:
+        I, J, V, X, fail, exit_, total, nfail = _chain_entries(rows, n_cells)
+    else:
+        I, J, V, X, fail, exit_, total, nfail = _chain_entries_one_by_one(rows, n_cells)
     Q = sp.csr_matrix((V, (I, J)), shape=(n_cells, n_cells))
     Q.sum_duplicates()
     reach = np.unique(

@@ -47,8 +47,11 @@ RTOL = 1e-9
 ATOL = 1e-9
 #: accepted solver steps of one walk at most
 MAX_SOLVER_STEPS = 200_000
-#: walks per compiled call (between two looks at the interrupt flag)
-CHUNK = 64
+#: walks per compiled call (between two looks at the interrupt flag: about
+#: 0.1-0.3 s of walks); each call's dispatch types the six compiled
+#: functions it is given, about 1 ms with the GIL held: 64 walks a call cost
+#: the 10^4-cell mesh about 7 s of it (cProfile), 512 a few tenths
+CHUNK = 512
 #: the walks step onto the law's switching surfaces and across them
 #: (``ClosedLoop.hybrid_system(switching=True)``): a walk that starts off
 #: its gait's orbit crosses the shape's tangent margins, where the commanded

@@ -225,6 +225,35 @@ class PaperController:
         dq[0] = (sigma - D[-1, 1:] @ dq[1:]) / D[-1, 0]
         return q, dq
 
+    def states_from_y(self, Y, qN: float, q_d: float = 0.0, sigma_offset: float = 0.0):
+        """:meth:`state_from_y` of each row of ``Y (N, 2 n_r + 2)`` at one
+        ``q_N``: ``(Q, DQ)``, each ``(N, n)``, the same numbers bit for bit
+        (the same operations elementwise; the references evaluated once, the
+        mass matrix once per distinct ``q``; an MFPT mesh's states at one
+        height share both)."""
+        m, g = self.model, self.gait
+        nr = m.n_shape
+        Y = np.atleast_2d(np.asarray(Y, float))
+        hr, dhr, b, c = Y[:, :nr], Y[:, nr : 2 * nr], Y[:, 2 * nr], Y[:, 2 * nr + 1]
+        h, dh, _ = g.shape_ref(qN)
+        V, _ = g.V(qN)
+        S, dS, _ = g.S(qN)
+        N = Y.shape[0]
+        Q = np.zeros((N, m.n))
+        Q[:, 0] = q_d
+        Q[:, m.shape_slice] = hr + h[0]
+        Q[:, -1] = qN
+        DQ = np.zeros((N, m.n))
+        DQ[:, -1] = c + V[0] + self.gamma / self.beta0 * dS[0] * b
+        DQ[:, m.shape_slice] = dhr + dh[0] * DQ[:, -1:]
+        sigma = b + S[0] + sigma_offset
+        shapes, which = np.unique(Q, axis=0, return_inverse=True)
+        for u, q in enumerate(shapes):
+            D = m.mass_matrix(q)
+            for i in np.flatnonzero(which.ravel() == u):
+                DQ[i, 0] = (sigma[i] - D[-1, 1:] @ DQ[i, 1:]) / D[-1, 0]
+        return Q, DQ
+
 
 @dataclass(frozen=True)
 class HZDController:
