@@ -24,6 +24,8 @@ controller on compass_disc, its one-step simulations in compiled batches
     python benchmarks/bench_mfpt.py           # docs mesh, ratios, and the 10^4-cell mesh
     python benchmarks/bench_mfpt.py --quick   # without the 10^4-cell mesh
     python benchmarks/bench_mfpt.py --old     # also the 10^4-cell mesh the old way
+    python benchmarks/bench_mfpt.py --full    # the 10^4-cell mesh only
+    python benchmarks/bench_mfpt.py --full --loops   # and with the Python loops as before
 
 The machine's load average is printed with the numbers: the absolute times
 mean something only on a quiet machine.
@@ -109,12 +111,8 @@ def _box(walker, std):
     return tuple((float(a), float(b)) for a, b in d["box"]), d["axes"]
 
 
-def main(full: bool = True, old: bool = False) -> dict:
-    walker = Experiment.from_values({})
-    _, _, loop, chart, _ = _setup(walker)
-    load = os.getloadavg()
-    rows = [("load average (1, 5, 15 min) at start", ", ".join(f"{v:.1f}" for v in load))]
-    out = {"load": load}
+def _docs_and_reduced(walker, loop, chart, box6, ax6, rows, out):
+    """The docs' mesh (2 threads) and the reduced mesh's side-by-side rows."""
     # the docs' mesh: the whole chain, 2 threads
     box, axes = _box(walker, DOCS_STD)
     ax = (np.array(axes["centre"]), np.array(axes["M"]))
@@ -133,8 +131,6 @@ def main(full: bool = True, old: bool = False) -> dict:
     )
     out["docs_s"] = td
     # side by side on a reduced mesh: batched (1, 2 threads) against one walk at a time
-    box6, axes6 = _box(walker, STD)
-    ax6 = (np.array(axes6["centre"]), np.array(axes6["M"]))
     small = Mesh(REDUCED_N, box6, STD, SAMPLES)
     t0 = time.perf_counter()
     transitions(walker, small, 1, loop, chart, ax6)
@@ -190,20 +186,55 @@ def main(full: bool = True, old: bool = False) -> dict:
     ]
     out.update(walk_s=tw, old_s=to, batch1_s=t1, batch2_s=t2)
     out.update(mfpt_small=m_new.mfpt_steps, mfpt_small_old=m_old.mfpt_steps)
+
+
+def main(
+    full: bool = True, old: bool = False, only_full: bool = False, loops: bool = False
+) -> dict:
+    walker = Experiment.from_values({})
+    _, _, loop, chart, _ = _setup(walker)
+    load = os.getloadavg()
+    rows = [("load average (1, 5, 15 min) at start", ", ".join(f"{v:.1f}" for v in load))]
+    out = {"load": load}
+    box6, axes6 = _box(walker, STD)
+    ax6 = (np.array(axes6["centre"]), np.array(axes6["M"]))
+    if not only_full:
+        _docs_and_reduced(walker, loop, chart, box6, ax6, rows, out)
+    else:  # warm the compiled code and the chart's landings at the 20 heights
+        transitions(walker, Mesh(2, box6, STD, SAMPLES), 2, loop, chart, ax6)
     if full:
         big = Mesh(FULL_N, box6, STD, SAMPLES)
-        t0 = time.perf_counter()
-        r = transitions(walker, big, 2, loop, chart, ax6)
-        ch = chain_mfpt(r, big.cells, big.start(np.zeros(2), 0.0))
-        tf = time.perf_counter() - t0
+        start = big.start(np.zeros(2), 0.0)
+
+        def run():
+            r = transitions(walker, big, 2, loop, chart, ax6)
+            return r, chain_mfpt(r, big.cells, start)
+
+        (r_full, ch), tf, cf, inner = timed_batches(run)
         rows.append(
             (
                 f"10^4-cell mesh {FULL_N}^2 x {SAMPLES} = {big.cells} states x {SAMPLES}, "
                 "2 threads, MEASURED",
-                f"{tf:7.1f} s (MFPT {ch.mfpt_steps:.6g}; target < {TARGET_FULL_S:.0f} s: "
-                f"{'MET' if tf < TARGET_FULL_S else 'NOT MET'})",
+                f"{tf:7.1f} s wall, {cf:6.1f} s CPU, {tf - inner:5.1f} s outside one_steps "
+                f"(MFPT {ch.mfpt_steps:.6g}; target < {TARGET_FULL_S:.0f} s: "
+                f"{'MET' if tf < TARGET_FULL_S else 'NOT MET'}; load now "
+                f"{os.getloadavg()[0]:.1f})",
             )
         )
+        if loops:
+            with python_loops():
+                (r_loops, chl), tl, cl, il = timed_batches(run)
+            rows.append(
+                (
+                    "10^4-cell mesh, the Python loops as before, 2 threads, MEASURED",
+                    f"{tl:7.1f} s wall, {cl:6.1f} s CPU, {tl - il:5.1f} s outside one_steps "
+                    f"(MFPT {chl.mfpt_steps:.6g}; arrays {tl / tf:.2f}x wall, {cl / cf:.2f}x "
+                    f"CPU; load now {os.getloadavg()[0]:.1f}; rows "
+                    f"{'equal bit for bit' if r_loops == r_full else 'DIFFER'})",
+                )
+            )
+            out.update(full_loops_s=tl, full_loops_cpu_s=cl)
+        out["full_cpu_s"] = cf
         out["full_s"] = tf
         if old:
             with old_batches():
@@ -225,4 +256,10 @@ def main(full: bool = True, old: bool = False) -> dict:
 
 
 if __name__ == "__main__":
-    main(full="--quick" not in sys.argv[1:], old="--old" in sys.argv[1:])
+    args = sys.argv[1:]
+    main(
+        full="--quick" not in args,
+        old="--old" in args,
+        only_full="--full" in args,
+        loops="--loops" in args,
+    )
