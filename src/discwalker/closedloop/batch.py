@@ -49,8 +49,9 @@ ATOL = 1e-9
 MAX_SOLVER_STEPS = 200_000
 #: walks per compiled call (between two looks at the interrupt flag: about
 #: 0.1-0.3 s of walks); each call's dispatch types the six compiled
-#: functions it is given, about 1 ms with the GIL held: 64 walks a call cost
-#: the 10^4-cell mesh about 7 s of it (cProfile), 512 a few tenths
+#: functions it is given, about 1 ms with the GIL held: at 64 walks a call
+#: an 11^2 x 20 mesh spent 1.4 s in it over 1362 calls (cProfile), the
+#: 10^4-cell mesh some 6 s; at 512 an eighth of that
 CHUNK = 512
 #: the walks step onto the law's switching surfaces and across them
 #: (``ClosedLoop.hybrid_system(switching=True)``): a walk that starts off
