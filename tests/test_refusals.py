@@ -325,6 +325,49 @@ def test_a_damaged_generated_module_is_rebuilt(tmp_path, monkeypatch, capsys):
         assert "is damaged" in capsys.readouterr().err and path.read_bytes() == good
 
 
+def test_a_second_process_waits_for_the_first_compile(tmp_path):
+    """Two processes that need the same generated module on a cold cache
+    (pytest-xdist or Dask workers) compiled it twice; now the second waits on
+    the module's lock (with a notice) while the first holds it, then loads
+    it.  Here this test holds the lock: the process must block, then go on."""
+    import threading
+    import time
+
+    from discwalker.dynamics import codegen
+
+    name = "dwtest_lock_0123456789abcdef"
+    script = (
+        "from discwalker.dynamics import codegen\n"
+        f"m = codegen.load_generated({name!r}, lambda: 'VALUE = 7\\n', 'the test module')\n"
+        "print(m.VALUE)\n"
+    )
+    env = {**os.environ, "DISCWALKER_CACHE_DIR": str(tmp_path)}
+    with codegen.generation_lock(tmp_path / name, "the test module"):
+        proc = subprocess.Popen(
+            [sys.executable, "-c", script], env=env, stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE, text=True,
+        )  # fmt: skip
+        watchdog = threading.Timer(120, proc.kill)  # never hang the suite
+        watchdog.start()
+        seen = []
+        while not any("waiting for another process" in line for line in seen):
+            line = proc.stderr.readline()
+            if not line:
+                break
+            seen.append(line)
+        time.sleep(0.5)
+        blocked = proc.poll() is None
+        written = (tmp_path / name / f"{name}.py").exists()
+    out, err = proc.communicate(timeout=120)
+    watchdog.cancel()
+    err = "".join(seen) + err
+    assert blocked and not written, err  # it waited, and wrote nothing meanwhile
+    assert proc.returncode == 0, err
+    assert out.strip() == "7"
+    assert "waiting for another process that is compiling the test module" in err
+    assert codegen.check_generated(name, tmp_path / name / f"{name}.py") is None
+
+
 def test_a_damaged_kernel_module_is_rebuilt_by_the_command(tmp_path):
     """The same through the command: a copy of this session's generated
     dynamics of compass_gait in a fresh cache, cut mid-docstring, is rebuilt

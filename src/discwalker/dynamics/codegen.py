@@ -60,6 +60,7 @@ together whenever a generated kernel does.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import importlib.util
 import os
@@ -710,7 +711,9 @@ def load_generated(name: str, make_text, what: str = "") -> ModuleType:
     (Dask workers) never import half a file.  Before a cached module is
     imported it is checked (:func:`check_generated`: the fingerprint is in
     its name, the completion marker written last holds the name and the
-    digest of the text); a damaged one is rebuilt, with a notice.
+    digest of the text); a damaged one is rebuilt, with a notice.  The check,
+    the write and the import (which compiles the module's callbacks) hold the
+    module's :func:`generation_lock`, so concurrent processes compile it once.
     """
     if name in _LOADED:
         return _LOADED[name]
@@ -718,20 +721,60 @@ def load_generated(name: str, make_text, what: str = "") -> ModuleType:
 
     directory = cache_root() / name
     path = directory / f"{name}.py"
-    if path.exists():
-        why = check_generated(name, path)
-        if why is not None:
-            notice(f"the cached code of {what or name} ({path}) is damaged: {why}; rebuilding it")
-            shutil.rmtree(directory / "__pycache__", ignore_errors=True)
+    with generation_lock(directory, what or name):
+        if path.exists():
+            why = check_generated(name, path)
+            if why is not None:
+                notice(
+                    f"the cached code of {what or name} ({path}) is damaged: {why}; rebuilding it"
+                )
+                shutil.rmtree(directory / "__pycache__", ignore_errors=True)
+                _write_generated(name, directory, path, make_text)
+        else:
+            notice(f"generating {what or name} (first use; cached in {directory.parent})")
             _write_generated(name, directory, path, make_text)
-    else:
-        notice(f"generating {what or name} (first use; cached in {directory.parent})")
-        _write_generated(name, directory, path, make_text)
-    if not _numba_cached(name, directory):
-        notice(f"compiling {what or name} with numba (first use only; this takes a while)")
-    mod = _import_file(name, path)
+        if not _numba_cached(name, directory):
+            notice(f"compiling {what or name} with numba (first use only; this takes a while)")
+        mod = _import_file(name, path)
     _LOADED[name] = mod
     return mod
+
+
+#: the lock file in a generated module's cache folder (:func:`generation_lock`)
+GENERATION_LOCK = ".lock"
+
+
+@contextlib.contextmanager
+def generation_lock(directory: Path, what: str):
+    """An exclusive ``fcntl.flock`` on the cache folder of one generated
+    module while it is checked, written and imported: the import compiles
+    the module's ``cfunc`` callbacks (and the kernels they call) and writes
+    numba's cache, so processes that need the same module on a cold cache
+    (pytest-xdist or Dask workers) compile it once; the others wait (with a
+    notice), then load the cache.  The kernel releases the lock when its
+    holder dies.  Best effort: where the folder cannot be written or locked
+    (no ``fcntl``: Windows), the module is loaded without it."""
+    from ..progress import notice
+
+    try:
+        import fcntl
+
+        directory.mkdir(parents=True, exist_ok=True)
+        fd = os.open(directory / GENERATION_LOCK, os.O_RDWR | os.O_CREAT, 0o644)
+    except (ImportError, OSError):
+        yield
+        return
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            notice(f"waiting for another process that is compiling {what}")
+            fcntl.flock(fd, fcntl.LOCK_EX)
+        except OSError:  # a file system without locks: go on without
+            pass
+        yield
+    finally:
+        os.close(fd)
 
 
 def _numba_cached(name: str, directory: Path) -> bool:
