@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import functools
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -19,7 +20,7 @@ from discwalker.app.experiment import Experiment
 from discwalker.closedloop import layout as L
 from discwalker.closedloop.loop import ClosedLoop, load_estimator, load_trig
 from discwalker.closedloop.sampling import Sampling
-from discwalker.closedloop.sensing import Estimator, Sensing, parse_sensing
+from discwalker.closedloop.sensing import ESTIMATOR_INFO, Estimator, Sensing, parse_sensing
 from discwalker.control import _estimator as E
 from discwalker.control import _sensors as S
 from discwalker.description import load_params, parse_params, to_toml
@@ -259,6 +260,71 @@ def test_mechanical_covariance_prediction_is_the_dense_one():
     E.scalar_update(x1, P1, h, 0.3, 0.5, 0.0, np.empty(ne))
     E.scalar_update_rows(x2, P2, 2 * n, 2 * n + 1, 0.3, 0.5, 0.0, np.empty(ne))
     assert np.allclose(x1, x2, rtol=1e-13) and np.allclose(P1, P2, rtol=1e-12, atol=1e-13)
+
+
+def test_the_process_noise_is_q_acc_start_until_the_first_touchdown_then_q_acc():
+    """The compiled prediction (``ekf_predict``) of the same block before the
+    first touchdown and after one differs only by the noise's intensity: the
+    covariances differ by ``(q_acc - q_acc_start) [[T^3/3, T^2/2], [T^2/2,
+    T]]`` on each coordinate's (angle, speed) pair, by hand, and the estimates
+    not at all; the defaults: a tenth of ``q_acc`` without a gyro, ``q_acc``
+    with one (no schedule)."""
+    _, m, _, _, x0 = orbit()
+    est = load_estimator(m)
+    n = m.n
+    ne = 2 * n + 2
+    lay = E.estimator_layout(n)
+    q_acc, q_start = 0.02, 3e-4
+    sens = Sensing(SensorSuite(Encoders(4096)), Estimator(q_acc=q_acc, q_acc_start=q_start))
+    blk = sens.estimator_block(m, RATE, 0.006)
+    est.estimator_start(blk, x0)
+    rng = np.random.default_rng(11)
+    G = rng.normal(size=(ne, ne)) * 1e-3
+    blk[lay.slice("P")] = (G @ G.T + 1e-6 * np.eye(ne)).ravel()
+    u, arm = np.array([1.5, -3.0]), np.zeros(n - 1)
+    out = {}
+    for td in (0, 1, 4):
+        b = blk.copy()
+        b[lay["touchdowns"]] = td
+        est.ekf_predict(b, m.p, u, arm, False)
+        out[td] = b
+    T = 1.0 / RATE
+    dQ = np.zeros((ne, ne))
+    for i in range(n):
+        dQ[i, i] = T**3 / 3
+        dQ[i, n + i] = dQ[n + i, i] = T**2 / 2
+        dQ[n + i, n + i] = T
+    P0, P1 = (out[k][lay.slice("P")].reshape(ne, ne) for k in (0, 1))
+    assert np.allclose(P1 - P0, (q_acc - q_start) * dQ, rtol=1e-9, atol=1e-20)
+    assert np.array_equal(P1, out[4][lay.slice("P")].reshape(ne, ne))
+    assert np.array_equal(out[0][lay.slice("xhat")], out[1][lay.slice("xhat")])
+    tilt_only = SensorSuite(Encoders(4096))
+    with_gyro = m.params.sensors
+    assert Estimator().start_noise(tilt_only) == pytest.approx(1e-3)
+    assert Estimator().start_noise(with_gyro) == Estimator().process_noise(with_gyro) == 1.0
+    assert Estimator(q_acc=0.5).start_noise(tilt_only) == pytest.approx(0.05)
+    b = Sensing(with_gyro).estimator_block(m, RATE, 0.006)
+    assert b[lay["q_start"]] == b[lay["q_acc"]] == 1.0
+
+
+def test_a_standing_start_walks_with_a_1e_2_tilt_output_where_constant_noise_falls():
+    """The paper's start from rest on the rigid engine with the encoders, the
+    switches and a tilt output of 1e-2 rad noise (no gyro): with the process
+    noise constant at q_acc = 0.01 (the setting before q_acc_start; seeds 0
+    and 1) the robot falls back in step 0, its slow first step creeping over
+    the vertical; with the default q_acc_start (1e-3 until the first
+    touchdown) the same seeds walk (3 steps: past the creep, two impacts)."""
+    from discwalker.app.estimation import RATE as rate
+    from discwalker.app.estimation import STARTS, TILT_SUITE, _walk
+
+    base = {"controller": "paper", **STARTS["rest"], "engine": "rigid", "control_rate": rate}
+    for seed in (0, 1):
+        sensors = f"{TILT_SUITE},tilt.noise=0.01,seed={seed}"
+        old = _walk({**base, "estimator": "ekf,q_acc_start=0.01", "sensors": sensors}, 3)
+        new = _walk({**base, "estimator": "ekf", "sensors": sensors}, 3)
+        assert not old["walks"] and "falls backwards" in old["reason"], (seed, old)
+        assert old["reason"].endswith("in step 0"), (seed, old)
+        assert new["walks"], (seed, new)
 
 
 def test_the_gate_rejects_an_outlier_and_leaves_the_estimate_alone():
@@ -551,6 +617,15 @@ def test_sensors_option_parses_changes_and_refuses_bad_specs():
     ):
         with pytest.raises(InputError, match=needle):
             parse_sensing(spec, p)
+    for spec, needle in (
+        ("ekf,q_acc_start=0", "q_acc_start = 0.0: must be a number > 0 [rad^2/s^3]"),
+        ("ekf,q_acc_start=nan", "q_acc_start = nan: must be a number > 0"),
+        ("ekf,q_acc_start=fast", "q_acc_start = 'fast'"),
+    ):
+        with pytest.raises(InputError, match=re.escape(needle)) as err:
+            Estimator.parse(spec)
+        assert len(str(err.value).splitlines()) == 1
+    assert Estimator.parse("ekf,q_acc_start=2e-4").q_acc_start == 2e-4
     with pytest.raises(InputError, match="no \\[sensors\\]"):
         parse_sensing("robot", load_params("compass_gait"))
     with pytest.raises(InputError, match="needs an absolute angle"):
@@ -570,6 +645,10 @@ def cli(*args):
         (["--control-rate", "1000", "--estimator", "ekf"], "acts only with --sensors"),
         (["--control-rate", "1000", "--sensors", "robot,gyro.x=1"], "unknown field"),
         (["--control-rate", "1000", "--sensors", "robot", "--estimator", "kalman"], "allowed"),
+        (
+            ["--control-rate", "1000", "--sensors", "robot", "--estimator", "ekf,q_acc_start=-1"],
+            "q_acc_start = -1.0: must be a number > 0",
+        ),
         (["--control-rate", "1000", "--sensors", "robot", "--noise", "imu=0.001"], "give one"),
     ],
 )
@@ -592,6 +671,13 @@ def test_cli_walk_writes_the_estimation_error(tmp_path):
     rows = json.loads((tmp_path / "steps.json").read_text())
     assert len(rows[0]["estimation_rms"]) == 6
     assert (tmp_path / "estimation.png").exists()
+    # the manifest records every estimator setting as the run resolved it
+    man = json.loads((tmp_path / "manifest.json").read_text())
+    control = man["resolved"]["applied"]["control"]
+    assert control["estimator"] == "ekf"
+    settings = control["estimator_settings"]
+    assert settings["q_acc"] == settings["q_acc_start"] == 1.0  # a gyro: no schedule
+    assert set(settings) == {"kind", *ESTIMATOR_INFO}
     z = np.load(tmp_path / "trajectory.npz")
     assert z["estimation_error"].shape == (len(z["t"]), 6)
     assert int(L.HEADER["estimator"]) > 0

@@ -449,6 +449,21 @@ def test_exported_ekf_in_mujoco_is_the_compiled_python_ekf():
     assert est["x"] <= 1e-9 and est["gyro"] <= 1e-9, est
 
 
+def test_exported_ekf_keeps_the_standing_start_noise_until_the_first_touchdown():
+    """The encoders, the switches and a tilt output (no gyro: the process
+    noise is q_acc_start = 1e-3 until the first touchdown, then q_acc = 0.01,
+    docs/estimation.md), 3 steps from the orbit: the exported EKF and the
+    loop's compiled one on the same readings agree in labels at every sample
+    and in their estimates to 1e-9, on both sides of the first touchdown (a C
+    port that kept q_acc throughout parts from the loop's EKF by the
+    covariance's 1e-2 / 1e-3 ratio from the first sample)."""
+    py, walk, ext = ekf_walks("robot,gyro=none,accelerometer=none,tilt.noise=0.01,seed=1")
+    assert py.status.ok and walk.status.ok and len(walk.steps) == 3
+    est = ext.estimates()
+    assert est["label_differs"] == 0 and est["samples"] > 2000, est
+    assert est["x"] <= 1e-9, est
+
+
 def test_exported_ekf_in_the_rigid_loop_walks_the_python_walk():
     """The suite's gyro, accelerometer and switches (seeded noise) with the
     joint angles read exactly (no encoders: a walk that crosses an encoder

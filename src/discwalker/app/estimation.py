@@ -23,7 +23,10 @@ early); the combinations run on a local Dask cluster of ``workers``
 processes (:func:`discwalker.app.sweeps._client`).  The wall time is stored.
 
 ``python -m discwalker.app.estimation --engine rigid|mujoco [--workers N]``
-writes docs/estimation.json (``{engine: study}``); ``python
+writes docs/estimation.json (``{engine: study}``); ``--rerun SWEEP
+--estimators ekf`` runs only that sweep of those estimators again in the
+stored study (:func:`rerun`: for a change that can move nothing else; the
+page says so); ``python
 docs/make_engine_docs.py`` then appends the tables to docs/realism.md
 (:func:`markdown`; tests/test_docs.py checks the page against the json).
 """
@@ -92,28 +95,97 @@ def combination(estimator: str, controller: str, start: str, engine: str, steps:
         "rms": ordinary[0]["rms"],
         "reason": next((r["reason"] for r in ordinary if not r["walks"]), None),
     }
-    for name, (fld, _, levels) in SWEEPS.items():
+    for name in SWEEPS:
         if name == "tilt" and estimator == "complementary":
             continue  # it needs a gyro
-        prefix = TILT_SUITE if name == "tilt" else "robot"
-        shares: dict = {}
-        best = None
-        fail = None
-        for lev in levels:
-            res = [
-                _walk({**runs, "sensors": f"{prefix},{fld}={lev:g},seed={s}"}, steps)
-                for s in range(seeds)
-            ]
-            n_ok = sum(r["walks"] for r in res)
-            shares[f"{lev:g}"] = n_ok / seeds
-            if n_ok == seeds:
-                best = lev
-                out.setdefault("rms_at", {})[f"{name}={lev:g}"] = res[0]["rms"]
-            else:
-                fail = {"level": lev, "reason": next(r["reason"] for r in res if not r["walks"])}
-                break
-        out[name] = {"largest": best, "shares": shares, "failure": fail}
+        out[name], rms_at = sweep(name, runs, steps, seeds)
+        if rms_at:
+            out.setdefault("rms_at", {}).update(rms_at)
     return out
+
+
+def sweep(name: str, runs: dict, steps: int, seeds: int):
+    """One sweep of :data:`SWEEPS` for the experiment values ``runs``: (its
+    record, the RMS errors of seed 0 at each level where every seed walks)."""
+    fld, _, levels = SWEEPS[name]
+    prefix = TILT_SUITE if name == "tilt" else "robot"
+    shares: dict = {}
+    rms_at: dict = {}
+    best = None
+    fail = None
+    for lev in levels:
+        res = [
+            _walk({**runs, "sensors": f"{prefix},{fld}={lev:g},seed={s}"}, steps)
+            for s in range(seeds)
+        ]
+        n_ok = sum(r["walks"] for r in res)
+        shares[f"{lev:g}"] = n_ok / seeds
+        if n_ok == seeds:
+            best = lev
+            rms_at[f"{name}={lev:g}"] = res[0]["rms"]
+        else:
+            fail = {"level": lev, "reason": next(r["reason"] for r in res if not r["walks"])}
+            break
+    return {"largest": best, "shares": shares, "failure": fail}, rms_at
+
+
+def _rerun_one(r: dict, name: str, engine: str, steps: int, seeds: int) -> dict:
+    runs = {
+        "estimator": r["estimator"],
+        "controller": r["controller"],
+        **STARTS[r["start"]],
+        "engine": engine,
+        "control_rate": RATE,
+    }
+    rec, rms_at = sweep(name, runs, steps, seeds)
+    out = {**r, name: rec}
+    kept = {k: v for k, v in r.get("rms_at", {}).items() if not k.startswith(f"{name}=")}
+    if kept or rms_at:
+        out["rms_at"] = {**kept, **rms_at}
+    return out
+
+
+def rerun(st: dict, name: str, estimators, workers: int = 1, log=print) -> dict:
+    """The stored study ``st`` of one engine with the sweep ``name`` of the
+    ``estimators``' combinations run again (the rest kept: a change that can
+    only move that sweep, e.g. an EKF setting that acts without a gyro on the
+    tilt sweep), the rerun noted in ``st["reruns"]``."""
+    if name not in SWEEPS:
+        raise ValueError(f"sweep {name!r}: allowed: {', '.join(SWEEPS)}")
+    t0 = time.time()
+    todo = [
+        i
+        for i, r in enumerate(st["results"])
+        if r["estimator"] in estimators and r["exact_state"]["walks"] and name in r
+    ]
+    args = [(st["results"][i], name, st["engine"], st["steps"], st["seeds"]) for i in todo]
+    if workers > 1:
+        from .sweeps import _client
+
+        client, cluster = _client(workers, None)
+        try:
+            futs = [client.submit(_rerun_one, *a, pure=False) for a in args]
+            fresh = [f.result() for f in futs]
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    else:
+        fresh = []
+        for a in args:
+            fresh.append(_rerun_one(*a))
+            log(f"{a[0]['estimator']}, {a[0]['controller']}, {a[0]['start']}: {fresh[-1][name]}")
+    results = list(st["results"])
+    for i, r in zip(todo, fresh, strict=True):
+        results[i] = r
+    note = {
+        "sweep": name,
+        "estimators": list(estimators),
+        "combinations": len(todo),
+        "workers": workers,
+        "wall_s": round(time.time() - t0, 1),
+    }
+    return {**st, "results": results, "reruns": [*st.get("reruns", []), note]}
 
 
 def study(engine: str = "rigid", steps: int = 100, seeds: int = 3, workers: int = 1, log=print):
@@ -284,7 +356,14 @@ def markdown(studies: dict) -> str:
             f"### {ENGINE_NAMES[eng]}",
             "",
             f"{st['steps']} steps, {st['seeds']} seeds per level; {len(st['results'])} "
-            f"combinations on {st['workers']} worker processes in {st['wall_s']:.0f} s.",
+            f"combinations on {st['workers']} worker processes in {st['wall_s']:.0f} s"
+            + "".join(
+                f"; the {n['sweep']} sweep of {', '.join(n['estimators'])} "
+                f"({n['combinations']} combinations) run again on {n['workers']} worker "
+                f"processes in {n['wall_s']:.0f} s"
+                for n in st.get("reruns", [])
+            )
+            + ".",
             "",
             *_table(st),
             "",
@@ -309,10 +388,32 @@ def main(argv=None) -> int:
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--docs", default="docs", help="directory of estimation.json")
+    ap.add_argument(
+        "--rerun",
+        metavar="SWEEP",
+        choices=tuple(SWEEPS),
+        help="run only this sweep again in the stored study (the rest kept; with --estimators)",
+    )
+    ap.add_argument(
+        "--estimators",
+        default=",".join(ESTIMATORS),
+        help="with --rerun: the estimators whose sweep runs again (comma-separated)",
+    )
     a = ap.parse_args(argv)
     pj = Path(a.docs) / "estimation.json"
     studies = json.loads(pj.read_text()) if pj.exists() else {}
-    studies[a.engine] = study(a.engine, a.steps, a.seeds, a.workers)
+    if a.rerun is not None:
+        ests = [e for e in a.estimators.split(",") if e]
+        bad = [e for e in ests if e not in ESTIMATORS]
+        if bad or a.engine not in studies:
+            ap.error(
+                f"--estimators {a.estimators!r}: allowed: {', '.join(ESTIMATORS)}"
+                if bad
+                else f"--rerun: no stored {a.engine} study in {pj}"
+            )
+        studies[a.engine] = rerun(studies[a.engine], a.rerun, ests, a.workers)
+    else:
+        studies[a.engine] = study(a.engine, a.steps, a.seeds, a.workers)
     studies = {k: studies[k] for k in ("rigid", "mujoco") if k in studies}
     pj.write_text(json.dumps(studies, indent=1, default=_default) + "\n")
     print(f"wrote {pj}; now run `python docs/make_engine_docs.py` (writes docs/realism.md)")

@@ -195,7 +195,11 @@ class Scenario:
                 **(
                     {}
                     if samp.sensing is None
-                    else {"sensors": exp["sensors"], "estimator": samp.sensing.estimator.kind}
+                    else {
+                        "sensors": exp["sensors"],
+                        "estimator": samp.sensing.estimator.kind,
+                        "estimator_settings": samp.sensing.estimator.settings(samp.sensing.suite),
+                    }
                 ),
             },
             "terrain": exp["terrain"] or "flat",

@@ -31,6 +31,7 @@ from discwalker.control._estimator import (
     complementary,
     gravity_tilt,
     predict_covariance_mechanical,
+    process_noise_now,
     scalar_update,
     scalar_update_rows,
 )
@@ -402,7 +403,9 @@ def ekf_predict(e, pm, u, arm, use_acc):
     few periods: a step lasts hundreds), then the
     second-order Taylor step ``x+ = x + T f + (T^2 / 2) A f`` (the bias and
     the gyro's filter constant here), ``P <- PHI P PHI^T + Q`` with ``PHI = I
-    + T A`` and the white-acceleration and bias-walk noise ``Q``.  The same
+    + T A`` and the white-acceleration and bias-walk noise ``Q`` (its
+    intensity ``q_start`` until the first touchdown, then ``q_acc``:
+    :func:`~discwalker.control._estimator.process_noise_now`).  The same
     evaluations give the accelerometer's rows ``hacc`` and its reading over
     the period, the mean of the specific force: its value at the period's
     middle, ``h(x) + hacc (x+ - x) / 2`` (``zacc``, ``use_acc``).  ``x0``
@@ -472,8 +475,9 @@ def ekf_predict(e, pm, u, arm, use_acc):
         x[i] = xt[i]
     for i in range(NE):
         x0[i] = x[i]
+    q = process_noise_now(e[EK_Q_ACC], e[EK_Q_START], e[EK_TOUCHDOWNS])
     predict_covariance_mechanical(
-        P, A[NQ:NX, 0:NX], T, NQ, e[EK_Q_ACC], e[EK_Q_BIAS], T1, 0 if CYCLIC == 1 else -1
+        P, A[NQ:NX, 0:NX], T, NQ, q, e[EK_Q_BIAS], T1, 0 if CYCLIC == 1 else -1
     )
 
 
@@ -622,6 +626,7 @@ def estimator_start(e, x):
     e[EK_THETA_CF] = th
     e[EK_LABEL_HAT] = 0.0
     e[EK_SINCE] = 0.0
+    e[EK_TOUCHDOWNS] = 0.0
 
 
 @njit(cache=True, nogil=True, error_model="numpy")

@@ -54,6 +54,11 @@ ESTIMATOR_INFO = {
         "EKF: intensity of the white accelerations that the model misses (default: 1 with a "
         "gyro, 0.01 without one, when the model carries the velocities)",
     ),
+    "q_acc_start": (
+        "rad^2/s^3",
+        "EKF: the process noise from the start to the first detected touchdown, before any "
+        "impact (default: q_acc with a gyro, q_acc / 10 without one)",
+    ),
     "bias_std": (
         "rad/s",
         "EKF: prior standard deviation of the gyro bias (default 0.02: the 1 deg/s zero-rate "
@@ -87,6 +92,7 @@ class Estimator:
     cutoff: float = 50.0
     crossover: float = 0.2
     q_acc: float | None = None
+    q_acc_start: float | None = None
     bias_std: float = 0.02
     acc_model_std: float = 0.3
     height_std: float = 0.002
@@ -114,7 +120,7 @@ class Estimator:
         for f in fields(self):
             if f.name in ("kind", "timed_reset", "jacobian_every"):
                 continue
-            if f.name == "q_acc" and self.q_acc is None:
+            if f.name in ("q_acc", "q_acc_start") and getattr(self, f.name) is None:
                 continue
             v = getattr(self, f.name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
@@ -131,6 +137,27 @@ class Estimator:
         if self.q_acc is not None:
             return self.q_acc
         return 1.0 if suite.gyro is not None else 0.01
+
+    def start_noise(self, suite) -> float:
+        """``q_acc_start`` [rad^2/s^3], the process noise until the first
+        touchdown, or its default for ``suite``: :meth:`process_noise` with a
+        gyro (no schedule), a tenth of it without one (a standing start from
+        rest creeps over the vertical with a margin of 0.02 rad/s that the
+        tilt output's noise passed through ``q_acc`` eats; measured on both
+        engines, docs/estimation.md)."""
+        if self.q_acc_start is not None:
+            return self.q_acc_start
+        q = self.process_noise(suite)
+        return q if suite.gyro is not None else 0.1 * q
+
+    def settings(self, suite) -> dict:
+        """Every setting of :data:`ESTIMATOR_INFO` with the defaults that
+        depend on ``suite`` resolved (``q_acc``, ``q_acc_start``): what a run
+        used (its manifest)."""
+        out = {f.name: getattr(self, f.name) for f in fields(self)}
+        out["q_acc"] = self.process_noise(suite)
+        out["q_acc_start"] = self.start_noise(suite)
+        return out
 
     @classmethod
     def parse(cls, spec: str) -> Estimator:
@@ -286,6 +313,7 @@ class Sensing:
         b[o["alpha"]] = estimator_pole(est.cutoff, T)
         b[o["cf_alpha"]] = E.complementary_alpha(est.crossover, T)
         b[o["q_acc"]] = est.process_noise(st)
+        b[o["q_start"]] = est.start_noise(st)
         fs2 = 0.5 * rate
         steps = self.encoder_steps(robot)
         backlash = 0.0 if st.encoders is None else st.encoders.backlash

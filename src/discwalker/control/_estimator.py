@@ -58,8 +58,10 @@ def estimator_layout(nq: int) -> Layout:
     Settings (packed by :meth:`discwalker.closedloop.sensing.Sensing.estimator_block`):
     ``kind``, ``period`` [s], the difference's pole ``alpha``, the
     complementary filter's ``cf_alpha``, the EKF's process noise ``q_acc``
-    [rad^2/s^3] (white acceleration) and ``q_bias`` [rad^2/s^3] (the gyro
-    bias's random walk), the measurement variances ``r_enc`` (per joint),
+    [rad^2/s^3] (white acceleration), ``q_start`` [rad^2/s^3] its value from
+    the start to the first detected touchdown (:func:`process_noise_now`),
+    ``q_bias`` [rad^2/s^3]
+    (the gyro bias's random walk), the measurement variances ``r_enc`` (per joint),
     ``r_gyro``, the gyro filter's pole ``gyro_pole`` and input noise
     ``gyro_in_var`` [rad^2/s^2 per sample], ``r_acc``,
     ``r_tilt`` and ``r_height`` [m^2] (the foot's height at a touchdown), the
@@ -97,6 +99,7 @@ def estimator_layout(nq: int) -> Layout:
             "cf_alpha",
             "q_acc",
             "q_bias",
+            "q_start",
             ("r_enc", nu),
             "r_gyro",
             "gyro_pole",
@@ -162,6 +165,20 @@ def estimator_layout(nq: int) -> Layout:
             ("h_plant", n),
         ],
     )
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def process_noise_now(q_acc, q_start, touchdowns):
+    """The EKF's white-acceleration intensity [rad^2/s^3] for the next period:
+    ``q_start`` until the first detected touchdown (``touchdowns == 0``: a
+    start from rest or on the orbit, before any impact), ``q_acc`` from it
+    on.  Measured (docs/estimation.md): what the rigid model misses in MuJoCo
+    (its soft contact) lasts the whole stance, not a window around the
+    impact, while the slow standing start from rest, which creeps over the
+    vertical with a margin of 0.02 rad/s, needs the model trusted more."""
+    if touchdowns > 0.0:
+        return q_acc
+    return q_start
 
 
 @njit(cache=True, nogil=True, error_model="numpy")

@@ -187,12 +187,15 @@ static int scalar_update_rows(dw_real x[DW_NE], dw_real P[DW_NE * DW_NE], int i0
 }
 
 /* P <- Phi P Phi^T + Q, Phi = I + T A (predict_covariance_mechanical): A's
- * rows of d ddq / d(q, dq) are A[DW_NQ + i][0 .. DW_NX) */
-static void predict_covariance(dw_real P[DW_NE * DW_NE], const dw_real A[DW_NE * DW_NE], dw_real T)
+ * rows of d ddq / d(q, dq) are A[DW_NQ + i][0 .. DW_NX); the white
+ * accelerations' intensity q_start until the first touchdown, q_acc from it
+ * on (process_noise_now) */
+static void predict_covariance(dw_real P[DW_NE * DW_NE], const dw_real A[DW_NE * DW_NE], dw_real T,
+                               uint32_t touchdowns)
 {
     enum { n = DW_NQ, m = DW_NX };
     dw_real tmp[DW_NE * DW_NE];
-    const dw_real q_acc = CFG(Q_ACC), q_bias = CFG(Q_BIAS);
+    const dw_real q_acc = touchdowns > 0 ? CFG(Q_ACC) : CFG(Q_START), q_bias = CFG(Q_BIAS);
     int i, j, k;
     for (j = 0; j < DW_NE; j++) {
         for (i = 0; i < n; i++)
@@ -522,7 +525,7 @@ static void predict(dw_ekf *e, const dw_real u[DW_NU])
         x[i] = xt[i];
     for (i = 0; i < DW_NE; i++)
         e->x0[i] = x[i];
-    predict_covariance(e->P, e->A, T);
+    predict_covariance(e->P, e->A, T, e->touchdowns);
 }
 
 void dw_ekf_predict(dw_ekf *e, const dw_real u[DW_NU])

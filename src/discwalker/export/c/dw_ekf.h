@@ -11,7 +11,8 @@
  *     dynamics D ddq + H = B u (the motors' armature on D's diagonal),
  *     x+ = x + T f + T^2/2 A f, P <- Phi P Phi^T + Q, Phi = I + T A, with
  *     A = df/dx by forward differences refreshed every DW_EK_JAC_EVERY samples
- *     from a touchdown, Q white accelerations (q_acc) and the bias's walk;
+ *     from a touchdown, Q white accelerations (q_start until the first
+ *     touchdown, q_acc from it on) and the bias's walk;
  *  2. the touchdown: the contact switch of the foot it believes swinging reads
  *     closed, DW_EK_LOCKOUT_N samples after the last one, that foot ahead by
  *     DW_EK_MIN_AHEAD in the estimate: the pseudo-measurement "the foot is on
