@@ -455,8 +455,8 @@ def test_exported_ekf_keeps_the_standing_start_noise_until_the_first_touchdown()
     docs/estimation.md), 3 steps from the orbit: the exported EKF and the
     loop's compiled one on the same readings agree in labels at every sample
     and in their estimates to 1e-9, on both sides of the first touchdown (a C
-    port that kept q_acc throughout parts from the loop's EKF by the
-    covariance's 1e-2 / 1e-3 ratio from the first sample)."""
+    port that keeps q_acc throughout parts from the loop's EKF by 1.8e-2,
+    measured)."""
     py, walk, ext = ekf_walks("robot,gyro=none,accelerometer=none,tilt.noise=0.01,seed=1")
     assert py.status.ok and walk.status.ok and len(walk.steps) == 3
     est = ext.estimates()
