@@ -360,7 +360,7 @@ def markdown(studies: dict) -> str:
             + "".join(
                 f"; the {n['sweep']} sweep of {', '.join(n['estimators'])} "
                 f"({n['combinations']} combinations) run again on {n['workers']} worker "
-                f"processes in {n['wall_s']:.0f} s"
+                f"process{'es' if n['workers'] != 1 else ''} in {n['wall_s']:.0f} s"
                 for n in st.get("reruns", [])
             )
             + ".",
