@@ -267,8 +267,8 @@ def test_the_process_noise_is_q_acc_start_until_the_first_touchdown_then_q_acc()
     first touchdown and after one differs only by the noise's intensity: the
     covariances differ by ``(q_acc - q_acc_start) [[T^3/3, T^2/2], [T^2/2,
     T]]`` on each coordinate's (angle, speed) pair, by hand, and the estimates
-    not at all; the defaults: a tenth of ``q_acc`` without a gyro, ``q_acc``
-    with one (no schedule)."""
+    not at all; the defaults: 5e-4 (at most ``q_acc``) without a gyro,
+    ``q_acc`` with one (no schedule)."""
     _, m, _, _, x0 = orbit()
     est = load_estimator(m)
     n = m.n
@@ -300,9 +300,10 @@ def test_the_process_noise_is_q_acc_start_until_the_first_touchdown_then_q_acc()
     assert np.array_equal(out[0][lay.slice("xhat")], out[1][lay.slice("xhat")])
     tilt_only = SensorSuite(Encoders(4096))
     with_gyro = m.params.sensors
-    assert Estimator().start_noise(tilt_only) == pytest.approx(1e-3)
+    assert Estimator().start_noise(tilt_only) == 5e-4
     assert Estimator().start_noise(with_gyro) == Estimator().process_noise(with_gyro) == 1.0
-    assert Estimator(q_acc=0.5).start_noise(tilt_only) == pytest.approx(0.05)
+    assert Estimator(q_acc=0.5).start_noise(tilt_only) == 5e-4
+    assert Estimator(q_acc=1e-4).start_noise(tilt_only) == 1e-4  # never above q_acc
     b = Sensing(with_gyro).estimator_block(m, RATE, 0.006)
     assert b[lay["q_start"]] == b[lay["q_acc"]] == 1.0
 
@@ -312,7 +313,7 @@ def test_a_standing_start_walks_with_a_1e_2_tilt_output_where_constant_noise_fal
     switches and a tilt output of 1e-2 rad noise (no gyro): with the process
     noise constant at q_acc = 0.01 (the setting before q_acc_start; seeds 0
     and 1) the robot falls back in step 0, its slow first step creeping over
-    the vertical; with the default q_acc_start (1e-3 until the first
+    the vertical; with the default q_acc_start (5e-4 until the first
     touchdown) the same seeds walk (3 steps: past the creep, two impacts)."""
     from discwalker.app.estimation import RATE as rate
     from discwalker.app.estimation import STARTS, TILT_SUITE, _walk

@@ -451,7 +451,7 @@ def test_exported_ekf_in_mujoco_is_the_compiled_python_ekf():
 
 def test_exported_ekf_keeps_the_standing_start_noise_until_the_first_touchdown():
     """The encoders, the switches and a tilt output (no gyro: the process
-    noise is q_acc_start = 1e-3 until the first touchdown, then q_acc = 0.01,
+    noise is q_acc_start = 5e-4 until the first touchdown, then q_acc = 0.01,
     docs/estimation.md), 3 steps from the orbit: the exported EKF and the
     loop's compiled one on the same readings agree in labels at every sample
     and in their estimates to 1e-9, on both sides of the first touchdown (a C

@@ -57,7 +57,7 @@ ESTIMATOR_INFO = {
     "q_acc_start": (
         "rad^2/s^3",
         "EKF: the process noise from the start to the first detected touchdown, before any "
-        "impact (default: q_acc with a gyro, q_acc / 10 without one)",
+        "impact (default: q_acc with a gyro, 5e-4 (at most q_acc) without one)",
     ),
     "bias_std": (
         "rad/s",
@@ -82,6 +82,11 @@ ESTIMATOR_INFO = {
         "detection instant",
     ),
 }
+
+
+#: [rad^2/s^3] the EKF's default process noise until the first touchdown
+#: without a gyro (:meth:`Estimator.start_noise`)
+START_NOISE = 5e-4
 
 
 @dataclass(frozen=True)
@@ -141,14 +146,16 @@ class Estimator:
     def start_noise(self, suite) -> float:
         """``q_acc_start`` [rad^2/s^3], the process noise until the first
         touchdown, or its default for ``suite``: :meth:`process_noise` with a
-        gyro (no schedule), a tenth of it without one (a standing start from
-        rest creeps over the vertical with a margin of 0.02 rad/s that the
-        tilt output's noise passed through ``q_acc`` eats; measured on both
-        engines, docs/estimation.md)."""
+        gyro (no schedule), ``5e-4`` (at most :meth:`process_noise`) without
+        one: a standing start from rest creeps over the vertical with a margin
+        of about 0.02 rad/s that the tilt output's noise, passed through the
+        looser ``q_acc``, eats; below about ``2e-4`` the model is trusted
+        against MuJoCo's contact even there (measured on both engines,
+        docs/estimation.md)."""
         if self.q_acc_start is not None:
             return self.q_acc_start
         q = self.process_noise(suite)
-        return q if suite.gyro is not None else 0.1 * q
+        return q if suite.gyro is not None else min(START_NOISE, q)
 
     def settings(self, suite) -> dict:
         """Every setting of :data:`ESTIMATOR_INFO` with the defaults that
