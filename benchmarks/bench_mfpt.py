@@ -14,11 +14,18 @@ controller on compass_disc, its one-step simulations in compiled batches
   path's throughput against one walk at a time (a ratio, valid on a loaded
   machine), 2 threads against 1, and against the batches as they were before
   (``--old``: every walk integrated on its own, crawling through the law's
-  jumps: ``batch.SHARED`` and ``batch.SWITCHING`` off), with both MFPTs.
+  jumps: ``batch.SHARED`` and ``batch.SWITCHING`` off), with both MFPTs;
+* side by side on the reduced mesh, 1 thread: the chain's Python side on
+  arrays (``analysis.mfpt.VECTORIZED``, :data:`batch.CHUNK` = 512 walks a
+  compiled call) against its loops as they were (state by state, landing
+  by landing, 64 walks a call): wall and CPU time, the time outside the
+  compiled batches (``one_steps``) and the rows, equal bit for bit.
 
     python benchmarks/bench_mfpt.py           # docs mesh, ratios, and the 10^4-cell mesh
     python benchmarks/bench_mfpt.py --quick   # without the 10^4-cell mesh
     python benchmarks/bench_mfpt.py --old     # also the 10^4-cell mesh the old way
+    python benchmarks/bench_mfpt.py --full    # the 10^4-cell mesh only
+    python benchmarks/bench_mfpt.py --full --loops   # and with the Python loops as before
 
 The machine's load average is printed with the numbers: the absolute times
 mean something only on a quiet machine.
@@ -61,17 +68,51 @@ def old_batches():
         batch.SHARED, batch.SWITCHING = saved
 
 
+@contextlib.contextmanager
+def python_loops():
+    """The chain's Python side as it was: state by state, landing by landing
+    (``mfpt.VECTORIZED`` off), 64 walks a compiled call."""
+    from discwalker.analysis import mfpt
+    from discwalker.closedloop import batch
+
+    saved = mfpt.VECTORIZED, batch.CHUNK
+    mfpt.VECTORIZED, batch.CHUNK = False, 64
+    try:
+        yield
+    finally:
+        mfpt.VECTORIZED, batch.CHUNK = saved
+
+
+def timed_batches(func):
+    """``(result, wall, cpu, wall inside one_steps)`` of ``func()``."""
+    from discwalker.closedloop import batch
+
+    inner = [0.0]
+    orig = batch.one_steps
+
+    def one_steps(*a, **k):
+        t0 = time.perf_counter()
+        try:
+            return orig(*a, **k)
+        finally:
+            inner[0] += time.perf_counter() - t0
+
+    batch.one_steps = one_steps
+    try:
+        t0, c0 = time.perf_counter(), time.process_time()
+        out = func()
+        return out, time.perf_counter() - t0, time.process_time() - c0, inner[0]
+    finally:
+        batch.one_steps = orig
+
+
 def _box(walker, std):
     d = mfpt_study(walker, std, mesh=3, samples=2, trials=20, cap=200)["mesh"]
     return tuple((float(a), float(b)) for a, b in d["box"]), d["axes"]
 
 
-def main(full: bool = True, old: bool = False) -> dict:
-    walker = Experiment.from_values({})
-    _, _, loop, chart, _ = _setup(walker)
-    load = os.getloadavg()
-    rows = [("load average (1, 5, 15 min) at start", ", ".join(f"{v:.1f}" for v in load))]
-    out = {"load": load}
+def _docs_and_reduced(walker, loop, chart, box6, ax6, rows, out):
+    """The docs' mesh (2 threads) and the reduced mesh's side-by-side rows."""
     # the docs' mesh: the whole chain, 2 threads
     box, axes = _box(walker, DOCS_STD)
     ax = (np.array(axes["centre"]), np.array(axes["M"]))
@@ -90,8 +131,6 @@ def main(full: bool = True, old: bool = False) -> dict:
     )
     out["docs_s"] = td
     # side by side on a reduced mesh: batched (1, 2 threads) against one walk at a time
-    box6, axes6 = _box(walker, STD)
-    ax6 = (np.array(axes6["centre"]), np.array(axes6["M"]))
     small = Mesh(REDUCED_N, box6, STD, SAMPLES)
     t0 = time.perf_counter()
     transitions(walker, small, 1, loop, chart, ax6)
@@ -106,6 +145,27 @@ def main(full: bool = True, old: bool = False) -> dict:
         r_old = transitions(walker, small, 1, loop, chart, ax6)
         to = time.perf_counter() - t0
     m_old = chain_mfpt(r_old, small.cells, start6)
+    # the Python side on arrays against its loops as they were, 1 thread each
+    run = lambda: transitions(walker, small, 1, loop, chart, ax6)  # noqa: E731
+    with python_loops():
+        r_loops, wl, cl, il = timed_batches(run)
+    r_arr, wa, ca, ia = timed_batches(run)
+    rows += [
+        (
+            "reduced mesh, Python loops as before: wall, CPU, outside one_steps",
+            f"{wl:7.2f} s, {cl:7.2f} s, {wl - il:6.2f} s",
+        ),
+        (
+            "reduced mesh, Python side on arrays: wall, CPU, outside one_steps",
+            f"{wa:7.2f} s, {ca:7.2f} s, {wa - ia:6.2f} s",
+        ),
+        (
+            "arrays against loops (wall, CPU, outside one_steps)",
+            f"{wl / wa:7.2f}x, {cl / ca:.2f}x, {(wl - il) / max(wa - ia, 1e-9):.1f}x; "
+            f"rows {'equal bit for bit' if r_arr == r_loops else 'DIFFER'}",
+        ),
+    ]
+    out.update(loops_s=wl, arrays_s=wa, loops_py_s=wl - il, arrays_py_s=wa - ia)
     ac = AxesChart(chart, *ax6)
     t0 = time.perf_counter()
     chain_rows(small, range(small.cells), ac.state, lambda x, d: one_step(loop, ac, x, d))
@@ -126,20 +186,55 @@ def main(full: bool = True, old: bool = False) -> dict:
     ]
     out.update(walk_s=tw, old_s=to, batch1_s=t1, batch2_s=t2)
     out.update(mfpt_small=m_new.mfpt_steps, mfpt_small_old=m_old.mfpt_steps)
+
+
+def main(
+    full: bool = True, old: bool = False, only_full: bool = False, loops: bool = False
+) -> dict:
+    walker = Experiment.from_values({})
+    _, _, loop, chart, _ = _setup(walker)
+    load = os.getloadavg()
+    rows = [("load average (1, 5, 15 min) at start", ", ".join(f"{v:.1f}" for v in load))]
+    out = {"load": load}
+    box6, axes6 = _box(walker, STD)
+    ax6 = (np.array(axes6["centre"]), np.array(axes6["M"]))
+    if not only_full:
+        _docs_and_reduced(walker, loop, chart, box6, ax6, rows, out)
+    else:  # warm the compiled code and the chart's landings at the 20 heights
+        transitions(walker, Mesh(2, box6, STD, SAMPLES), 2, loop, chart, ax6)
     if full:
         big = Mesh(FULL_N, box6, STD, SAMPLES)
-        t0 = time.perf_counter()
-        r = transitions(walker, big, 2, loop, chart, ax6)
-        ch = chain_mfpt(r, big.cells, big.start(np.zeros(2), 0.0))
-        tf = time.perf_counter() - t0
+        start = big.start(np.zeros(2), 0.0)
+
+        def run():
+            r = transitions(walker, big, 2, loop, chart, ax6)
+            return r, chain_mfpt(r, big.cells, start)
+
+        (r_full, ch), tf, cf, inner = timed_batches(run)
         rows.append(
             (
                 f"10^4-cell mesh {FULL_N}^2 x {SAMPLES} = {big.cells} states x {SAMPLES}, "
                 "2 threads, MEASURED",
-                f"{tf:7.1f} s (MFPT {ch.mfpt_steps:.6g}; target < {TARGET_FULL_S:.0f} s: "
-                f"{'MET' if tf < TARGET_FULL_S else 'NOT MET'})",
+                f"{tf:7.1f} s wall, {cf:6.1f} s CPU, {tf - inner:5.1f} s outside one_steps "
+                f"(MFPT {ch.mfpt_steps:.6g}; target < {TARGET_FULL_S:.0f} s: "
+                f"{'MET' if tf < TARGET_FULL_S else 'NOT MET'}; load now "
+                f"{os.getloadavg()[0]:.1f})",
             )
         )
+        if loops:
+            with python_loops():
+                (r_loops, chl), tl, cl, il = timed_batches(run)
+            rows.append(
+                (
+                    "10^4-cell mesh, the Python loops as before, 2 threads, MEASURED",
+                    f"{tl:7.1f} s wall, {cl:6.1f} s CPU, {tl - il:5.1f} s outside one_steps "
+                    f"(MFPT {chl.mfpt_steps:.6g}; arrays {tl / tf:.2f}x wall, {cl / cf:.2f}x "
+                    f"CPU; load now {os.getloadavg()[0]:.1f}; rows "
+                    f"{'equal bit for bit' if r_loops == r_full else 'DIFFER'})",
+                )
+            )
+            out.update(full_loops_s=tl, full_loops_cpu_s=cl)
+        out["full_cpu_s"] = cf
         out["full_s"] = tf
         if old:
             with old_batches():
@@ -161,4 +256,10 @@ def main(full: bool = True, old: bool = False) -> dict:
 
 
 if __name__ == "__main__":
-    main(full="--quick" not in sys.argv[1:], old="--old" in sys.argv[1:])
+    args = sys.argv[1:]
+    main(
+        full="--quick" not in args,
+        old="--old" in args,
+        only_full="--full" in args,
+        loops="--loops" in args,
+    )
