@@ -371,7 +371,10 @@ def test_a_second_process_waits_for_the_first_compile(tmp_path):
 def test_a_damaged_kernel_module_is_rebuilt_by_the_command(tmp_path):
     """The same through the command: a copy of this session's generated
     dynamics of compass_gait in a fresh cache, cut mid-docstring, is rebuilt
-    (a notice, the walker's numbers) instead of a SyntaxError on every run."""
+    (a notice, the walker's numbers) instead of a SyntaxError on every run.
+    The session's numba cache of the package's own code is kept (the
+    generated modules' numba caches are by path, so theirs are fresh): 26 s
+    instead of 42 s quiet."""
     import discwalker as dw
 
     r = dw.load_robot("compass_gait")
@@ -381,7 +384,6 @@ def test_a_damaged_kernel_module_is_rebuilt_by_the_command(tmp_path):
     text = src.read_text()
     dst.write_text(text[: text.index('"""', 10) + 20])
     env = {**os.environ, "DISCWALKER_CACHE_DIR": str(tmp_path)}
-    env.pop("NUMBA_CACHE_DIR", None)
     res = subprocess.run(
         [sys.executable, "-m", "discwalker.cli", "passive", "--robot", "compass_gait", "--json"],
         capture_output=True,
