@@ -124,6 +124,14 @@ def pytest_sessionfinish(session, exitstatus):
         Path(target).write_text(json.dumps(rounded, indent=1) + "\n")
 
 
+def message_lines(err: str) -> list[str]:
+    """stderr without the first-use notices (generating, compiling, or
+    waiting for another process's compile, designing a gait): what a command
+    says about its own run."""
+    skip = ("discwalker: compiling", "discwalker: generating", "discwalker: designing")
+    return [ln for ln in err.splitlines() if ln.strip() and not ln.startswith(skip)]
+
+
 @functools.cache
 def robot(name: str) -> dw.Robot:
     return dw.load_robot(name)

@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 
+from conftest import message_lines
 from discwalker.app.experiment import Experiment
 from discwalker.closedloop import layout as L
 from discwalker.closedloop.loop import ClosedLoop, load_estimator, load_trig
@@ -656,7 +657,7 @@ def cli(*args):
 def test_cli_bad_sensor_input_exits_2_with_one_line(args, needle):
     r = cli("simulate", "--from-orbit", "--steps", "1", *args)
     assert r.returncode == 2, r.stderr
-    assert needle in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert needle in r.stderr and len(message_lines(r.stderr)) == 1, r.stderr
 
 
 def test_cli_walk_writes_the_estimation_error(tmp_path):

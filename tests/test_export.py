@@ -14,6 +14,7 @@ import subprocess
 import numpy as np
 import pytest
 
+from conftest import message_lines
 from discwalker.export import ExportSettings, export_controller
 from discwalker.export.host import build_host, build_program, compiler
 from discwalker.export.verify import (
@@ -534,7 +535,7 @@ def test_cli_export_with_the_ekf(tmp_path):
     ):
         res = cli("export", "--out", tmp_path / "bad", *args)
         assert res.returncode == 2 and needle in res.stderr, res.stderr
-        assert len(res.stderr.strip().splitlines()) == 1
+        assert len(message_lines(res.stderr)) == 1, res.stderr
 
 
 # ---- on a Cortex-M4F (QEMU) --------------------------------------------------
@@ -823,7 +824,7 @@ def test_cli_export_of_a_gait_file_builds(tmp_path):
 def test_cli_export_bad_input_exits_2_with_one_line(tmp_path, args, needle):
     res = cli("export", "--out", tmp_path / "lib", *args)
     assert res.returncode == 2 and needle in res.stderr, res.stderr
-    assert len(res.stderr.strip().splitlines()) == 1
+    assert len(message_lines(res.stderr)) == 1, res.stderr
 
 
 def test_the_external_sample_body_is_its_source_specialized(tmp_path):

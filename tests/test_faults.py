@@ -43,6 +43,7 @@ import numpy as np
 import pytest
 
 import discwalker as dw
+from conftest import message_lines
 from discwalker import files as dwfiles
 from discwalker import interrupts
 from discwalker.interrupts import Interrupted
@@ -108,12 +109,6 @@ def finish(proc, timeout: float = 120.0):
         press(proc, signal.SIGKILL)
         out, err = proc.communicate()
         pytest.fail(f"the command did not stop within {timeout} s of the signal:\n{err}")
-
-
-def message_lines(err: str) -> list[str]:
-    """stderr without the first-use compilation notices."""
-    skip = ("discwalker: compiling", "discwalker: generating", "discwalker: designing")
-    return [ln for ln in err.splitlines() if ln.strip() and not ln.startswith(skip)]
 
 
 def _valid(p: Path) -> None:

@@ -20,7 +20,7 @@ import sys
 import numpy as np
 import pytest
 
-from conftest import designed, robot
+from conftest import designed, message_lines, robot
 from discwalker.closedloop import layout as L
 from discwalker.closedloop.loop import ClosedLoop, motors_block
 from discwalker.closedloop.mujoco_engine import MujocoEngine, MujocoLoop
@@ -139,7 +139,7 @@ def test_engines_report_json_text_and_figure(tmp_path):
     for f in ("engines.json", "engines.md", "engines.png", "manifest.json"):
         assert (tmp_path / "o" / f).exists()
     res = cli("compare", "--json")
-    assert res.returncode == 2 and "--engines" in res.stderr and len(res.stderr.splitlines()) == 1
+    assert res.returncode == 2 and "--engines" in res.stderr and len(message_lines(res.stderr)) == 1
 
 
 def test_mujoco_refuses_terrain_and_a_rate_off_its_time_step_with_one_line():
@@ -152,7 +152,7 @@ def test_mujoco_refuses_terrain_and_a_rate_off_its_time_step_with_one_line():
     ):
         res = cli("simulate", "--engine", "mujoco", "--steps", 2, *args)
         assert res.returncode == 2, res.stderr
-        assert needle in res.stderr and len(res.stderr.strip().splitlines()) == 1
+        assert needle in res.stderr and len(message_lines(res.stderr)) == 1
 
 
 def test_mujoco_orbit_approaches_the_rigid_one_as_the_contact_stiffens():

@@ -350,7 +350,7 @@ def test_a_second_process_waits_for_the_first_compile(tmp_path):
         watchdog = threading.Timer(120, proc.kill)  # never hang the suite
         watchdog.start()
         seen = []
-        while not any("waiting for another process" in line for line in seen):
+        while not any("another process is compiling it" in line for line in seen):
             line = proc.stderr.readline()
             if not line:
                 break
@@ -364,7 +364,7 @@ def test_a_second_process_waits_for_the_first_compile(tmp_path):
     assert blocked and not written, err  # it waited, and wrote nothing meanwhile
     assert proc.returncode == 0, err
     assert out.strip() == "7"
-    assert "waiting for another process that is compiling the test module" in err
+    assert "compiling the test module: another process is compiling it; waiting" in err
     assert codegen.check_generated(name, tmp_path / name / f"{name}.py") is None
 
 

@@ -768,7 +768,7 @@ def generation_lock(directory: Path, what: str):
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
-            notice(f"waiting for another process that is compiling {what}")
+            notice(f"compiling {what}: another process is compiling it; waiting (first use only)")
             fcntl.flock(fd, fcntl.LOCK_EX)
         except OSError:  # a file system without locks: go on without
             pass
