@@ -21,6 +21,7 @@ per-sample step of the MuJoCo engine.
 import math
 
 from numba import njit
+from numba import types as nt
 
 from discwalker.closedloop import layout as L
 from discwalker.control import _kernels as CK
@@ -353,7 +354,33 @@ def _write_row(rec, k, t, x, u, F, st, sat, y, height, ahead, step, feet, filter
     rec[k, R_FILTERED] = filtered
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+def _array(dtype, ndim, layout="C"):
+    return nt.Array(dtype, ndim, layout)
+
+
+#: :func:`sample`'s argument types, compiled once: MuJoCo's contact fields
+#: (``cgeom``, ``cframe``, ``cadr``, ``cfric``) are strided views of its
+#: contact structs ('A'), but numpy marks a view of one contact (or none)
+#: contiguous, which alone would compile the whole sample a second time
+SAMPLE_SIGNATURE = (
+    nt.float64,  # t
+    *(_array(nt.float64, 1),) * 3,  # qpos, qvel, ctrl
+    _array(nt.int32, 1),  # contype
+    nt.int64,  # ncon
+    _array(nt.int32, 2, "A"),  # cgeom
+    _array(nt.float64, 2, "A"),  # cframe
+    _array(nt.int32, 1, "A"),  # cadr
+    _array(nt.float64, 2, "A"),  # cfric
+    _array(nt.float64, 1),  # efc
+    _array(nt.int64, 1),  # qadr
+    _array(nt.float64, 3),  # R
+    *(_array(nt.float64, 1),) * 2,  # data, ws
+    _array(nt.float64, 2),  # rec
+    nt.boolean,  # record
+)
+
+
+@njit(SAMPLE_SIGNATURE, cache=True, nogil=True, error_model="numpy")
 def sample(
     t,
     qpos,

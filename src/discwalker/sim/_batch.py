@@ -115,10 +115,13 @@ def run_batch(
             reset, t0, X0[i], template, mod_idx, mod_val[i], pre_reset, dot_idx, dot_row, x, xp,
             info,
         )  # fmt: skip
+        # np.int64(1), np.False_: not the literals 1 and False, which would
+        # compile run_hybrid a second time (numba specializes a jitted call
+        # on literal arguments) where a walk from Python compiled it already
         status, code, npts, nev, t, h, steps, tn = run_hybrid(
-            flow, guard, armed, reset, monitor, x, t0, t_end, 1, data, rtol, atol, max_step,
-            0.0, False, max_solver_steps, T, X, OUT, EV_T, EV_XM, EV_XP, EV_INFO, EV_STATS,
-            EV_OUT, stats, xf, 1, sample, np.inf, switch,
+            flow, guard, armed, reset, monitor, x, t0, t_end, np.int64(1), data, rtol, atol,
+            max_step, 0.0, np.False_, max_solver_steps, T, X, OUT, EV_T, EV_XM, EV_XP, EV_INFO,
+            EV_STATS, EV_OUT, stats, xf, np.int64(1), sample, np.inf, switch,
         )  # fmt: skip
         STATUS[i] = status
         CODE[i] = code
