@@ -215,6 +215,10 @@ def compute_mfpt_design(log=print, workers: int = 2, exp=None) -> dict:
 GUARD = {"friction_guard": True}
 HOLD = {**GUARD, "landing": "hold-knee"}
 CLEAR = {**HOLD, "clearance": 0.06}
+#: hold-knee with a faster speed law: ``beta0`` = 18 /s (4 x the paper's 4.5),
+#: ``gamma`` by the scaling rule (``gamma = beta0 ln(20) / psi_T``, so
+#: ``gamma / beta0`` and the momentum term of ``c`` are unchanged)
+FAST = {**HOLD, "beta0": 18.0}
 #: the terrain limits (``terrain-limits``): robot, options, edge (None: the
 #: foothold model; MuJoCo takes the ground as geometry only), engine; each
 #: walk 15 steps, bisection to 1 mm
@@ -226,10 +230,17 @@ LIMITS = (
     ("rabbit_disc", {}, None, "rigid"),
     *(("rabbit_disc", o, e, "rigid") for o in (GUARD, HOLD, CLEAR) for e in (None, 0.5, 0.75)),
     *(("rabbit_disc", o, e, "mujoco") for o in (GUARD, HOLD, CLEAR) for e in (0.5, 0.75)),
+    *(("rabbit_disc", FAST, e, "rigid") for e in (None, 0.5, 0.75)),
+    *(("rabbit_disc", FAST, e, "mujoco") for e in (0.5, 0.75)),
 )
 #: the step down (footholds) of the cause: the guard's walk fails at 15 mm
 CAUSE_STEP = -0.015
 LIMIT_STEPS, LIMIT_RESOLUTION, LIMIT_MAX = 15, 0.001, 0.2
+#: the MuJoCo step down of the bounce (edge at 0.5 of a step): the first
+#: failure found of the hold-knee row, 16.5 mm
+BOUNCE_STEP, BOUNCE_EDGE = -0.0165, 0.5
+#: the samples after the touchdown in which the bounce is looked for [s]
+BOUNCE_WINDOW = 0.05
 #: Monte Carlo on tiles against footholds (compass_disc): std [m], tile width [m], walks, cap
 TILES = (0.006, 0.05, 20, 100)
 #: compass_disc gaits asked for more swing-foot clearance [m] (the default: 0.5 % of the leg)
@@ -297,6 +308,64 @@ def landing_cause() -> dict:
     return out
 
 
+def mujoco_bounce() -> dict:
+    """Why rabbit_disc (guard, hold-knee) slips in MuJoCo after a step down of
+    :data:`BOUNCE_STEP` (a real step, edge :data:`BOUNCE_EDGE`), with the
+    paper's ``beta0`` and with :data:`FAST`'s: at the landing touchdown
+    ``q_N^+`` (the gait's ``q_N^+``), the momentum error ``b = sigma_N -
+    S(q_N)`` and the speed error ``c``; in the :data:`BOUNCE_WINDOW` after it
+    the time the new stance foot is off the ground (no contact force), how
+    far it moves along the ground meanwhile, the least ``dq_N`` and the
+    largest ``|b|`` then, the largest disc torque; the stance foot's travel
+    over the whole landing step and over the flat step before it (rolling:
+    the sphere foot's centre moves with the shin's angle)."""
+    import numpy as np
+
+    from discwalker.analysis.terrain import edge_position
+    from discwalker.app.experiment import Experiment
+    from discwalker.app.scenario import build_scenario
+    from discwalker.closedloop.terrain import Profile
+
+    out = {"step": BOUNCE_STEP, "edge": BOUNCE_EDGE}
+    for name, opts in (("paper", HOLD), ("fast", FAST)):
+        exp = Experiment.from_values({**IDEAL, "robot": "rabbit_disc", "engine": "mujoco",
+                                      **opts})  # fmt: skip
+        sc = build_scenario(exp, start="orbit")
+        x = edge_position(sc.loop, sc.x0, 1, BOUNCE_EDGE)
+        ex = sc.experiment
+        tr = ex.simulate(sc.loop.with_terrain(Profile.step(x, BOUNCE_STEP)), sc.x0, steps=15)
+        qn, n = sc.plant.index("q_N"), sc.plant.n
+        nr = len(tr.y[0]) // 2 - 1  # y = (h_r, dh_r, b, c)
+        land = tr.steps[1]
+        k = np.flatnonzero(tr.step_index == 2)
+        i0 = k[0]
+        w = k[tr.t[k] <= tr.t[i0] + BOUNCE_WINDOW]
+        off = w[tr.grf[w, 1] <= 0.0]
+        dt = float(np.median(np.diff(tr.t[k[:50]])))
+        travel = [float(np.ptp(tr.stance_x[tr.step_index == j])) for j in (1, 2)]
+        sx = tr.stance_x
+        slide = float(sx[off[-1] + 1] - sx[off[0] - 1]) if len(off) else 0.0
+        out[name] = {
+            "beta0": float(ex["beta0"]),
+            "status": tr.status.to_dict(),
+            "qN_plus": float(land.x_plus[qn]),
+            "q_plus": float(sc.gait.q_plus),
+            "dqN_plus": float(land.x_plus[n + qn]),
+            "b_plus": float(tr.y[i0, 2 * nr]),
+            "dS_plus": float(sc.gait.momentum(np.atleast_1d(land.x_plus[qn]), 1)[0]),
+            "dS_q_plus": float(sc.gait.momentum(np.atleast_1d(sc.gait.q_plus), 1)[0]),
+            "c_plus": float(tr.y[i0, 2 * nr + 1]),
+            "off_time": len(off) * dt,
+            "off_slide": slide,
+            "min_dqN": float(tr.dq[w, qn].min()),
+            "max_abs_b": float(np.abs(tr.y[w, 2 * nr]).max()),
+            "max_disc_torque": float(np.abs(tr.u[w, 0]).max()),
+            "travel_flat": travel[0],
+            "travel_landing": travel[1] if len(k) else float("nan"),
+        }
+    return out
+
+
 def hold_failure(rows: list) -> dict:
     """rabbit_disc's walk (friction guard, hold-knee, footholds, rigid) at
     its row's smallest failing step down: where the walk fails (the landing
@@ -335,6 +404,7 @@ def compute_limits(log=print) -> dict:
                            edge=edge)  # fmt: skip
         d["leg"] = exp.model().params.leg.length
         d["clearance"] = opts.get("clearance")
+        d["beta0"] = opts.get("beta0")
         rows.append(d)
     exp = Experiment.from_values({**IDEAL, "robot": "rabbit_disc", "engine": "mujoco"})
     sc = build_scenario(exp, start="orbit")
@@ -347,6 +417,7 @@ def compute_limits(log=print) -> dict:
         "rows": rows,
         "landing_cause": landing_cause(),
         "hold_failure": hold_failure(rows),
+        "mujoco_bounce": mujoco_bounce(),
         "clearance_tries": clearance_tries(),
         "rabbit_mujoco_flat": flat.status.to_dict(),
         "tiles": {"footholds": feet, "tiles": tiles, "std": std, "width": width},
@@ -561,6 +632,8 @@ def limits_values(res: dict) -> dict:
             ctrl += f", landing {d['landing']}"
         if d.get("clearance") is not None:
             ctrl += f", gait with {1000 * d['clearance']:g} mm clearance"
+        if d.get("beta0") is not None:
+            ctrl += f", beta0 = {d['beta0']:g}"
 
         def cell(k, d=d):
             s = d[k]
@@ -607,6 +680,7 @@ def limits_values(res: dict) -> dict:
         "limit_steps": LIMIT_STEPS,
         **goal_values(goal),
         **cause_values(lim["landing_cause"]),
+        **bounce_values(lim["mujoco_bounce"], lim["rows"]),
         "hold_fail_mm": f"{-1000 * lim['hold_failure']['height']:.3g}",
         "hold_fail_status": lim["hold_failure"]["status"]["message"],
         "hold_fail_periods": ", ".join(f"{t:.3g}" for t in lim["hold_failure"]["periods"]),
@@ -626,6 +700,59 @@ def goal_values(goal: dict) -> dict:
     out = {}
     for (eng, g, k), (pct, how) in goal.items():
         out[f"rabbit_{eng}_{g}_{k}"] = f"{pct:.2g} % ({how})"
+    return out
+
+
+def bounce_values(c: dict, rows: list) -> dict:
+    """The MuJoCo bounce's numbers (:func:`mujoco_bounce`) and the step-down
+    limits of the rows it compares (MuJoCo, edge :data:`BOUNCE_EDGE`)."""
+
+    def pct(opts, engine, edge):
+        d = next(
+            r
+            for r in rows
+            if r["robot"] == "rabbit_disc"
+            and r.get("engine", "rigid") == engine
+            and r.get("edge") == edge
+            and r.get("landing") == opts.get("landing")
+            and r.get("beta0") == opts.get("beta0")
+            and r.get("clearance") is None
+        )
+        return f"{100 * abs(d['down']['height']) / d['leg']:.2g} %", d["down"]["reason"]
+
+    out = {
+        "bounce_mm": f"{-1000 * c['step']:g}",
+        "bounce_edge": f"{c['edge']:g}",
+        "bounce_window_ms": f"{1000 * BOUNCE_WINDOW:g}",
+        "rabbit_mujoco_hold_down": pct(HOLD, "mujoco", BOUNCE_EDGE)[0],
+        "rabbit_mujoco_fast_down": pct(FAST, "mujoco", BOUNCE_EDGE)[0],
+        "rabbit_mujoco_fast_down_why": pct(FAST, "mujoco", BOUNCE_EDGE)[1],
+        "rabbit_rigid_hold_footholds_down": pct(HOLD, "rigid", None)[0],
+        "rabbit_rigid_fast_footholds_down": pct(FAST, "rigid", None)[0],
+        "fast_ratio": f"{c['fast']['beta0'] / c['paper']['beta0']:g}",
+    }
+    for name, key in (("bounce", "paper"), ("fast", "fast")):
+        v = c[key]
+        out.update({
+            f"{name}_status": v["status"]["message"],
+            f"{name}_beta0": f"{v['beta0']:g}",
+            f"{name}_b": f"{v['b_plus']:.3g}",
+            f"{name}_c": f"{v['c_plus']:.3g}",
+            f"{name}_off_ms": f"{1000 * v['off_time']:.0f}",
+            f"{name}_off_slide": f"{1000 * v['off_slide']:.2g}",
+            f"{name}_min_dqn": f"{v['min_dqN']:.3g}",
+            f"{name}_max_b": f"{v['max_abs_b']:.3g}",
+            f"{name}_torque": f"{v['max_disc_torque']:.3g}",
+            f"{name}_travel": f"{1000 * v['travel_landing']:.3g}",
+        })  # fmt: skip
+    p = c["paper"]
+    out.update({
+        "bounce_qn": f"{p['qN_plus']:.3f}",
+        "bounce_qplus": f"{p['q_plus']:.3f}",
+        "bounce_ds": f"{p['dS_plus']:.3g}",
+        "bounce_ds_qplus": f"{p['dS_q_plus']:.3g}",
+        "bounce_travel_flat": f"{1000 * p['travel_flat']:.3g}",
+    })  # fmt: skip
     return out
 
 
