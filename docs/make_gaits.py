@@ -308,7 +308,7 @@ def landing_cause() -> dict:
     return out
 
 
-def mujoco_bounce() -> dict:
+def mujoco_bounce(rows: list) -> dict:
     """Why rabbit_disc (guard, hold-knee) slips in MuJoCo after a step down of
     :data:`BOUNCE_STEP` (a real step, edge :data:`BOUNCE_EDGE`), with the
     paper's ``beta0`` and with :data:`FAST`'s: at the landing touchdown
@@ -354,6 +354,11 @@ def mujoco_bounce() -> dict:
             "b_plus": float(tr.y[i0, 2 * nr]),
             "dS_plus": float(sc.gait.momentum(np.atleast_1d(land.x_plus[qn]), 1)[0]),
             "dS_q_plus": float(sc.gait.momentum(np.atleast_1d(sc.gait.q_plus), 1)[0]),
+            # sigma_N = b + S(q_N) at the touchdown sample, and S at the gait's q_N^+
+            "sigma_plus": float(
+                tr.y[i0, 2 * nr] + sc.gait.momentum(np.atleast_1d(land.x_plus[qn]))[0]
+            ),
+            "S_q_plus": float(sc.gait.momentum(np.atleast_1d(sc.gait.q_plus))[0]),
             "c_plus": float(tr.y[i0, 2 * nr + 1]),
             "off_time": len(off) * dt,
             "off_slide": slide,
@@ -363,7 +368,44 @@ def mujoco_bounce() -> dict:
             "travel_flat": travel[0],
             "travel_landing": travel[1] if len(k) else float("nan"),
         }
+    # the faster law's first failure found (its row, edge BOUNCE_EDGE): the
+    # speed the law tracks, w = V + (gamma / beta0) S' b = dq_N - c
+    exp = Experiment.from_values({**IDEAL, "robot": "rabbit_disc", "engine": "mujoco", **FAST})
+    sc = build_scenario(exp, start="orbit")
+    d = terrain_row(rows, FAST, "mujoco", BOUNCE_EDGE)
+    h = d["down"]["failing"]
+    x = edge_position(sc.loop, sc.x0, 1, BOUNCE_EDGE)
+    tr = sc.experiment.simulate(sc.loop.with_terrain(Profile.step(x, h)), sc.x0, steps=15)
+    qn = sc.plant.index("q_N")
+    nr = len(tr.y[0]) // 2 - 1
+    k = np.flatnonzero(tr.step_index == 2)
+    w = tr.dq[k, qn] - tr.y[k, 2 * nr + 1]
+    out["fast_failure"] = {
+        "height": h,
+        "status": tr.status.to_dict(),
+        "dqN_plus": float(tr.steps[1].x_plus[sc.plant.n + qn]),
+        "max_b": float(tr.y[k, 2 * nr].max()),
+        "min_w": float(w.min()),
+        "step_time": float(tr.t[k[-1]] - tr.t[k[0]]),
+        "w_negative_time": float(np.median(np.diff(tr.t[k]))) * int(np.count_nonzero(w < 0)),
+    }
     return out
+
+
+def terrain_row(rows: list, opts: dict, engine: str, edge) -> dict:
+    """rabbit_disc's row of the terrain limits with ``opts`` (landing, beta0;
+    the default clearance) on ``engine`` at ``edge`` (None: footholds)."""
+    return next(
+        r
+        for r in rows
+        if r["robot"] == "rabbit_disc"
+        and r.get("engine", "rigid") == engine
+        and r.get("edge") == edge
+        and bool(r.get("friction_guard")) == bool(opts.get("friction_guard"))
+        and r.get("landing", "tangent") == opts.get("landing", "tangent")
+        and r.get("beta0") == opts.get("beta0")
+        and r.get("clearance") is None
+    )
 
 
 def hold_failure(rows: list) -> dict:
@@ -375,7 +417,8 @@ def hold_failure(rows: list) -> dict:
     from discwalker.closedloop.terrain import Terrain
 
     d = next(r for r in rows if r["robot"] == "rabbit_disc" and r.get("landing") == "hold-knee"
-             and r.get("clearance") is None and "edge" not in r)  # fmt: skip
+             and r.get("clearance") is None and r.get("beta0") is None
+             and "edge" not in r)  # fmt: skip
     h = d["down"]["failing"]
     sc = build_scenario(Experiment.from_values({**IDEAL, "robot": "rabbit_disc", **HOLD}),
                         start="orbit")  # fmt: skip
@@ -385,6 +428,9 @@ def hold_failure(rows: list) -> dict:
         "status": tr.status.to_dict(),
         "periods": [float(s.period) for s in tr.steps],
         "nominal_period": float(sc.gait.period),
+        # the momentum error b = sigma_N - S(q_N) at each step's end, the step lengths
+        "b_minus": [float(s.y_minus[2 * sc.gait.n_shape]) for s in tr.steps],
+        "step_lengths": [float(s.step_length) for s in tr.steps],
     }
 
 
@@ -417,7 +463,7 @@ def compute_limits(log=print) -> dict:
         "rows": rows,
         "landing_cause": landing_cause(),
         "hold_failure": hold_failure(rows),
-        "mujoco_bounce": mujoco_bounce(),
+        "mujoco_bounce": mujoco_bounce(rows),
         "clearance_tries": clearance_tries(),
         "rabbit_mujoco_flat": flat.status.to_dict(),
         "tiles": {"footholds": feet, "tiles": tiles, "std": std, "width": width},
@@ -684,6 +730,9 @@ def limits_values(res: dict) -> dict:
         "hold_fail_mm": f"{-1000 * lim['hold_failure']['height']:.3g}",
         "hold_fail_status": lim["hold_failure"]["status"]["message"],
         "hold_fail_periods": ", ".join(f"{t:.3g}" for t in lim["hold_failure"]["periods"]),
+        "hold_fail_b": ", ".join(f"{b:.3g}" for b in lim["hold_failure"]["b_minus"][1:]),
+        "hold_fail_len": f"{lim['hold_failure']['step_lengths'][-1]:.3g}",
+        "hold_fail_len0": f"{lim['hold_failure']['step_lengths'][0]:.3g}",
         "nominal_period": f"{lim['hold_failure']['nominal_period']:.3g}",
         "rabbit_mujoco_flat": lim["rabbit_mujoco_flat"]["message"],
         "tiles_std_mm": f"{1000 * t['std']:g}",
@@ -708,16 +757,7 @@ def bounce_values(c: dict, rows: list) -> dict:
     limits of the rows it compares (MuJoCo, edge :data:`BOUNCE_EDGE`)."""
 
     def pct(opts, engine, edge):
-        d = next(
-            r
-            for r in rows
-            if r["robot"] == "rabbit_disc"
-            and r.get("engine", "rigid") == engine
-            and r.get("edge") == edge
-            and r.get("landing") == opts.get("landing")
-            and r.get("beta0") == opts.get("beta0")
-            and r.get("clearance") is None
-        )
+        d = terrain_row(rows, opts, engine, edge)
         return f"{100 * abs(d['down']['height']) / d['leg']:.2g} %", d["down"]["reason"]
 
     out = {
@@ -745,12 +785,24 @@ def bounce_values(c: dict, rows: list) -> dict:
             f"{name}_torque": f"{v['max_disc_torque']:.3g}",
             f"{name}_travel": f"{1000 * v['travel_landing']:.3g}",
         })  # fmt: skip
+    f = c["fast_failure"]
+    out.update({
+        "fast_fail_mm": f"{-1000 * f['height']:.3g}",
+        "fast_fail_dqn": f"{f['dqN_plus']:.3g}",
+        "fast_fail_b": f"{f['max_b']:.3g}",
+        "fast_fail_w": f"{f['min_w']:.3g}",
+        "fast_fail_wt": f"{f['w_negative_time']:.3g}",
+        "fast_fail_t": f"{f['step_time']:.3g}",
+        "fast_fail_status": f["status"]["message"],
+    })  # fmt: skip
     p = c["paper"]
     out.update({
         "bounce_qn": f"{p['qN_plus']:.3f}",
         "bounce_qplus": f"{p['q_plus']:.3f}",
         "bounce_ds": f"{p['dS_plus']:.3g}",
         "bounce_ds_qplus": f"{p['dS_q_plus']:.3g}",
+        "bounce_sigma": f"{p['sigma_plus']:.3g}",
+        "bounce_sigma0": f"{p['S_q_plus']:.3g}",
         "bounce_travel_flat": f"{1000 * p['travel_flat']:.3g}",
     })  # fmt: skip
     return out
