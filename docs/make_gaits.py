@@ -219,6 +219,9 @@ CLEAR = {**HOLD, "clearance": 0.06}
 #: ``gamma`` by the scaling rule (``gamma = beta0 ln(20) / psi_T``, so
 #: ``gamma / beta0`` and the momentum term of ``c`` are unchanged)
 FAST = {**HOLD, "beta0": 18.0}
+#: MuJoCo's foot-ground contact overdamped (``contact_damping``, solref's
+#: dampratio 2; the engine's default 1 rebounds after a hard landing)
+DAMP = {"contact_damping": 2.0}
 #: the terrain limits (``terrain-limits``): robot, options, edge (None: the
 #: foothold model; MuJoCo takes the ground as geometry only), engine; each
 #: walk 15 steps, bisection to 1 mm
@@ -232,6 +235,7 @@ LIMITS = (
     *(("rabbit_disc", o, e, "mujoco") for o in (GUARD, HOLD, CLEAR) for e in (0.5, 0.75)),
     *(("rabbit_disc", FAST, e, "rigid") for e in (None, 0.5, 0.75)),
     *(("rabbit_disc", FAST, e, "mujoco") for e in (0.5, 0.75)),
+    *(("rabbit_disc", {**o, **DAMP}, e, "mujoco") for o in (HOLD, CLEAR) for e in (0.5, 0.75)),
 )
 #: the step down (footholds) of the cause: the guard's walk fails at 15 mm
 CAUSE_STEP = -0.015
@@ -327,7 +331,7 @@ def mujoco_bounce(rows: list) -> dict:
     from discwalker.closedloop.terrain import Profile
 
     out = {"step": BOUNCE_STEP, "edge": BOUNCE_EDGE}
-    for name, opts in (("paper", HOLD), ("fast", FAST)):
+    for name, opts in (("paper", HOLD), ("fast", FAST), ("damped", {**HOLD, **DAMP})):
         exp = Experiment.from_values({**IDEAL, "robot": "rabbit_disc", "engine": "mujoco",
                                       **opts})  # fmt: skip
         sc = build_scenario(exp, start="orbit")
@@ -341,6 +345,8 @@ def mujoco_bounce(rows: list) -> dict:
         i0 = k[0]
         w = k[tr.t[k] <= tr.t[i0] + BOUNCE_WINDOW]
         off = w[tr.grf[w, 1] <= 0.0]
+        k1 = np.flatnonzero(tr.step_index == 1)  # the orbit's touchdown, on flat ground
+        w1 = k1[tr.t[k1] <= tr.t[k1[0]] + BOUNCE_WINDOW]
         dt = float(np.median(np.diff(tr.t[k[:50]])))
         travel = [float(np.ptp(tr.stance_x[tr.step_index == j])) for j in (1, 2)]
         sx = tr.stance_x
@@ -361,6 +367,7 @@ def mujoco_bounce(rows: list) -> dict:
             "S_q_plus": float(sc.gait.momentum(np.atleast_1d(sc.gait.q_plus))[0]),
             "c_plus": float(tr.y[i0, 2 * nr + 1]),
             "off_time": len(off) * dt,
+            "off_time_flat": int(np.count_nonzero(tr.grf[w1, 1] <= 0.0)) * dt,
             "off_slide": slide,
             "min_dqN": float(tr.dq[w, qn].min()),
             "max_abs_b": float(np.abs(tr.y[w, 2 * nr]).max()),
@@ -404,7 +411,8 @@ def terrain_row(rows: list, opts: dict, engine: str, edge) -> dict:
         and bool(r.get("friction_guard")) == bool(opts.get("friction_guard"))
         and r.get("landing", "tangent") == opts.get("landing", "tangent")
         and r.get("beta0") == opts.get("beta0")
-        and r.get("clearance") is None
+        and r.get("contact_damping") == opts.get("contact_damping")
+        and r.get("clearance") == opts.get("clearance")
     )
 
 
@@ -680,6 +688,8 @@ def limits_values(res: dict) -> dict:
             ctrl += f", gait with {1000 * d['clearance']:g} mm clearance"
         if d.get("beta0") is not None:
             ctrl += f", beta0 = {d['beta0']:g}"
+        if d.get("contact_damping") is not None:
+            ctrl += f", contact damping ratio {d['contact_damping']:g}"
 
         def cell(k, d=d):
             s = d[k]
@@ -769,9 +779,15 @@ def bounce_values(c: dict, rows: list) -> dict:
         "rabbit_mujoco_fast_down_why": pct(FAST, "mujoco", BOUNCE_EDGE)[1],
         "rabbit_rigid_hold_footholds_down": pct(HOLD, "rigid", None)[0],
         "rabbit_rigid_fast_footholds_down": pct(FAST, "rigid", None)[0],
+        "rabbit_mujoco_damped_down": pct({**HOLD, **DAMP}, "mujoco", BOUNCE_EDGE)[0],
+        "rabbit_mujoco_damped_why": pct({**HOLD, **DAMP}, "mujoco", BOUNCE_EDGE)[1],
+        "rabbit_mujoco_damped_clear_down": pct({**CLEAR, **DAMP}, "mujoco", BOUNCE_EDGE)[0],
+        "rabbit_rigid_clear_edge_down": pct(CLEAR, "rigid", BOUNCE_EDGE)[0],
+        "rabbit_rigid_hold_edge_down": pct(HOLD, "rigid", BOUNCE_EDGE)[0],
+        "damp_ratio": f"{DAMP['contact_damping']:g}",
         "fast_ratio": f"{c['fast']['beta0'] / c['paper']['beta0']:g}",
     }
-    for name, key in (("bounce", "paper"), ("fast", "fast")):
+    for name, key in (("bounce", "paper"), ("fast", "fast"), ("damped", "damped")):
         v = c[key]
         out.update({
             f"{name}_status": v["status"]["message"],
@@ -804,6 +820,7 @@ def bounce_values(c: dict, rows: list) -> dict:
         "bounce_sigma": f"{p['sigma_plus']:.3g}",
         "bounce_sigma0": f"{p['S_q_plus']:.3g}",
         "bounce_travel_flat": f"{1000 * p['travel_flat']:.3g}",
+        "bounce_off_flat_ms": f"{1000 * p['off_time_flat']:.0f}",
     })  # fmt: skip
     return out
 

@@ -6,10 +6,13 @@ rad against the gait's -0.084 rad at 16.5 mm), where the momentum reference
 at the touchdown.  With the paper's ``beta0`` = 4.5 /s, in MuJoCo's soft
 impact the new stance foot leaves the ground for about 15 ms, ``q_N``'s rate
 falls to 0.1 rad/s, and the foot slides past the engine's 5 mm slip limit;
-with ``beta0`` = 18 /s (``gamma`` by the scaling rule, so ``gamma / beta0``
-is the same) it keeps turning and the walk goes on (docs/gaits.md, "Why
-rabbit_disc slips in MuJoCo after a step down").  A 20 mm step (2.5 % of the
-leg), 5 steps: the failure comes in step 2.
+the rebound is MuJoCo's contact's: overdamped (``contact_damping`` 2, solref's
+damping ratio; the default is 1) the foot stays down and the walk goes on
+with the paper's gains.  On the default contact ``beta0`` = 18 /s (``gamma``
+by the scaling rule, so ``gamma / beta0`` is the same) keeps ``q_N`` turning
+and the walk goes on too (docs/gaits.md, "Why rabbit_disc slips in MuJoCo
+after a step down").  A 20 mm step (2.5 % of the leg), 5 steps: the failure
+comes in step 2.
 """
 
 import numpy as np
@@ -31,8 +34,8 @@ BASE = {
 }
 
 
-def walk(beta0):
-    exp = Experiment.from_values({**BASE, "beta0": beta0})
+def walk(beta0, damping=None):
+    exp = Experiment.from_values({**BASE, "beta0": beta0, "contact_damping": damping})
     sc = build_scenario(exp, start="orbit")
     x = edge_position(sc.loop, sc.x0, 1, 0.5)  # the edge mid-swing of step 1
     lp = sc.loop.with_terrain(Profile.step(x, STEP))
@@ -51,7 +54,7 @@ def off_ground_after_landing(tr, window=0.05):
 
 @pytest.fixture(scope="module")
 def walks():
-    return {b: walk(b) for b in (4.5, 18.0)}
+    return {b: walk(b) for b in (4.5, 18.0)} | {"damped": walk(4.5, 2.0)}
 
 
 def test_with_the_papers_beta0_the_stance_foot_bounces_and_slips(walks):
@@ -74,3 +77,17 @@ def test_a_faster_speed_law_keeps_q_N_turning_and_walks_the_step(walks):
     g4, _ = walks[4.5][0].experiment.gamma(walks[4.5][0].gait)
     g18, _ = sc.experiment.gamma(sc.gait)
     assert g18 / 18.0 == pytest.approx(g4 / 4.5, rel=1e-12)
+
+
+def test_an_overdamped_contact_keeps_the_foot_down_and_walks_the_step(walks):
+    sc, tr = walks["damped"]
+    assert tr.meta["mujoco"]["solref"][1] == 2.0  # the option reached the engine
+    assert walks[4.5][1].meta["mujoco"]["solref"][1] == 1.0
+    assert tr.status.ok and len(tr.steps) == STEPS, tr.status
+    off, slowest = off_ground_after_landing(tr)
+    assert off == 0.0 and slowest > 0.15, (off, slowest)
+    # the same touchdown as on the default contact: the rebound, not the landing, differs
+    a, b = walks[4.5][1].steps[1], tr.steps[1]
+    n = sc.plant.n  # the posture (without the disc angle) and dq_N before the strike
+    np.testing.assert_allclose(a.x_minus[1:n], b.x_minus[1:n], atol=0.005)
+    assert abs(a.x_minus[-1] - b.x_minus[-1]) < 0.005

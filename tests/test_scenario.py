@@ -44,6 +44,7 @@ SAMPLE = {
     "rtol": 1e-8,
     "plan": "plan.toml",
     "friction_guard": True,
+    "contact_damping": 2.0,
 }
 #: a robot without each part (the presets)
 WITHOUT = {
@@ -115,6 +116,8 @@ def test_an_option_outside_its_scope_is_refused_naming_it(o, limited_robot):
         names = o.name if not o.needs else f"({o.name}|{o.needs})"
         with pytest.raises(InputError, match=rf"'{names}' = .* acts only on starts from rest"):
             Experiment.from_values({**base, "from_orbit": True}, "file.toml")
+    if o.engines and "rigid" not in o.engines:  # an option of another engine (MuJoCo's)
+        base["engine"] = o.engines[0]
     exp = Experiment.from_values(base, "file.toml")  # inside its scope: accepted
     assert o.name in exp.explicit
 

@@ -394,6 +394,17 @@ OPTIONS: tuple[Option, ...] = (
         "run",
         ("rigid", "mujoco"),
     ),
+    Option(
+        "contact_damping",
+        float,
+        None,
+        "MuJoCo: damping ratio of the foot-ground contact (solref's dampratio; default the "
+        "engine's 1, critical, where a hard landing can rebound: after a step down the new "
+        "stance foot leaves the ground; 2: overdamped, the foot stays down as in the rigid "
+        "engine's plastic impact; docs/gaits.md)",
+        "run",
+        engines=("mujoco",),
+    ),
 )
 #: each option's default, by name
 OPTION_DEFAULTS = {o.name: o.default for o in OPTIONS}
@@ -406,6 +417,23 @@ ALWAYS = 1_000_000
 REST_GROUND_TOL = 1e-4
 #: the step (0-based) the ``push`` option hits (``run_with_push``'s and MuJoCo's default)
 PUSH_STEP = 2
+
+
+def mujoco_engine(values: dict):
+    """The :class:`~discwalker.closedloop.mujoco_engine.MujocoEngine` of the
+    option values ``values``: its defaults, at ``control_rate`` (else 1 kHz)
+    and with the contact's damping ratio ``contact_damping`` (else MuJoCo
+    settings' default)."""
+    from dataclasses import replace
+
+    from ..closedloop.mujoco_engine import MujocoEngine
+    from ..description.mjcf import MujocoSettings
+
+    rate = values.get("control_rate") or MujocoEngine.control_rate
+    settings = MujocoSettings()
+    if values.get("contact_damping") is not None:
+        settings = replace(settings, solref=(settings.solref[0], values["contact_damping"]))
+    return MujocoEngine(settings=settings, control_rate=rate)
 
 
 def check_values(values: dict, origin: str) -> dict:
@@ -535,6 +563,7 @@ _POSITIVE = {
     "kp": (1e8, " [1/s^2]"),
     "kv": (1e5, " [1/s]"),
     "walk_speed": (10.0, " [m/s]"),
+    "contact_damping": (100.0, " [-]"),
     "control_rate": (
         1e5,
         " [Hz] (above 100 kHz a walk of a few seconds takes hours: one solver restart per sample)",
@@ -582,10 +611,7 @@ class Experiment:
             from ..closedloop.mujoco_engine import require_mujoco
 
             require_mujoco(f"{origin}: option 'engine' = 'mujoco'")
-            if v["control_rate"] is not None:  # a rate off MuJoCo's time step fails now
-                from ..closedloop.mujoco_engine import MujocoEngine
-
-                MujocoEngine(control_rate=v["control_rate"])
+            mujoco_engine(v)  # a rate off MuJoCo's time step, bad settings: they fail now
         if v["terrain"] is not None:
             parse_terrain(v["terrain"], v["steps"])  # bad specs and files fail before any work
         if v["gait"] is not None:
@@ -826,15 +852,14 @@ class Experiment:
         ``push_phase``)."""
         steps = self["steps"] if steps is None else steps
         if self["engine"] == "mujoco":
-            from ..closedloop.mujoco_engine import MujocoEngine, simulate_mujoco
+            from ..closedloop.mujoco_engine import simulate_mujoco
 
-            rate = self.values.get("control_rate") or MujocoEngine.control_rate
             return simulate_mujoco(
                 loop,
                 x0,
                 steps=steps,
                 record=record,
-                engine=MujocoEngine(control_rate=rate),
+                engine=mujoco_engine(self.values),
                 push=self["push"],
                 push_phase=self["push_phase"],
             )

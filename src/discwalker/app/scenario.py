@@ -150,9 +150,9 @@ class Scenario:
                     k: v for k, v in gains.items() if k not in ("regulation_gain", "disc_target")
                 }
         if exp["engine"] == "mujoco":
-            from ..closedloop.mujoco_engine import MujocoEngine
+            from .experiment import mujoco_engine
 
-            engine = MujocoEngine(control_rate=exp["control_rate"] or MujocoEngine.control_rate)
+            engine = mujoco_engine(exp.values)
             settings = engine.as_dict(self.plant.params)
         else:
             settings = {"integrator": "DOP853", "rtol": exp["rtol"], "atol": exp["rtol"]}

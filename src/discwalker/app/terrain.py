@@ -58,6 +58,8 @@ def terrain_limits(
                 "terrain-limits --engine mujoco: the ground as geometry only (give --edge F)"
             )
         extra["engine"] = exp["engine"]
+        if exp["contact_damping"] is not None:
+            extra["contact_damping"] = exp["contact_damping"]
         sim = lambda lp, x0, n: exp.simulate(lp, x0, steps=n, record=False)  # noqa: E731
     return _limits(exp, step_limit, steps, resolution, extra, h_max=h_max, edge=edge, simulate=sim)
 

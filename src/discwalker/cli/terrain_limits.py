@@ -60,6 +60,14 @@ def register(sub) -> None:
         help="simulation engine of the walks (mujoco: with --edge, the ground as geometry)",
     )
     p.add_argument(
+        "--contact-damping",
+        dest="contact_damping",
+        type=float,
+        default=None,
+        help="with --engine mujoco: damping ratio of the foot-ground contact (default 1; 2: "
+        "the foot does not rebound after a hard landing; docs/gaits.md)",
+    )
+    p.add_argument(
         "--edge",
         type=float,
         default=None,
@@ -128,6 +136,8 @@ def run(args) -> int:
             if "edge" not in d
             else f"one step edge {d['edge']:g} of a step ahead of step 1's stance foot"
         ) + (f" ({d['engine']})" if "engine" in d else "")
+        if d.get("contact_damping") is not None:
+            where += f", contact damping ratio {d['contact_damping']:g}"
         if d.get("landing", "tangent") != "tangent":
             where += f", landing rule {d['landing']}"
         print(
