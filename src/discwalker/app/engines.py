@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .experiment import Experiment
+from .experiment import Experiment, mujoco_engine
 
 #: the contact time constants of the stiffness study [s], softest first
 TIME_CONSTANTS = (0.02, 0.01, 0.005, 0.002, 0.001, 0.0005)
@@ -69,8 +69,9 @@ def engine_comparison(values: dict | None = None, steps: int = 30, tail: int = 1
     """Walk the experiment ``values`` (:class:`Experiment` options; default the
     paper's start at rest) ``steps`` steps on both engines; see the module
     docstring.  ``engine``: the :class:`MujocoEngine` (default: its defaults
-    at the experiment's ``control_rate`` or 1 kHz)."""
-    from ..closedloop.mujoco_engine import MujocoEngine, MujocoLoop
+    at the experiment's ``control_rate`` or 1 kHz and ``contact_damping``,
+    :func:`~discwalker.app.experiment.mujoco_engine`)."""
+    from ..closedloop.mujoco_engine import MujocoLoop
 
     values = dict(values or {})
     if values.get("from_rest") is None and not values.get("from_orbit"):
@@ -79,7 +80,7 @@ def engine_comparison(values: dict | None = None, steps: int = 30, tail: int = 1
     exp, gait, plant, loop, x0 = sc.experiment, sc.gait, sc.plant, sc.loop, sc.x0
     rigid = sc.simulate(steps=steps, record=False)
     if engine is None:
-        engine = MujocoEngine(control_rate=values.get("control_rate") or 1000.0)
+        engine = mujoco_engine(values)
     mj = MujocoLoop(loop, engine).simulate(x0, steps=steps, record=False)
     coords = [c for c in plant.coordinates if c != "q_N"]
     out = {
