@@ -222,6 +222,9 @@ FAST = {**HOLD, "beta0": 18.0}
 #: MuJoCo's foot-ground contact overdamped (``contact_damping``, solref's
 #: dampratio 2; the engine's default 1 rebounds after a hard landing)
 DAMP = {"contact_damping": 2.0}
+#: the robot file's motors (torque-speed lines, current limits; the law
+#: realizes its commands within them, docs/motors.md) instead of IDEAL's
+MOTORS = {"motors": "model"}
 #: the terrain limits (``terrain-limits``): robot, options, edge (None: the
 #: foothold model; MuJoCo takes the ground as geometry only), engine; each
 #: walk 15 steps, bisection to 1 mm
@@ -236,6 +239,17 @@ LIMITS = (
     *(("rabbit_disc", FAST, e, "rigid") for e in (None, 0.5, 0.75)),
     *(("rabbit_disc", FAST, e, "mujoco") for e in (0.5, 0.75)),
     *(("rabbit_disc", {**o, **DAMP}, e, "mujoco") for o in (HOLD, CLEAR) for e in (0.5, 0.75)),
+    *(
+        ("rabbit_disc", {**o, **MOTORS}, e, "rigid")
+        for o in (HOLD, CLEAR)
+        for e in (None, 0.5, 0.75)
+    ),  # fmt: skip
+    ("rabbit_disc", {**HOLD, **MOTORS}, 0.5, "mujoco"),
+    *(
+        ("rabbit_disc", {**o, **MOTORS, **DAMP}, e, "mujoco")
+        for o in (HOLD, CLEAR)
+        for e in (0.5, 0.75)
+    ),  # fmt: skip
 )
 #: the step down (footholds) of the cause: the guard's walk fails at 15 mm
 CAUSE_STEP = -0.015
@@ -412,8 +426,38 @@ def terrain_row(rows: list, opts: dict, engine: str, edge) -> dict:
         and r.get("landing", "tangent") == opts.get("landing", "tangent")
         and r.get("beta0") == opts.get("beta0")
         and r.get("contact_damping") == opts.get("contact_damping")
+        and r.get("motors") == opts.get("motors")
         and r.get("clearance") == opts.get("clearance")
     )
+
+
+def motors_cause(rows: list) -> dict:
+    """rabbit_disc (guard, hold-knee, footholds, rigid) at the smallest
+    failing step down of its ideal-actuator row, on ideal actuators and
+    within the robot's motors: status, and per step the period, step length,
+    the largest |u| of each actuator and the friction the stance foot
+    needed."""
+    from discwalker.app.experiment import Experiment
+    from discwalker.app.scenario import build_scenario
+    from discwalker.closedloop.terrain import Terrain
+
+    h = terrain_row(rows, HOLD, "rigid", None)["down"]["failing"]
+    out = {"height": h}
+    for name, opts in (("ideal", HOLD), ("model", {**HOLD, **MOTORS})):
+        exp = Experiment.from_values({**IDEAL, "robot": "rabbit_disc", **opts})
+        sc = build_scenario(exp, start="orbit")
+        tr = sc.loop.with_terrain(Terrain.single(h, 1)).simulate(sc.x0, steps=LIMIT_STEPS)
+        out[name] = {
+            "status": tr.status.to_dict(),
+            "periods": [float(s.period) for s in tr.steps[:4]],
+            "step_lengths": [float(s.step_length) for s in tr.steps[:4]],
+            "max_torque": [[float(u) for u in s.max_torque] for s in tr.steps[:4]],
+            "friction": [float(s.required_friction) for s in tr.steps[:4]],
+            "actuators": [c for c in sc.plant.coordinates if c != "q_N"],
+        }
+    motors = exp.model().params.motors
+    out["stall"] = {k: float(m.stall_torque) for k, m in motors.items()}
+    return out
 
 
 def hold_failure(rows: list) -> dict:
@@ -426,7 +470,7 @@ def hold_failure(rows: list) -> dict:
 
     d = next(r for r in rows if r["robot"] == "rabbit_disc" and r.get("landing") == "hold-knee"
              and r.get("clearance") is None and r.get("beta0") is None
-             and "edge" not in r)  # fmt: skip
+             and r.get("motors") is None and "edge" not in r)  # fmt: skip
     h = d["down"]["failing"]
     sc = build_scenario(Experiment.from_values({**IDEAL, "robot": "rabbit_disc", **HOLD}),
                         start="orbit")  # fmt: skip
@@ -459,6 +503,7 @@ def compute_limits(log=print) -> dict:
         d["leg"] = exp.model().params.leg.length
         d["clearance"] = opts.get("clearance")
         d["beta0"] = opts.get("beta0")
+        d["motors"] = opts.get("motors")
         rows.append(d)
     exp = Experiment.from_values({**IDEAL, "robot": "rabbit_disc", "engine": "mujoco"})
     sc = build_scenario(exp, start="orbit")
@@ -472,6 +517,7 @@ def compute_limits(log=print) -> dict:
         "landing_cause": landing_cause(),
         "hold_failure": hold_failure(rows),
         "mujoco_bounce": mujoco_bounce(rows),
+        "motors_cause": motors_cause(rows),
         "clearance_tries": clearance_tries(),
         "rabbit_mujoco_flat": flat.status.to_dict(),
         "tiles": {"footholds": feet, "tiles": tiles, "std": std, "width": width},
@@ -690,6 +736,8 @@ def limits_values(res: dict) -> dict:
             ctrl += f", beta0 = {d['beta0']:g}"
         if d.get("contact_damping") is not None:
             ctrl += f", contact damping ratio {d['contact_damping']:g}"
+        if d.get("motors") == "model":
+            ctrl += ", the robot's motors"
 
         def cell(k, d=d):
             s = d[k]
@@ -737,6 +785,7 @@ def limits_values(res: dict) -> dict:
         **goal_values(goal),
         **cause_values(lim["landing_cause"]),
         **bounce_values(lim["mujoco_bounce"], lim["rows"]),
+        **motors_values(lim["motors_cause"], lim["rows"]),
         "hold_fail_mm": f"{-1000 * lim['hold_failure']['height']:.3g}",
         "hold_fail_status": lim["hold_failure"]["status"]["message"],
         "hold_fail_periods": ", ".join(f"{t:.3g}" for t in lim["hold_failure"]["periods"]),
@@ -760,6 +809,39 @@ def goal_values(goal: dict) -> dict:
     for (eng, g, k), (pct, how) in goal.items():
         out[f"rabbit_{eng}_{g}_{k}"] = f"{pct:.2g} % ({how})"
     return out
+
+
+def motors_values(c: dict, rows: list) -> dict:
+    """The motors' cause (:func:`motors_cause`) and the best step downs within
+    the robot's motors."""
+
+    def pct(opts, engine, edge):
+        d = terrain_row(rows, opts, engine, edge)
+        return f"{100 * abs(d['down']['height']) / d['leg']:.2g} %"
+
+    i, m = c["ideal"], c["model"]
+    k = len(i["periods"]) - 1  # the ideal walk's last step: the one after the landing
+    return {
+        "mc_mm": f"{-1000 * c['height']:.3g}",
+        "mc_actuators": ", ".join(i["actuators"]),
+        "mc_stall": ", ".join(f"{c['stall'][a]:g}" for a in i["actuators"]),
+        "mc_ideal_peaks": ", ".join(f"{u:.0f}" for u in i["max_torque"][k]),
+        "mc_ideal_T": f"{i['periods'][k]:.3g}",
+        "mc_ideal_len": f"{i['step_lengths'][k]:.3g}",
+        "mc_T0": f"{i['periods'][0]:.3g}",
+        "mc_len0": f"{i['step_lengths'][0]:.3g}",
+        "mc_ideal_mu": f"{i['friction'][k]:.3g}",
+        "mc_ideal_status": i["status"]["message"],
+        "mc_model_peaks": ", ".join(f"{u:.0f}" for u in m["max_torque"][k]),
+        "mc_model_T": f"{m['periods'][k]:.3g}",
+        "mc_model_len": f"{m['step_lengths'][k]:.3g}",
+        "mc_model_mu": f"{m['friction'][k]:.3g}",
+        "mc_model_status": m["status"]["message"],
+        "rabbit_rigid_motors_footholds_down": pct({**HOLD, **MOTORS}, "rigid", None),
+        "rabbit_rigid_motors_edge_down": pct({**CLEAR, **MOTORS}, "rigid", BOUNCE_EDGE),
+        "rabbit_mujoco_motors_damped_down": pct({**HOLD, **MOTORS, **DAMP}, "mujoco", BOUNCE_EDGE),
+        "rabbit_mujoco_motors_down": pct({**HOLD, **MOTORS}, "mujoco", BOUNCE_EDGE),
+    }
 
 
 def bounce_values(c: dict, rows: list) -> dict:
