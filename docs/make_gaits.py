@@ -243,13 +243,13 @@ LIMITS = (
         ("rabbit_disc", {**o, **MOTORS}, e, "rigid")
         for o in (HOLD, CLEAR)
         for e in (None, 0.5, 0.75)
-    ),  # fmt: skip
+    ),
     ("rabbit_disc", {**HOLD, **MOTORS}, 0.5, "mujoco"),
     *(
         ("rabbit_disc", {**o, **MOTORS, **DAMP}, e, "mujoco")
         for o in (HOLD, CLEAR)
         for e in (0.5, 0.75)
-    ),  # fmt: skip
+    ),
 )
 #: the step down (footholds) of the cause: the guard's walk fails at 15 mm
 CAUSE_STEP = -0.015

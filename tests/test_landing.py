@@ -131,3 +131,22 @@ def test_the_rule_is_a_gait_setting_absent_by_default(held, tangent):
     comp = Experiment.from_values({"robot": "compass_disc"})
     with pytest.raises(InputError, match="no swing knee"):
         comp.gait(comp.model()).with_landing("hold-knee")
+
+
+def test_within_the_robots_motors_an_85_mm_step_down_walks(held):
+    """On ideal actuators the step after an 85 mm step down asks for more than
+    500 N m (disc, hip, torso) and is cut short: its impact leaves the friction
+    cone.  Within the robot file's motors (``motors = "model"``: stall 300 N m
+    for the disc, 200 N m for the joints) the same walk goes on (docs/gaits.md,
+    "Within the robot's motors")."""
+    ideal = walk(held, -0.085)
+    assert not ideal.status.ok and ideal.status.code == 22, ideal.status  # impact slips
+    exp = Experiment.from_values(
+        {"motors": "model", "robot": "rabbit_disc", "friction_guard": True, "landing": "hold-knee"}
+    )
+    sc = build_scenario(exp, start="orbit")
+    tr = walk(sc, -0.085, record=True)
+    assert tr.status.ok and len(tr.steps) == STEPS, tr.status
+    after = tr.steps[2]  # the step after the landing
+    assert after.max_torque.max() <= 300.0 + 1e-6
+    assert after.required_friction < 0.8
