@@ -460,6 +460,40 @@ def motors_cause(rows: list) -> dict:
     return out
 
 
+#: the issue's goal: a step down of 15 % of rabbit_disc's 0.8 m leg
+GOAL_STEP = -0.12
+
+
+def goal_step() -> dict:
+    """rabbit_disc (guard, hold-knee, the robot's motors, rigid) at a foothold
+    :data:`GOAL_STEP` lower: the walk's status and its landing impact (its
+    ``q_N^-``, swing knee, step length and ``q_N^+``) against the orbit's."""
+    from discwalker.app.experiment import Experiment
+    from discwalker.app.scenario import build_scenario
+    from discwalker.closedloop.terrain import Terrain
+
+    exp = Experiment.from_values({**IDEAL, "robot": "rabbit_disc", **HOLD, **MOTORS})
+    sc = build_scenario(exp, start="orbit")
+    tr = sc.loop.with_terrain(Terrain.single(GOAL_STEP, 1)).simulate(sc.x0, steps=LIMIT_STEPS)
+    qn, kw = sc.plant.index("q_N"), sc.plant.index("q_kw")
+
+    def impact(s):
+        return {
+            "qN_minus": float(s.x_minus[qn]),
+            "kw_minus": float(s.x_minus[kw]),
+            "step_length": float(s.step_length),
+            "qN_plus": float(s.x_plus[qn]),
+        }
+
+    return {
+        "height": GOAL_STEP,
+        "status": tr.status.to_dict(),
+        "orbit": impact(tr.steps[0]),
+        "landing": impact(tr.steps[1]),
+        "hip_min": 0.5 * exp.model().params.leg.length,  # Checks.hip_min's default
+    }
+
+
 def hold_failure(rows: list) -> dict:
     """rabbit_disc's walk (friction guard, hold-knee, footholds, rigid) at
     its row's smallest failing step down: where the walk fails (the landing
@@ -518,6 +552,7 @@ def compute_limits(log=print) -> dict:
         "hold_failure": hold_failure(rows),
         "mujoco_bounce": mujoco_bounce(rows),
         "motors_cause": motors_cause(rows),
+        "goal_step": goal_step(),
         "clearance_tries": clearance_tries(),
         "rabbit_mujoco_flat": flat.status.to_dict(),
         "tiles": {"footholds": feet, "tiles": tiles, "std": std, "width": width},
@@ -786,6 +821,7 @@ def limits_values(res: dict) -> dict:
         **cause_values(lim["landing_cause"]),
         **bounce_values(lim["mujoco_bounce"], lim["rows"]),
         **motors_values(lim["motors_cause"], lim["rows"]),
+        **goal_step_values(lim["goal_step"]),
         "hold_fail_mm": f"{-1000 * lim['hold_failure']['height']:.3g}",
         "hold_fail_status": lim["hold_failure"]["status"]["message"],
         "hold_fail_periods": ", ".join(f"{t:.3g}" for t in lim["hold_failure"]["periods"]),
@@ -809,6 +845,24 @@ def goal_values(goal: dict) -> dict:
     for (eng, g, k), (pct, how) in goal.items():
         out[f"rabbit_{eng}_{g}_{k}"] = f"{pct:.2g} % ({how})"
     return out
+
+
+def goal_step_values(g: dict) -> dict:
+    """The walk at the goal's step down (:func:`goal_step`)."""
+    o, la = g["orbit"], g["landing"]
+    return {
+        "goal_mm": f"{-1000 * g['height']:g}",
+        "goal_status": g["status"]["message"],
+        "goal_qn_minus": f"{la['qN_minus']:.3g}",
+        "goal_qn_minus0": f"{o['qN_minus']:.3g}",
+        "goal_kw": f"{la['kw_minus']:.3g}",
+        "goal_kw0": f"{o['kw_minus']:.3g}",
+        "goal_len": f"{la['step_length']:.3g}",
+        "goal_len0": f"{o['step_length']:.3g}",
+        "goal_qn_plus": f"{la['qN_plus']:.3g}",
+        "goal_qn_plus0": f"{o['qN_plus']:.3g}",
+        "goal_hip_min": f"{g['hip_min']:g}",
+    }
 
 
 def motors_values(c: dict, rows: list) -> dict:
