@@ -215,6 +215,16 @@ def compute_mfpt_design(log=print, workers: int = 2, exp=None) -> dict:
 GUARD = {"friction_guard": True}
 HOLD = {**GUARD, "landing": "hold-knee"}
 CLEAR = {**HOLD, "clearance": 0.06}
+#: hold-knee with a faster speed law: ``beta0`` = 18 /s (4 x the paper's 4.5),
+#: ``gamma`` by the scaling rule (``gamma = beta0 ln(20) / psi_T``, so
+#: ``gamma / beta0`` and the momentum term of ``c`` are unchanged)
+FAST = {**HOLD, "beta0": 18.0}
+#: MuJoCo's foot-ground contact overdamped (``contact_damping``, solref's
+#: dampratio 2; the engine's default 1 rebounds after a hard landing)
+DAMP = {"contact_damping": 2.0}
+#: the robot file's motors (torque-speed lines, current limits; the law
+#: realizes its commands within them, docs/motors.md) instead of IDEAL's
+MOTORS = {"motors": "model"}
 #: the terrain limits (``terrain-limits``): robot, options, edge (None: the
 #: foothold model; MuJoCo takes the ground as geometry only), engine; each
 #: walk 15 steps, bisection to 1 mm
@@ -226,10 +236,29 @@ LIMITS = (
     ("rabbit_disc", {}, None, "rigid"),
     *(("rabbit_disc", o, e, "rigid") for o in (GUARD, HOLD, CLEAR) for e in (None, 0.5, 0.75)),
     *(("rabbit_disc", o, e, "mujoco") for o in (GUARD, HOLD, CLEAR) for e in (0.5, 0.75)),
+    *(("rabbit_disc", FAST, e, "rigid") for e in (None, 0.5, 0.75)),
+    *(("rabbit_disc", FAST, e, "mujoco") for e in (0.5, 0.75)),
+    *(("rabbit_disc", {**o, **DAMP}, e, "mujoco") for o in (HOLD, CLEAR) for e in (0.5, 0.75)),
+    *(
+        ("rabbit_disc", {**o, **MOTORS}, e, "rigid")
+        for o in (HOLD, CLEAR)
+        for e in (None, 0.5, 0.75)
+    ),
+    ("rabbit_disc", {**HOLD, **MOTORS}, 0.5, "mujoco"),
+    *(
+        ("rabbit_disc", {**o, **MOTORS, **DAMP}, e, "mujoco")
+        for o in (HOLD, CLEAR)
+        for e in (0.5, 0.75)
+    ),
 )
 #: the step down (footholds) of the cause: the guard's walk fails at 15 mm
 CAUSE_STEP = -0.015
 LIMIT_STEPS, LIMIT_RESOLUTION, LIMIT_MAX = 15, 0.001, 0.2
+#: the MuJoCo step down of the bounce (edge at 0.5 of a step): the first
+#: failure found of the hold-knee row, 16.5 mm
+BOUNCE_STEP, BOUNCE_EDGE = -0.0165, 0.5
+#: the samples after the touchdown in which the bounce is looked for [s]
+BOUNCE_WINDOW = 0.05
 #: Monte Carlo on tiles against footholds (compass_disc): std [m], tile width [m], walks, cap
 TILES = (0.006, 0.05, 20, 100)
 #: compass_disc gaits asked for more swing-foot clearance [m] (the default: 0.5 % of the leg)
@@ -297,6 +326,174 @@ def landing_cause() -> dict:
     return out
 
 
+def mujoco_bounce(rows: list) -> dict:
+    """Why rabbit_disc (guard, hold-knee) slips in MuJoCo after a step down of
+    :data:`BOUNCE_STEP` (a real step, edge :data:`BOUNCE_EDGE`), with the
+    paper's ``beta0`` and with :data:`FAST`'s: at the landing touchdown
+    ``q_N^+`` (the gait's ``q_N^+``), the momentum error ``b = sigma_N -
+    S(q_N)`` and the speed error ``c``; in the :data:`BOUNCE_WINDOW` after it
+    the time the new stance foot is off the ground (no contact force), how
+    far it moves along the ground meanwhile, the least ``dq_N`` and the
+    largest ``|b|`` then, the largest disc torque; the stance foot's travel
+    over the whole landing step and over the flat step before it (rolling:
+    the sphere foot's centre moves with the shin's angle)."""
+    import numpy as np
+
+    from discwalker.analysis.terrain import edge_position
+    from discwalker.app.experiment import Experiment
+    from discwalker.app.scenario import build_scenario
+    from discwalker.closedloop.terrain import Profile
+
+    out = {"step": BOUNCE_STEP, "edge": BOUNCE_EDGE}
+    for name, opts in (("paper", HOLD), ("fast", FAST), ("damped", {**HOLD, **DAMP})):
+        exp = Experiment.from_values({**IDEAL, "robot": "rabbit_disc", "engine": "mujoco",
+                                      **opts})  # fmt: skip
+        sc = build_scenario(exp, start="orbit")
+        x = edge_position(sc.loop, sc.x0, 1, BOUNCE_EDGE)
+        ex = sc.experiment
+        tr = ex.simulate(sc.loop.with_terrain(Profile.step(x, BOUNCE_STEP)), sc.x0, steps=15)
+        qn, n = sc.plant.index("q_N"), sc.plant.n
+        nr = len(tr.y[0]) // 2 - 1  # y = (h_r, dh_r, b, c)
+        land = tr.steps[1]
+        k = np.flatnonzero(tr.step_index == 2)
+        i0 = k[0]
+        w = k[tr.t[k] <= tr.t[i0] + BOUNCE_WINDOW]
+        off = w[tr.grf[w, 1] <= 0.0]
+        k1 = np.flatnonzero(tr.step_index == 1)  # the orbit's touchdown, on flat ground
+        w1 = k1[tr.t[k1] <= tr.t[k1[0]] + BOUNCE_WINDOW]
+        dt = float(np.median(np.diff(tr.t[k[:50]])))
+        travel = [float(np.ptp(tr.stance_x[tr.step_index == j])) for j in (1, 2)]
+        sx = tr.stance_x
+        slide = float(sx[off[-1] + 1] - sx[off[0] - 1]) if len(off) else 0.0
+        out[name] = {
+            "beta0": float(ex["beta0"]),
+            "status": tr.status.to_dict(),
+            "qN_plus": float(land.x_plus[qn]),
+            "q_plus": float(sc.gait.q_plus),
+            "dqN_plus": float(land.x_plus[n + qn]),
+            "b_plus": float(tr.y[i0, 2 * nr]),
+            "dS_plus": float(sc.gait.momentum(np.atleast_1d(land.x_plus[qn]), 1)[0]),
+            "dS_q_plus": float(sc.gait.momentum(np.atleast_1d(sc.gait.q_plus), 1)[0]),
+            # sigma_N = b + S(q_N) at the touchdown sample, and S at the gait's q_N^+
+            "sigma_plus": float(
+                tr.y[i0, 2 * nr] + sc.gait.momentum(np.atleast_1d(land.x_plus[qn]))[0]
+            ),
+            "S_q_plus": float(sc.gait.momentum(np.atleast_1d(sc.gait.q_plus))[0]),
+            "c_plus": float(tr.y[i0, 2 * nr + 1]),
+            "off_time": len(off) * dt,
+            "off_time_flat": int(np.count_nonzero(tr.grf[w1, 1] <= 0.0)) * dt,
+            "off_slide": slide,
+            "min_dqN": float(tr.dq[w, qn].min()),
+            "max_abs_b": float(np.abs(tr.y[w, 2 * nr]).max()),
+            "max_disc_torque": float(np.abs(tr.u[w, 0]).max()),
+            "travel_flat": travel[0],
+            "travel_landing": travel[1] if len(k) else float("nan"),
+        }
+    # the faster law's first failure found (its row, edge BOUNCE_EDGE): the
+    # speed the law tracks, w = V + (gamma / beta0) S' b = dq_N - c
+    exp = Experiment.from_values({**IDEAL, "robot": "rabbit_disc", "engine": "mujoco", **FAST})
+    sc = build_scenario(exp, start="orbit")
+    d = terrain_row(rows, FAST, "mujoco", BOUNCE_EDGE)
+    h = d["down"]["failing"]
+    x = edge_position(sc.loop, sc.x0, 1, BOUNCE_EDGE)
+    tr = sc.experiment.simulate(sc.loop.with_terrain(Profile.step(x, h)), sc.x0, steps=15)
+    qn = sc.plant.index("q_N")
+    nr = len(tr.y[0]) // 2 - 1
+    k = np.flatnonzero(tr.step_index == 2)
+    w = tr.dq[k, qn] - tr.y[k, 2 * nr + 1]
+    out["fast_failure"] = {
+        "height": h,
+        "status": tr.status.to_dict(),
+        "dqN_plus": float(tr.steps[1].x_plus[sc.plant.n + qn]),
+        "max_b": float(tr.y[k, 2 * nr].max()),
+        "min_w": float(w.min()),
+        "step_time": float(tr.t[k[-1]] - tr.t[k[0]]),
+        "w_negative_time": float(np.median(np.diff(tr.t[k]))) * int(np.count_nonzero(w < 0)),
+    }
+    return out
+
+
+def terrain_row(rows: list, opts: dict, engine: str, edge) -> dict:
+    """rabbit_disc's row of the terrain limits with ``opts`` (landing, beta0;
+    the default clearance) on ``engine`` at ``edge`` (None: footholds)."""
+    return next(
+        r
+        for r in rows
+        if r["robot"] == "rabbit_disc"
+        and r.get("engine", "rigid") == engine
+        and r.get("edge") == edge
+        and bool(r.get("friction_guard")) == bool(opts.get("friction_guard"))
+        and r.get("landing", "tangent") == opts.get("landing", "tangent")
+        and r.get("beta0") == opts.get("beta0")
+        and r.get("contact_damping") == opts.get("contact_damping")
+        and r.get("motors") == opts.get("motors")
+        and r.get("clearance") == opts.get("clearance")
+    )
+
+
+def motors_cause(rows: list) -> dict:
+    """rabbit_disc (guard, hold-knee, footholds, rigid) at the smallest
+    failing step down of its ideal-actuator row, on ideal actuators and
+    within the robot's motors: status, and per step the period, step length,
+    the largest |u| of each actuator and the friction the stance foot
+    needed."""
+    from discwalker.app.experiment import Experiment
+    from discwalker.app.scenario import build_scenario
+    from discwalker.closedloop.terrain import Terrain
+
+    h = terrain_row(rows, HOLD, "rigid", None)["down"]["failing"]
+    out = {"height": h}
+    for name, opts in (("ideal", HOLD), ("model", {**HOLD, **MOTORS})):
+        exp = Experiment.from_values({**IDEAL, "robot": "rabbit_disc", **opts})
+        sc = build_scenario(exp, start="orbit")
+        tr = sc.loop.with_terrain(Terrain.single(h, 1)).simulate(sc.x0, steps=LIMIT_STEPS)
+        out[name] = {
+            "status": tr.status.to_dict(),
+            "periods": [float(s.period) for s in tr.steps[:4]],
+            "step_lengths": [float(s.step_length) for s in tr.steps[:4]],
+            "max_torque": [[float(u) for u in s.max_torque] for s in tr.steps[:4]],
+            "friction": [float(s.required_friction) for s in tr.steps[:4]],
+            "actuators": [c for c in sc.plant.coordinates if c != "q_N"],
+        }
+    motors = exp.model().params.motors
+    out["stall"] = {k: float(m.stall_torque) for k, m in motors.items()}
+    return out
+
+
+#: the issue's goal: a step down of 15 % of rabbit_disc's 0.8 m leg
+GOAL_STEP = -0.12
+
+
+def goal_step() -> dict:
+    """rabbit_disc (guard, hold-knee, the robot's motors, rigid) at a foothold
+    :data:`GOAL_STEP` lower: the walk's status and its landing impact (its
+    ``q_N^-``, swing knee, step length and ``q_N^+``) against the orbit's."""
+    from discwalker.app.experiment import Experiment
+    from discwalker.app.scenario import build_scenario
+    from discwalker.closedloop.terrain import Terrain
+
+    exp = Experiment.from_values({**IDEAL, "robot": "rabbit_disc", **HOLD, **MOTORS})
+    sc = build_scenario(exp, start="orbit")
+    tr = sc.loop.with_terrain(Terrain.single(GOAL_STEP, 1)).simulate(sc.x0, steps=LIMIT_STEPS)
+    qn, kw = sc.plant.index("q_N"), sc.plant.index("q_kw")
+
+    def impact(s):
+        return {
+            "qN_minus": float(s.x_minus[qn]),
+            "kw_minus": float(s.x_minus[kw]),
+            "step_length": float(s.step_length),
+            "qN_plus": float(s.x_plus[qn]),
+        }
+
+    return {
+        "height": GOAL_STEP,
+        "status": tr.status.to_dict(),
+        "orbit": impact(tr.steps[0]),
+        "landing": impact(tr.steps[1]),
+        "hip_min": 0.5 * exp.model().params.leg.length,  # Checks.hip_min's default
+    }
+
+
 def hold_failure(rows: list) -> dict:
     """rabbit_disc's walk (friction guard, hold-knee, footholds, rigid) at
     its row's smallest failing step down: where the walk fails (the landing
@@ -306,7 +503,8 @@ def hold_failure(rows: list) -> dict:
     from discwalker.closedloop.terrain import Terrain
 
     d = next(r for r in rows if r["robot"] == "rabbit_disc" and r.get("landing") == "hold-knee"
-             and r.get("clearance") is None and "edge" not in r)  # fmt: skip
+             and r.get("clearance") is None and r.get("beta0") is None
+             and r.get("motors") is None and "edge" not in r)  # fmt: skip
     h = d["down"]["failing"]
     sc = build_scenario(Experiment.from_values({**IDEAL, "robot": "rabbit_disc", **HOLD}),
                         start="orbit")  # fmt: skip
@@ -316,6 +514,9 @@ def hold_failure(rows: list) -> dict:
         "status": tr.status.to_dict(),
         "periods": [float(s.period) for s in tr.steps],
         "nominal_period": float(sc.gait.period),
+        # the momentum error b = sigma_N - S(q_N) at each step's end, the step lengths
+        "b_minus": [float(s.y_minus[2 * sc.gait.n_shape]) for s in tr.steps],
+        "step_lengths": [float(s.step_length) for s in tr.steps],
     }
 
 
@@ -335,6 +536,8 @@ def compute_limits(log=print) -> dict:
                            edge=edge)  # fmt: skip
         d["leg"] = exp.model().params.leg.length
         d["clearance"] = opts.get("clearance")
+        d["beta0"] = opts.get("beta0")
+        d["motors"] = opts.get("motors")
         rows.append(d)
     exp = Experiment.from_values({**IDEAL, "robot": "rabbit_disc", "engine": "mujoco"})
     sc = build_scenario(exp, start="orbit")
@@ -347,6 +550,9 @@ def compute_limits(log=print) -> dict:
         "rows": rows,
         "landing_cause": landing_cause(),
         "hold_failure": hold_failure(rows),
+        "mujoco_bounce": mujoco_bounce(rows),
+        "motors_cause": motors_cause(rows),
+        "goal_step": goal_step(),
         "clearance_tries": clearance_tries(),
         "rabbit_mujoco_flat": flat.status.to_dict(),
         "tiles": {"footholds": feet, "tiles": tiles, "std": std, "width": width},
@@ -561,6 +767,12 @@ def limits_values(res: dict) -> dict:
             ctrl += f", landing {d['landing']}"
         if d.get("clearance") is not None:
             ctrl += f", gait with {1000 * d['clearance']:g} mm clearance"
+        if d.get("beta0") is not None:
+            ctrl += f", beta0 = {d['beta0']:g}"
+        if d.get("contact_damping") is not None:
+            ctrl += f", contact damping ratio {d['contact_damping']:g}"
+        if d.get("motors") == "model":
+            ctrl += ", the robot's motors"
 
         def cell(k, d=d):
             s = d[k]
@@ -607,9 +819,15 @@ def limits_values(res: dict) -> dict:
         "limit_steps": LIMIT_STEPS,
         **goal_values(goal),
         **cause_values(lim["landing_cause"]),
+        **bounce_values(lim["mujoco_bounce"], lim["rows"]),
+        **motors_values(lim["motors_cause"], lim["rows"]),
+        **goal_step_values(lim["goal_step"]),
         "hold_fail_mm": f"{-1000 * lim['hold_failure']['height']:.3g}",
         "hold_fail_status": lim["hold_failure"]["status"]["message"],
         "hold_fail_periods": ", ".join(f"{t:.3g}" for t in lim["hold_failure"]["periods"]),
+        "hold_fail_b": ", ".join(f"{b:.3g}" for b in lim["hold_failure"]["b_minus"][1:]),
+        "hold_fail_len": f"{lim['hold_failure']['step_lengths'][-1]:.3g}",
+        "hold_fail_len0": f"{lim['hold_failure']['step_lengths'][0]:.3g}",
         "nominal_period": f"{lim['hold_failure']['nominal_period']:.3g}",
         "rabbit_mujoco_flat": lim["rabbit_mujoco_flat"]["message"],
         "tiles_std_mm": f"{1000 * t['std']:g}",
@@ -626,6 +844,120 @@ def goal_values(goal: dict) -> dict:
     out = {}
     for (eng, g, k), (pct, how) in goal.items():
         out[f"rabbit_{eng}_{g}_{k}"] = f"{pct:.2g} % ({how})"
+    return out
+
+
+def goal_step_values(g: dict) -> dict:
+    """The walk at the goal's step down (:func:`goal_step`)."""
+    o, la = g["orbit"], g["landing"]
+    return {
+        "goal_mm": f"{-1000 * g['height']:g}",
+        "goal_status": g["status"]["message"],
+        "goal_qn_minus": f"{la['qN_minus']:.3g}",
+        "goal_qn_minus0": f"{o['qN_minus']:.3g}",
+        "goal_kw": f"{la['kw_minus']:.3g}",
+        "goal_kw0": f"{o['kw_minus']:.3g}",
+        "goal_len": f"{la['step_length']:.3g}",
+        "goal_len0": f"{o['step_length']:.3g}",
+        "goal_qn_plus": f"{la['qN_plus']:.3g}",
+        "goal_qn_plus0": f"{o['qN_plus']:.3g}",
+        "goal_hip_min": f"{g['hip_min']:g}",
+    }
+
+
+def motors_values(c: dict, rows: list) -> dict:
+    """The motors' cause (:func:`motors_cause`) and the best step downs within
+    the robot's motors."""
+
+    def pct(opts, engine, edge):
+        d = terrain_row(rows, opts, engine, edge)
+        return f"{100 * abs(d['down']['height']) / d['leg']:.2g} %"
+
+    i, m = c["ideal"], c["model"]
+    k = len(i["periods"]) - 1  # the ideal walk's last step: the one after the landing
+    return {
+        "mc_mm": f"{-1000 * c['height']:.3g}",
+        "mc_actuators": ", ".join(i["actuators"]),
+        "mc_stall": ", ".join(f"{c['stall'][a]:g}" for a in i["actuators"]),
+        "mc_ideal_peaks": ", ".join(f"{u:.0f}" for u in i["max_torque"][k]),
+        "mc_ideal_T": f"{i['periods'][k]:.3g}",
+        "mc_ideal_len": f"{i['step_lengths'][k]:.3g}",
+        "mc_T0": f"{i['periods'][0]:.3g}",
+        "mc_len0": f"{i['step_lengths'][0]:.3g}",
+        "mc_ideal_mu": f"{i['friction'][k]:.3g}",
+        "mc_ideal_status": i["status"]["message"],
+        "mc_model_peaks": ", ".join(f"{u:.0f}" for u in m["max_torque"][k]),
+        "mc_model_T": f"{m['periods'][k]:.3g}",
+        "mc_model_len": f"{m['step_lengths'][k]:.3g}",
+        "mc_model_mu": f"{m['friction'][k]:.3g}",
+        "mc_model_status": m["status"]["message"],
+        "rabbit_rigid_motors_footholds_down": pct({**HOLD, **MOTORS}, "rigid", None),
+        "rabbit_rigid_motors_edge_down": pct({**CLEAR, **MOTORS}, "rigid", BOUNCE_EDGE),
+        "rabbit_mujoco_motors_damped_down": pct({**HOLD, **MOTORS, **DAMP}, "mujoco", BOUNCE_EDGE),
+        "rabbit_mujoco_motors_down": pct({**HOLD, **MOTORS}, "mujoco", BOUNCE_EDGE),
+    }
+
+
+def bounce_values(c: dict, rows: list) -> dict:
+    """The MuJoCo bounce's numbers (:func:`mujoco_bounce`) and the step-down
+    limits of the rows it compares (MuJoCo, edge :data:`BOUNCE_EDGE`)."""
+
+    def pct(opts, engine, edge):
+        d = terrain_row(rows, opts, engine, edge)
+        return f"{100 * abs(d['down']['height']) / d['leg']:.2g} %", d["down"]["reason"]
+
+    out = {
+        "bounce_mm": f"{-1000 * c['step']:g}",
+        "bounce_edge": f"{c['edge']:g}",
+        "bounce_window_ms": f"{1000 * BOUNCE_WINDOW:g}",
+        "rabbit_mujoco_hold_down": pct(HOLD, "mujoco", BOUNCE_EDGE)[0],
+        "rabbit_mujoco_fast_down": pct(FAST, "mujoco", BOUNCE_EDGE)[0],
+        "rabbit_mujoco_fast_down_why": pct(FAST, "mujoco", BOUNCE_EDGE)[1],
+        "rabbit_rigid_hold_footholds_down": pct(HOLD, "rigid", None)[0],
+        "rabbit_rigid_fast_footholds_down": pct(FAST, "rigid", None)[0],
+        "rabbit_mujoco_damped_down": pct({**HOLD, **DAMP}, "mujoco", BOUNCE_EDGE)[0],
+        "rabbit_mujoco_damped_why": pct({**HOLD, **DAMP}, "mujoco", BOUNCE_EDGE)[1],
+        "rabbit_mujoco_damped_clear_down": pct({**CLEAR, **DAMP}, "mujoco", BOUNCE_EDGE)[0],
+        "rabbit_rigid_clear_edge_down": pct(CLEAR, "rigid", BOUNCE_EDGE)[0],
+        "rabbit_rigid_hold_edge_down": pct(HOLD, "rigid", BOUNCE_EDGE)[0],
+        "damp_ratio": f"{DAMP['contact_damping']:g}",
+        "fast_ratio": f"{c['fast']['beta0'] / c['paper']['beta0']:g}",
+    }
+    for name, key in (("bounce", "paper"), ("fast", "fast"), ("damped", "damped")):
+        v = c[key]
+        out.update({
+            f"{name}_status": v["status"]["message"],
+            f"{name}_beta0": f"{v['beta0']:g}",
+            f"{name}_b": f"{v['b_plus']:.3g}",
+            f"{name}_c": f"{v['c_plus']:.3g}",
+            f"{name}_off_ms": f"{1000 * v['off_time']:.0f}",
+            f"{name}_off_slide": f"{1000 * v['off_slide']:.2g}",
+            f"{name}_min_dqn": f"{v['min_dqN']:.3g}",
+            f"{name}_max_b": f"{v['max_abs_b']:.3g}",
+            f"{name}_torque": f"{v['max_disc_torque']:.3g}",
+            f"{name}_travel": f"{1000 * v['travel_landing']:.3g}",
+        })  # fmt: skip
+    f = c["fast_failure"]
+    out.update({
+        "fast_fail_mm": f"{-1000 * f['height']:.3g}",
+        "fast_fail_dqn": f"{f['dqN_plus']:.3g}",
+        "fast_fail_b": f"{f['max_b']:.3g}",
+        "fast_fail_w": f"{f['min_w']:.3g}",
+        "fast_fail_wt": f"{f['w_negative_time']:.3g}",
+        "fast_fail_t": f"{f['step_time']:.3g}",
+        "fast_fail_status": f["status"]["message"],
+    })  # fmt: skip
+    p = c["paper"]
+    out.update({
+        "bounce_qn": f"{p['qN_plus']:.3f}",
+        "bounce_qplus": f"{p['q_plus']:.3f}",
+        "bounce_ds": f"{p['dS_plus']:.3g}",
+        "bounce_ds_qplus": f"{p['dS_q_plus']:.3g}",
+        "bounce_sigma": f"{p['sigma_plus']:.3g}",
+        "bounce_sigma0": f"{p['S_q_plus']:.3g}",
+        "bounce_travel_flat": f"{1000 * p['travel_flat']:.3g}",
+        "bounce_off_flat_ms": f"{1000 * p['off_time_flat']:.0f}",
+    })  # fmt: skip
     return out
 
 
