@@ -48,6 +48,18 @@ def test_flat_ground_as_a_profile_is_flat_ground_bit_for_bit(orbit):
     )
 
 
+def test_a_profile_stays_through_a_change_of_checks(orbit):
+    """``with_checks`` on a loop on a profile keeps the profile (it raised
+    "terrain = Profile(...): expected a Terrain": the constructor checked for
+    the foothold model only)."""
+    loop, _, _ = orbit
+    prof = Profile.step(0.3, -0.01)
+    changed = loop.with_terrain(prof).with_checks(min_ahead=0.02)
+    assert changed.profile is prof and changed.checks.min_ahead == 0.02
+    with pytest.raises(InputError, match="expected a Terrain or Profile"):
+        type(loop)(loop.plant, loop.blocks, terrain="flat")
+
+
 def test_a_step_no_foot_meets_is_the_foothold_models_step(orbit):
     loop, x0, flat = orbit
     L = flat.steps[0].step_length

@@ -301,7 +301,7 @@ class ClosedLoop:
             chk.instance(w, "blocks", blocks, ControllerBlocks, "a controller's blocks", hint)
         for name, v, kind in (
             ("checks", checks, Checks),
-            ("terrain", terrain, Terrain),
+            ("terrain", terrain, (Terrain, Profile)),
             ("sampling", sampling, Sampling),
             ("startup", startup, FrictionStart),
         ):
