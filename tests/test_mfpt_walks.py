@@ -219,3 +219,27 @@ def test_the_switching_walks_are_the_old_walks_to_their_tolerance():
     _, _, code_new = one_steps(loop, X, D, switching=True)
     np.testing.assert_array_equal(new, sep)
     assert (ok_sep == ok_new).all() and (code_sep == code_new).all()
+
+
+def test_the_batch_calls_the_integrator_without_literal_arguments():
+    """numba compiles a jitted call with a literal int or bool argument as a
+    specialization of its own: ``run_batch``'s ``run_hybrid(..., 1, ...,
+    False, ...)`` compiled a second integrator (11 s of CPU) next to the one
+    a walk from Python uses.  Read from the source, so that a warm compile
+    cache cannot hide it."""
+    import ast
+    import inspect
+
+    from discwalker.sim import _batch
+
+    calls = [
+        n
+        for n in ast.walk(ast.parse(inspect.getsource(_batch)))
+        if isinstance(n, ast.Call) and getattr(n.func, "id", None) == "run_hybrid"
+    ]
+    assert calls
+    for c in calls:
+        literal = [
+            a for a in c.args if isinstance(a, ast.Constant) and type(a.value) in (int, bool)
+        ]
+        assert not literal, ast.unparse(literal[0])

@@ -106,6 +106,19 @@ def test_step_records_and_series_follow_the_trajectory_conventions():
     json.dumps(tr.to_dict())
 
 
+def test_a_walk_compiles_the_control_sample_once():
+    """MuJoCo's contact fields are strided views of its contact structs, but
+    numpy marks a view of one contact (single support) or none contiguous:
+    without the sample's explicit signature every walk compiled the whole
+    sample twice (11.8 s of CPU instead of 6.5 on torso_disc, cold).  A walk
+    from rest passes through one and two contacts (double support at rest)."""
+    loop, tr, _ = walk()
+    assert tr.status.ok
+    K = load_sample_kernels(loop.plant)
+    assert len(K.sample.signatures) == 1
+    assert {str(K.sample.signatures[0][i].layout) for i in (6, 7, 8, 9)} == {"A"}
+
+
 def test_label_switch_at_the_first_sample_after_touchdown():
     """At a touchdown the two points at the same time are the same MuJoCo
     state in the old and the new labels: q+ = Delta q-, dq+ = Delta dq-; the
