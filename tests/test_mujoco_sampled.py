@@ -142,6 +142,23 @@ def test_engines_report_json_text_and_figure(tmp_path):
     assert res.returncode == 2 and "--engines" in res.stderr and len(message_lines(res.stderr)) == 1
 
 
+def test_the_engine_comparison_takes_the_mujoco_contact_damping():
+    """``engines`` walks both engines, so an option of either acts on it:
+    ``--contact-damping`` (MuJoCo's) was refused there as "this run uses
+    'rigid'"; it reaches the MuJoCo walk and the stiffness study's contacts,
+    and a rigid-only run still refuses it in one line."""
+    from discwalker.app.engines import engine_comparison, stiffness_study
+
+    values = {"motors": "ideal", "contact_damping": 2.0}
+    c = engine_comparison(values, steps=2, tail=1)
+    assert c["mujoco_settings"]["mujoco"]["solref"][1] == 2.0
+    st = stiffness_study(values, time_constants=(0.005,), steps=2, tail=1)
+    assert st["dampratio"] == 2.0 and st["mujoco"][0]["settings"]["mujoco"]["solref"][1] == 2.0
+    res = cli("simulate", "--contact-damping", 2, "--steps", 1, "--no-figures")
+    assert res.returncode == 2 and len(message_lines(res.stderr)) == 1, res.stderr
+    assert "acts only on the mujoco engine, and this run uses 'rigid'" in res.stderr
+
+
 def test_mujoco_refuses_terrain_and_a_rate_off_its_time_step_with_one_line():
     for args, needle in (
         (

@@ -32,6 +32,8 @@ import numpy as np
 
 from .experiment import Experiment, mujoco_engine
 
+#: the engines the comparison walks on: each engine's options act on its walk
+BOTH = ("rigid", "mujoco")
 #: the contact time constants of the stiffness study [s], softest first
 TIME_CONSTANTS = (0.02, 0.01, 0.005, 0.002, 0.001, 0.0005)
 #: the paper's start (q_N, q_r) [deg]
@@ -43,7 +45,7 @@ def _setup(values: dict):
     same closed loop: :class:`~discwalker.closedloop.mujoco_engine.MujocoLoop`)."""
     from .scenario import build_scenario
 
-    return build_scenario(Experiment.from_values({**values, "engine": "rigid"}))
+    return build_scenario(Experiment.from_values({**values, "engine": "rigid"}, engines=BOTH))
 
 
 def _step_row(s, coords) -> dict:
@@ -183,18 +185,22 @@ def stiffness_study(
     time_constants=TIME_CONSTANTS,
     steps: int = 20,
     tail: int = 5,
-    dampratio: float = 1.0,
+    dampratio: float | None = None,
     solimp=None,
     log=lambda *a: None,
 ) -> dict:
     """MuJoCo's periodic orbit against the rigid model's for each contact
-    time constant of ``time_constants`` (module docstring)."""
+    time constant of ``time_constants`` (module docstring), at the contact
+    damping ratio ``dampratio`` (default the experiment's ``contact_damping``,
+    else MuJoCo's 1)."""
     from ..closedloop.mujoco_engine import MujocoEngine, MujocoLoop
     from ..description.mjcf import MujocoSettings
 
     values = {"from_orbit": True, **(values or {})}
     sc = _setup(values)
     exp, plant, loop, x0 = sc.experiment, sc.plant, sc.loop, sc.x0
+    if dampratio is None:
+        dampratio = exp["contact_damping"] or MujocoSettings().solref[1]
     n = plant.n
     rigid = sc.simulate(steps=steps, record=False)
     coords = list(plant.coordinates)

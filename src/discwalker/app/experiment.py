@@ -500,13 +500,16 @@ def _is_set(values: dict, name: str) -> bool:
     return bool(v) if OPTION_BY_NAME[name].type is bool else v is not None
 
 
-def check_applicable(values: dict, given, origin: str, params=None) -> None:
+def check_applicable(values: dict, given, origin: str, params=None, engines=None) -> None:
     """Refuse every option in ``given`` (names) that would not act on the run of
     the resolved ``values``: another controller, another engine, a robot part
     the robot lacks (``params``: its description; ``None`` skips those), the
     other start, or an option it needs that is off.  One line, naming the
-    option, its value and what would make it act (``Option`` fields)."""
+    option, its value and what would make it act (``Option`` fields).
+    ``engines``: the engines the run walks on (default its ``engine``; both
+    for the engine comparison, where each engine's options act on its walk)."""
     cli = origin == "command line"
+    engines = (values["engine"],) if engines is None else tuple(engines)
 
     def name(o):
         return o.flag if cli else repr(o.name)
@@ -523,10 +526,10 @@ def check_applicable(values: dict, given, origin: str, params=None) -> None:
                 f"{head} acts only on the {' or '.join(acts_on)} controller, and this run "
                 f"uses {values['controller']!r}; drop it"
             )
-        if o.engines and values["engine"] not in o.engines:
+        if o.engines and not set(engines) & set(o.engines):
             raise InputError(
                 f"{head} acts only on the {' or '.join(o.engines)} engine, and this run uses "
-                f"{values['engine']!r}; drop it"
+                f"{' and '.join(map(repr, engines))}; drop it"
             )
         if o.start and start != o.start:
             raise InputError(f"{head} acts only on starts from {o.start}; drop it")
@@ -581,12 +584,15 @@ class Experiment:
     explicit: frozenset = frozenset()
 
     @classmethod
-    def from_values(cls, values: dict, origin: str = "command line", given=None) -> Experiment:
+    def from_values(
+        cls, values: dict, origin: str = "command line", given=None, engines=None
+    ) -> Experiment:
         """Validate ``values`` (option names -> values; ``None``: not given)
         and fill the defaults.  Every option given (``given``: their names,
         default the keys of ``values`` with a value; ``()`` for a stored
         experiment already checked when it was made, such as a sweep's spec)
-        must act on the run (:func:`check_applicable`), else
+        must act on the run (:func:`check_applicable`; ``engines``: the
+        engines it walks on, default its ``engine``), else
         :class:`InputError`."""
         v = {o.name: o.default for o in OPTIONS}
         v.update(check_values(values, origin))
@@ -607,7 +613,7 @@ class Experiment:
             )
         if v["from_rest"] is not None and v["from_orbit"]:
             raise InputError(f"{origin}: give either from_rest or from_orbit, not both")
-        if v["engine"] == "mujoco":
+        if v["engine"] == "mujoco" or "mujoco" in (engines or ()):
             from ..closedloop.mujoco_engine import require_mujoco
 
             require_mujoco(f"{origin}: option 'engine' = 'mujoco'")
@@ -629,7 +635,7 @@ class Experiment:
         if explicit:
             from ..description.loader import load_params
 
-            check_applicable(v, explicit, origin, load_params(v["robot"]))
+            check_applicable(v, explicit, origin, load_params(v["robot"]), engines)
         return cls(v, explicit)
 
     def __getitem__(self, k):

@@ -101,11 +101,13 @@ def values_from_args(args) -> dict:
     }
 
 
-def experiment(args):
-    """The :class:`~discwalker.app.experiment.Experiment` of the parsed ``args``."""
+def experiment(args, engines=None):
+    """The :class:`~discwalker.app.experiment.Experiment` of the parsed ``args``
+    (``engines``: the engines the command walks on, default its ``engine``)."""
     from ..app.experiment import Experiment
 
-    return Experiment.from_values(values_from_args(args), getattr(args, "origin", "command line"))
+    origin = getattr(args, "origin", "command line")
+    return Experiment.from_values(values_from_args(args), origin, engines=engines)
 
 
 def add_force(parser) -> None:

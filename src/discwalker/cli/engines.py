@@ -46,11 +46,12 @@ def run(args) -> int:
     """Carry out ``engines``; exit 1 when an engine's walk failed."""
     import time
 
+    from ..app.engines import BOTH
     from ..closedloop.mujoco_engine import require_mujoco
 
     t0 = time.time()
     require_mujoco("discwalker engines")
-    exp = experiment(args)
+    exp = experiment(args, engines=BOTH)
     if exp["terrain"] is not None or exp["push"] is not None:
         raise InputError("engines: --terrain and --push are not compared (flat ground, no push)")
     with out_dir(args.out, args.force):
