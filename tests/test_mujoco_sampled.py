@@ -150,9 +150,9 @@ def test_the_engine_comparison_takes_the_mujoco_contact_damping():
     from discwalker.app.engines import engine_comparison, stiffness_study
 
     values = {"motors": "ideal", "contact_damping": 2.0}
-    c = engine_comparison(values, steps=2, tail=1)
+    c = engine_comparison(values, steps=4, tail=2)
     assert c["mujoco_settings"]["mujoco"]["solref"][1] == 2.0
-    st = stiffness_study(values, time_constants=(0.005,), steps=2, tail=1)
+    st = stiffness_study(values, time_constants=(0.005,), steps=4, tail=2)
     assert st["dampratio"] == 2.0 and st["mujoco"][0]["settings"]["mujoco"]["solref"][1] == 2.0
     res = cli("simulate", "--contact-damping", 2, "--steps", 1, "--no-figures")
     assert res.returncode == 2 and len(message_lines(res.stderr)) == 1, res.stderr
