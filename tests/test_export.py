@@ -85,14 +85,18 @@ def test_exported_law_of_a_kneed_robot_with_a_torso():
     assert errf.max() <= FLOAT_TOL["rabbit_disc"], errf.max()
 
 
-def test_exported_law_holds_the_knee_as_the_python_law_does():
+@pytest.mark.parametrize("landing", ["hold-knee", "hold-pose"])
+def test_exported_law_holds_the_knee_as_the_python_law_does(landing):
     """rabbit_disc's gait with the landing rule ``hold-knee`` (the swing knee
-    levels off past the end of the step: seeded states reach 0.1 rad past it),
-    2,000 states, double, to 1e-12."""
-    _, m, g, c = setup("rabbit_disc", "paper", landing="hold-knee")
-    assert g.hold_rows()
+    levels off past the end of the step: seeded states reach 0.1 rad past it)
+    or ``hold-pose`` (every row settles past the end and before the start, the
+    ``landing_at`` block), 2,000 states, double, to 1e-12."""
+    _, m, g, c = setup("rabbit_disc", "paper", landing=landing)
+    assert g.hold_rows() if landing == "hold-knee" else g.landing_rows() is not None
     t, q, dq = seeded_states(m, g, 2_000, seed=2)
     assert (q[:, -1] > g.q_minus + g.tangent_margin * g.width).sum() > 100
+    if landing == "hold-pose":
+        assert (q[:, -1] < g.q_plus - g.tangent_margin * g.width).sum() > 100
     codes_py, u_py = python_law(m, c, t, q, dq)
     codes, u, _ = build_host(export_controller(c), "double").law(q, dq, t)
     assert np.array_equal(codes, codes_py)

@@ -153,10 +153,12 @@ OPTIONS: tuple[Option, ...] = (
         "tangent",
         "the tracked shape past the end of the step (a late landing, a step down): "
         "'tangent' continues every shape coordinate along its tangent, 'hold-knee' slows the "
-        "swing knee to a stop short of its limit instead (the nominal step unchanged; "
+        "swing knee to a stop short of its limit instead, 'hold-pose' also stops the swing "
+        "thigh, the torso and the stance knee turning in the world (the swing leg keeps its "
+        "angle of attack: a long landing step on a step down; the nominal step unchanged; "
         "docs/gaits.md)",
         "gait",
-        ("tangent", "hold-knee"),
+        ("tangent", "hold-knee", "hold-pose"),
         robot="knees",
     ),
     Option(

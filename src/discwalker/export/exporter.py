@@ -573,11 +573,11 @@ def _envelope_tables(model, envelope) -> str:
 
 #: the gait's sub-blocks each law reads (the others are dropped from dw_gait)
 GAIT_PARTS = {
-    KIND_PAPER: ("shape_at", "speed_at", "momentum_at"),
-    KIND_HZD: ("shape_at", "disc_ref_at"),
-    KIND_TIME: ("shape_at", "time_ref_at"),
+    KIND_PAPER: ("shape_at", "landing_at", "speed_at", "momentum_at"),
+    KIND_HZD: ("shape_at", "landing_at", "disc_ref_at"),
+    KIND_TIME: ("shape_at", "landing_at", "time_ref_at"),
 }
-_GAIT_SLOTS = ("shape_at", "speed_at", "momentum_at", "disc_ref_at", "time_ref_at")
+_GAIT_SLOTS = ("shape_at", "speed_at", "momentum_at", "disc_ref_at", "time_ref_at", "landing_at")
 
 
 def trim_gait(block: np.ndarray, keep) -> np.ndarray:

@@ -28,7 +28,13 @@ and last ``speed_form``: 0 when the speed coefficients are those of ``V``,
 where ``W <= 0``); ``hold_rows``: a bit mask of the shape rows that level
 off past the end instead of continuing along their tangent (the swing knee
 under the landing rule ``"hold-knee"``, :attr:`discwalker.gait.gait.Gait.landing`;
-0: every row along its tangent), over ``hold_settle`` (units of ``s``).
+0: every row along its tangent), over ``hold_settle`` (units of ``s``);
+``landing_at``: -1, or the offset of a block of four numbers per shape row,
+``(a, l)`` past the end and ``(a, l)`` before the start (the landing rule
+``"hold-pose"``, :meth:`discwalker.gait.gait.Gait.landing_rows`): outside the
+tangent margin, ``d`` from its edge, the row goes on as ``h = h_e + a d +
+sign(d) (h'_e - a) L (1 - exp(-|d| / L))``, ``L = l w`` (C1; its slope
+settles from ``h'_e`` to ``a``; ``l = 0``: along the tangent).
 
 Extensions outside ``[q_plus, q_minus]`` (a perturbed robot leaves the
 nominal interval; the landing rule of ``docs/gait-design.md``): for ``s`` in
@@ -84,6 +90,7 @@ GAIT_HEADER = Layout(
         "speed_form",
         "hold_rows",
         "hold_settle",
+        "landing_at",
     ],
 )
 G_Q_PLUS = GAIT_HEADER["q_plus"]
@@ -102,6 +109,7 @@ G_SPEED_SETTLE = GAIT_HEADER["speed_settle"]
 G_SPEED_FORM = GAIT_HEADER["speed_form"]
 G_HOLD_ROWS = GAIT_HEADER["hold_rows"]
 G_HOLD_SETTLE = GAIT_HEADER["hold_settle"]
+G_LANDING_AT = GAIT_HEADER["landing_at"]
 
 #: head of a piecewise-Chebyshev block; the first piece follows it
 CHEB_HEAD = Layout("piecewise-Chebyshev head", ["n_pieces"])
@@ -165,6 +173,7 @@ def shape_eval(data, o, qN, h, dh, ddh):
         se = 1.0 + mg
     ds = (s - se) * w
     hold = int(data[o + G_HOLD_ROWS])
+    la = int(data[o + G_LANDING_AT])
     for i in range(nr):
         v, d1, d2 = bezier(data, oc + i * (deg + 1), deg, se)
         d1 /= w
@@ -179,6 +188,15 @@ def shape_eval(data, o, qN, h, dh, ddh):
             h[i] = v + d1 * L * (1.0 - e)
             dh[i] = d1 * e
             ddh[i] = -d1 * e / L
+        elif la >= 0 and data[o + la + 4 * i + (1 if ds > 0.0 else 3)] > 0.0:  # settling
+            j = o + la + 4 * i + (0 if ds > 0.0 else 2)
+            a = data[j]
+            L = data[j + 1] * w
+            sg = 1.0 if ds > 0.0 else -1.0
+            e = math.exp(-sg * ds / L)
+            h[i] = v + a * ds + sg * (d1 - a) * L * (1.0 - e)
+            dh[i] = a + (d1 - a) * e
+            ddh[i] = -sg * (d1 - a) * e / L
         else:  # the tangent extension (landing rule)
             h[i] = v + d1 * ds
             dh[i] = d1

@@ -65,12 +65,24 @@ SPEED_SETTLE = 0.02
 #: (``rabbit_disc``: 0.25 rad designed, 0.116 rad when it lands 15 mm low,
 #: and through its limit further down) and the impact on the nearly straight
 #: leg stops ``q_N`` (``dq_N^+ = -0.013`` rad/s against the orbit's 0.280;
-#: docs/gaits.md)
-LANDING_RULES = ("tangent", "hold-knee")
+#: docs/gaits.md); ``"hold-pose"``, the robot's pose in the world levels off
+#: past the end and before the start (:meth:`Gait.landing_rows`): the swing
+#: knee as under ``"hold-knee"``, the swing thigh, the torso and the stance
+#: knee stop turning, so the swing leg stops retracting and lands a long step
+#: ahead of the hip (``rabbit_disc``: a foothold 120 mm low, 15 % of the leg,
+#: walks; along ``"hold-knee"`` the thigh retracts on at 1.4 rad per rad of
+#: ``q_N``, the foot lands behind the hip and the hip falls)
+LANDING_RULES = ("tangent", "hold-knee", "hold-pose")
 #: ``"hold-knee"``: the share of the knee's distance to its limit (at the
 #: tangent margin's end, in the direction it moves) it keeps however late the
 #: foot lands: ``L = (1 - KNEE_RESERVE) |k_lim - h_e| / |h'_e|``
 KNEE_RESERVE = 0.1
+#: ``"hold-pose"``: the length (units of ``s``) over which the pose's angles
+#: level off past the tangent margin (:meth:`Gait.landing_rows`)
+POSE_SETTLE = 0.4
+#: ``"hold-pose"``: how fast the trailing knee flexes before the start of the
+#: step [rad per rad of q_N] (:meth:`Gait.landing_rows`)
+POSE_LIFT = 0.0
 #: the shape coordinate the ``"hold-knee"`` rule holds
 SWING_KNEE = "q_kw"
 
@@ -235,7 +247,10 @@ class Gait:
         rows = self.hold_rows()
         if not rows:
             return 0.0
-        i = rows.bit_length() - 1
+        return self._knee_settle(rows.bit_length() - 1)
+
+    def _knee_settle(self, i: int) -> float:
+        """The knee row ``i``'s settling length (units of ``s``), :meth:`hold_settle`."""
         se = 1.0 + self.tangent_margin
         h = float(bezier_eval(self.shape[i], se)[0])
         dh = float(bezier_eval(self.shape[i], se, 1)[0]) / self.width
@@ -246,20 +261,56 @@ class Gait:
             return 1.0  # nothing moves (or nothing may): any length
         return (1.0 - KNEE_RESERVE) * room / abs(dh) / self.width
 
+    def landing_rows(self) -> np.ndarray | None:
+        """Per shape row ``(a, L / w)`` past the end of the step and before its
+        start (``(n_r, 4)``, the compiled ``landing_at`` block; ``None`` but
+        under ``"hold-pose"``): outside the tangent margin, ``d = q_N - q_e``
+        from its edge ``q_e``, the row goes on as ``h = h_e + a d + sign(d)
+        (h'_e - a) L (1 - exp(-|d| / L))`` (C1: its slope settles from
+        ``h'_e`` to ``a``; ``L = 0``: along the tangent).  ``"hold-pose"``:
+        past the end the swing knee as under ``"hold-knee"``, the stance knee
+        levels off (``a = 0``) and the rows measured from the stance thigh
+        (``q_r``, ``q_t``) take ``a = 1``, so the swing thigh's and the
+        torso's angles in the world level off (``theta = q_N - q_ks - h``)
+        while the stance leg turns on: the swing leg stops retracting and
+        keeps its angle of attack, its foot goes forward and down with the
+        hip and the knee's extension.  Before the start the same, but the
+        swing (trailing) knee flexes at ``lift`` rad per rad of ``q_N``
+        further back (``a = -lift``)."""
+        if self.landing != "hold-pose":
+            return None
+        shape = [c for c in self.coordinates if c not in ("q_d", "q_N")]
+        L = float(self.settings.get("landing_settle", POSE_SETTLE))
+        Lb = float(self.settings.get("landing_settle_start", L))
+        reach = float(self.settings.get("landing_reach", 0.0))
+        lift = float(self.settings.get("landing_lift", POSE_LIFT))
+        out = np.zeros((len(shape), 4))
+        for i, c in enumerate(shape):
+            if c == SWING_KNEE:
+                out[i] = 0.0, self._knee_settle(i), -lift, Lb
+            elif c == "q_r":
+                out[i] = 1.0 + reach, L, 1.0, Lb
+            elif c == "q_t":
+                out[i] = 1.0, L, 1.0, Lb
+            else:
+                out[i] = 0.0, L, 0.0, Lb
+        return out
+
     def with_landing(self, rule: str) -> Gait:
         """This gait with the landing rule ``rule`` (:data:`LANDING_RULES`):
         the same nominal step (its orbit, period and references inside the
         step and over the tangent margin are unchanged), another tracked
-        shape past the end.  ``"hold-knee"`` needs a swing knee."""
+        shape outside it.  ``"hold-knee"`` and ``"hold-pose"`` need a swing
+        knee."""
         from dataclasses import replace
 
         if rule not in LANDING_RULES:
             raise InputError(f"landing rule {rule!r}: one of {', '.join(LANDING_RULES)}")
         if rule == self.landing:
             return self
-        if rule == "hold-knee" and SWING_KNEE not in self.coordinates:
+        if rule != "tangent" and SWING_KNEE not in self.coordinates:
             raise InputError(
-                f"landing rule 'hold-knee': the gait of {self.robot_name!r} has no swing knee "
+                f"landing rule {rule!r}: the gait of {self.robot_name!r} has no swing knee "
                 f"({SWING_KNEE}; its coordinates are {', '.join(self.coordinates)})"
             )
         settings = {k: v for k, v in self.settings.items() if k != "landing"}
@@ -272,7 +323,9 @@ class Gait:
         polynomial continued over :attr:`tangent_margin`, then along its
         tangent (the landing rule; the compiled ``shape_eval``), past the end
         the swing knee's row levelling off instead under :attr:`landing`
-        ``"hold-knee"`` (:meth:`hold_settle`).  ``analytic``:
+        ``"hold-knee"`` (:meth:`hold_settle`), every row settling past the end
+        and before the start under ``"hold-pose"`` (:meth:`landing_rows`).
+        ``analytic``:
         the design's continuation instead (Bezier over :attr:`margin`, then
         C2 Taylor), along which ``S`` and ``h_d`` are integrated."""
         s = self._s(qN)
@@ -283,11 +336,24 @@ class Gait:
         c2 = 1.0 if analytic else 0.0
         hold = 0 if analytic else self.hold_rows()
         L = self.hold_settle() * w if hold else 1.0
+        rows = None if analytic else self.landing_rows()
         h, dh, ddh = [], [], []
         for i, row in enumerate(self.shape):
             v = bezier_eval(row, se)
             d1 = bezier_eval(row, se, 1) / w
             d2 = bezier_eval(row, se, 2) / w**2
+            if rows is not None:  # outside the tangent margin it settles (shape_eval)
+                past = d > 0.0
+                a = np.where(past, rows[i, 0], rows[i, 2])
+                Li = np.where(past, rows[i, 1], rows[i, 3]) * w
+                on = (d != 0.0) & (Li > 0.0)
+                sg = np.where(past, 1.0, -1.0)
+                Ls = np.where(on, Li, 1.0)
+                e = np.exp(-sg * d / Ls)
+                h.append(np.where(on, v + a * d + sg * (d1 - a) * Ls * (1.0 - e), v + d1 * d))
+                dh.append(np.where(on, a + (d1 - a) * e, d1))
+                ddh.append(np.where(d == 0.0, d2, np.where(on, -sg * (d1 - a) * e / Ls, 0.0)))
+                continue
             if (hold >> i) & 1:  # past the end it levels off (the compiled shape_eval)
                 e = np.exp(-np.maximum(d, 0.0) / L)
                 past = d > 0.0
@@ -379,6 +445,12 @@ class Gait:
         head[G["speed_form"]] = float(self.speed_form == "V^2")
         head[G["hold_rows"]] = float(self.hold_rows())
         head[G["hold_settle"]] = self.hold_settle()
+        rows = self.landing_rows()
+        if rows is None:
+            head[G["landing_at"]] = -1
+        else:
+            head[G["landing_at"]] = pos
+            blocks.append(rows.ravel())
         return np.concatenate([head, *blocks])
 
     # ---- persistence -----------------------------------------------------------

@@ -69,6 +69,7 @@ static void shape_eval(dw_real qN, dw_real h[DW_NR], dw_real dh[DW_NR], dw_real 
     const dw_real s = (qN - qp) / w;
     dw_real se = s, ds;
     const int hold = (int)GAIT(HOLD_ROWS);
+    const int la = (int)GAIT(LANDING_AT);
     int i;
     if (s < -mg)
         se = -mg;
@@ -89,6 +90,15 @@ static void shape_eval(dw_real qN, dw_real h[DW_NR], dw_real dh[DW_NR], dw_real 
             h[i] = v + d1 * L * (DW_C(1.0) - e);
             dh[i] = d1 * e;
             ddh[i] = -d1 * e / L;
+        } else if (la >= 0 && dw_gait[la + 4 * i + (ds > DW_C(0.0) ? 1 : 3)] > DW_C(0.0)) {
+            /* settling outside the step ("hold-pose"): the slope from d1 to a */
+            const int j = la + 4 * i + (ds > DW_C(0.0) ? 0 : 2);
+            const dw_real a = dw_gait[j], L = dw_gait[j + 1] * w;
+            const dw_real sg = ds > DW_C(0.0) ? DW_C(1.0) : DW_C(-1.0);
+            const dw_real e = DW_EXP(-sg * ds / L);
+            h[i] = v + a * ds + sg * (d1 - a) * L * (DW_C(1.0) - e);
+            dh[i] = a + (d1 - a) * e;
+            ddh[i] = -sg * (d1 - a) * e / L;
         } else { /* the tangent extension (landing rule) */
             h[i] = v + d1 * ds;
             dh[i] = d1;
