@@ -215,6 +215,11 @@ def compute_mfpt_design(log=print, workers: int = 2, exp=None) -> dict:
 GUARD = {"friction_guard": True}
 HOLD = {**GUARD, "landing": "hold-knee"}
 CLEAR = {**HOLD, "clearance": 0.06}
+#: the landing rule ``hold-pose`` (the swing leg keeps its angle of attack past
+#: the end of the step), with the robot's motors, on the default gait and the
+#: 60 mm-clearance one
+POSE = {**GUARD, "landing": "hold-pose", "motors": "model"}
+POSE_CLEAR = {**POSE, "clearance": 0.06}
 #: hold-knee with a faster speed law: ``beta0`` = 18 /s (4 x the paper's 4.5),
 #: ``gamma`` by the scaling rule (``gamma = beta0 ln(20) / psi_T``, so
 #: ``gamma / beta0`` and the momentum term of ``c`` are unchanged)
@@ -250,6 +255,8 @@ LIMITS = (
         for o in (HOLD, CLEAR)
         for e in (0.5, 0.75)
     ),
+    *(("rabbit_disc", o, e, "rigid") for o in (POSE, POSE_CLEAR) for e in (None, 0.5, 0.75)),
+    *(("rabbit_disc", {**o, **DAMP}, e, "mujoco") for o in (POSE, POSE_CLEAR) for e in (0.5, 0.75)),
 )
 #: the step down (footholds) of the cause: the guard's walk fails at 15 mm
 CAUSE_STEP = -0.015
@@ -465,33 +472,86 @@ GOAL_STEP = -0.12
 
 
 def goal_step() -> dict:
-    """rabbit_disc (guard, hold-knee, the robot's motors, rigid) at a foothold
-    :data:`GOAL_STEP` lower: the walk's status and its landing impact (its
-    ``q_N^-``, swing knee, step length and ``q_N^+``) against the orbit's."""
+    """rabbit_disc (guard, the robot's motors, rigid) at a foothold
+    :data:`GOAL_STEP` lower, landing ``hold-knee`` (``"knee"``) and
+    ``hold-pose`` (``"pose"``): each walk's status, its landing impact (its
+    ``q_N^-``, swing knee, step length, ``q_N^+`` and ``dq_N^+``) and the
+    swing thigh's turn in the world at the end of the tangent margin; the
+    orbit's impact."""
     from discwalker.app.experiment import Experiment
     from discwalker.app.scenario import build_scenario
     from discwalker.closedloop.terrain import Terrain
 
-    exp = Experiment.from_values({**IDEAL, "robot": "rabbit_disc", **HOLD, **MOTORS})
-    sc = build_scenario(exp, start="orbit")
-    tr = sc.loop.with_terrain(Terrain.single(GOAL_STEP, 1)).simulate(sc.x0, steps=LIMIT_STEPS)
-    qn, kw = sc.plant.index("q_N"), sc.plant.index("q_kw")
+    out = {"height": GOAL_STEP}
+    for key, opts in (("knee", {**HOLD, **MOTORS}), ("pose", POSE)):
+        exp = Experiment.from_values({**IDEAL, "robot": "rabbit_disc", **opts})
+        sc = build_scenario(exp, start="orbit")
+        tr = sc.loop.with_terrain(Terrain.single(GOAL_STEP, 1)).simulate(sc.x0, steps=LIMIT_STEPS)
+        qn, kw = sc.plant.index("q_N"), sc.plant.index("q_kw")
 
-    def impact(s):
-        return {
-            "qN_minus": float(s.x_minus[qn]),
-            "kw_minus": float(s.x_minus[kw]),
-            "step_length": float(s.step_length),
-            "qN_plus": float(s.x_plus[qn]),
+        def impact(s, qn=qn, kw=kw, n=sc.plant.n):
+            return {
+                "qN_minus": float(s.x_minus[qn]),
+                "kw_minus": float(s.x_minus[kw]),
+                "step_length": float(s.step_length),
+                "qN_plus": float(s.x_plus[qn]),
+                "dqN_plus": float(s.x_plus[n + qn]),
+            }
+
+        g = sc.gait
+        h, dh, _ = g.shape_ref(g.q_minus + g.tangent_margin * g.width)
+        r, ks = g.coordinates.index("q_r") - 1, g.coordinates.index("q_ks") - 1
+        out[key] = {
+            "status": tr.status.to_dict(),
+            "landing": impact(tr.steps[1]),
+            # the swing thigh's turn in the world, theta = q_N - q_ks - q_r, at the
+            # end of the tangent margin [rad per rad of q_N] (> 0: it retracts)
+            "thigh_rate": float(1.0 - dh[0, ks] - dh[0, r]),
         }
+        out["orbit"] = impact(tr.steps[0])
+        out["hip_min"] = 0.5 * exp.model().params.leg.length  # Checks.hip_min's default
+    out["status"], out["landing"] = out["knee"]["status"], out["knee"]["landing"]
+    return out
 
-    return {
-        "height": GOAL_STEP,
-        "status": tr.status.to_dict(),
-        "orbit": impact(tr.steps[0]),
-        "landing": impact(tr.steps[1]),
-        "hip_min": 0.5 * exp.model().params.leg.length,  # Checks.hip_min's default
-    }
+
+#: the ``hold-pose`` rows walked at every size (5 mm apart, to LIMIT_MAX): the
+#: bisection assumes that a walk that survives a step survives every smaller
+#: one, which MuJoCo's walks do not always do
+SWEEP_MM = 5
+SWEEPS = (
+    (POSE, None, "rigid"),
+    (POSE_CLEAR, 0.5, "rigid"),
+    (POSE_CLEAR, 0.75, "rigid"),
+    ({**POSE_CLEAR, **DAMP}, 0.5, "mujoco"),
+    ({**POSE_CLEAR, **DAMP}, 0.75, "mujoco"),
+)
+
+
+def pose_sweeps() -> list:
+    """rabbit_disc's walks of :data:`SWEEPS` at every :data:`SWEEP_MM` mm
+    down: the sizes that fail, the first failure's reason."""
+    from discwalker.analysis.terrain import edge_position
+    from discwalker.app.experiment import Experiment
+    from discwalker.app.scenario import build_scenario
+    from discwalker.closedloop.terrain import Profile, Terrain
+
+    out = []
+    for opts, edge, engine in SWEEPS:
+        exp = Experiment.from_values({**IDEAL, "robot": "rabbit_disc", "engine": engine, **opts})
+        sc = build_scenario(exp, start="orbit")
+        xe = None if edge is None else edge_position(sc.loop, sc.x0, 1, edge)
+        fails, first = [], None
+        for mm in range(SWEEP_MM, round(1000 * LIMIT_MAX) + 1, SWEEP_MM):
+            h = -mm / 1000
+            lp = sc.loop.with_terrain(Terrain.single(h, 1) if xe is None else Profile.step(xe, h))
+            tr = exp.simulate(lp, sc.x0, steps=LIMIT_STEPS, record=False)
+            if not tr.status.ok:
+                fails.append(mm)
+                first = first or tr.status.message
+        out.append({"clearance": opts.get("clearance"), "edge": edge, "engine": engine,
+                    "contact_damping": opts.get("contact_damping"), "fails": fails,
+                    "first": first})  # fmt: skip
+    return out
 
 
 def hold_failure(rows: list) -> dict:
@@ -553,6 +613,7 @@ def compute_limits(log=print) -> dict:
         "mujoco_bounce": mujoco_bounce(rows),
         "motors_cause": motors_cause(rows),
         "goal_step": goal_step(),
+        "pose_sweeps": pose_sweeps(),
         "clearance_tries": clearance_tries(),
         "rabbit_mujoco_flat": flat.status.to_dict(),
         "tiles": {"footholds": feet, "tiles": tiles, "std": std, "width": width},
@@ -817,7 +878,10 @@ def limits_values(res: dict) -> dict:
         "clearance_tries": clr,
         "limits_table": "\n".join(rows),
         "limit_steps": LIMIT_STEPS,
+        "sweep_mm": SWEEP_MM,
         **goal_values(goal),
+        "goal_verdict": goal_verdict(goal),
+        "pose_sweeps": sweep_values(lim["pose_sweeps"]),
         **cause_values(lim["landing_cause"]),
         **bounce_values(lim["mujoco_bounce"], lim["rows"]),
         **motors_values(lim["motors_cause"], lim["rows"]),
@@ -836,6 +900,68 @@ def limits_values(res: dict) -> dict:
         "tiles_tiles": mc(t["tiles"]),
         "tiles_trials": t["tiles"]["trials"],
     }
+
+
+#: the issue's goal [% of the leg] and where it is judged (engine, ground)
+GOAL_PCT = {"up": 5.0, "down": 15.0}
+GOAL_GROUNDS = {
+    "rigid footholds": ("rigid", "footholds"),
+    "rigid real steps": ("rigid", "edge"),
+    "MuJoCo (real steps)": ("mujoco", "edge"),
+}
+
+
+def goal_verdict(goal: dict) -> str:
+    """Where the best rows reach the goal's step up and step down."""
+    out = []
+    for k, need in GOAL_PCT.items():
+        yes = [n for n, (e, g) in GOAL_GROUNDS.items() if goal.get((e, g, k), (0.0,))[0] >= need]
+        no = [n for n in GOAL_GROUNDS if n not in yes]
+        s = f"{need:g} % {k} is reached on " + (", ".join(yes) if yes else "none")
+        if no:
+            s += f", **not on {' nor '.join(no)}**"
+        out.append(s)
+    return "; ".join(out)
+
+
+def sweep_values(sweeps: list) -> str:
+    """One line per :func:`pose_sweeps` walk set: its ground, the sizes that
+    walk every :data:`SWEEP_MM` mm from the first, the first failure."""
+    out = []
+    for w in sweeps:
+        ground = "footholds" if w["edge"] is None else f"edge at {w['edge']:g} of a step"
+        how = ("default gait" if w["clearance"] is None
+               else f"gait with {1000 * w['clearance']:g} mm clearance")  # fmt: skip
+        if w["contact_damping"] is not None:
+            how += f", contact damping ratio {w['contact_damping']:g}"
+        f = w["fails"]
+        if not f:
+            got = f"every size walks, to {1000 * LIMIT_MAX:g} mm"
+        else:
+            got = f'every size walks to {f[0] - SWEEP_MM} mm; {f[0]} mm: "{w["first"]}"'
+            if len(f) < f[-1] // SWEEP_MM - f[0] // SWEEP_MM + 1:
+                got += f" (failing sizes: {', '.join(str(x) for x in f)} mm)"
+        out.append(f"- {w['engine']}, {ground}, {how}: {got}")
+    goal = round(-1000 * GOAL_STEP)
+    reach = {"rigid": [], "mujoco": []}
+    for w in sweeps:
+        first = w["fails"][0] if w["fails"] else None
+        where = "footholds" if w["edge"] is None else f"the edge at {w['edge']:g} of a step"
+        reach[w["engine"]].append((first is None or first > goal, where))
+    parts = []
+    for eng, name in (("rigid", "the rigid engine"), ("mujoco", "MuJoCo")):
+        yes = [w for ok, w in reach[eng] if ok]
+        no = [w for ok, w in reach[eng] if not ok]
+        s = f"on {name} on {' and '.join(yes)}" if yes else f"on {name} on none"
+        if no:
+            s += f", not on {' nor '.join(no)}"
+        parts.append(s)
+    out.append(
+        f"\nJudged by these walks, every step down to the goal's {goal} mm walks "
+        + "; ".join(parts)
+        + "."
+    )
+    return "\n".join(out)
 
 
 def goal_values(goal: dict) -> dict:
@@ -862,6 +988,14 @@ def goal_step_values(g: dict) -> dict:
         "goal_qn_plus": f"{la['qN_plus']:.3g}",
         "goal_qn_plus0": f"{o['qN_plus']:.3g}",
         "goal_hip_min": f"{g['hip_min']:g}",
+        "goal_thigh_rate": f"{g['knee']['thigh_rate']:.2g}",
+        "goal_pose_status": g["pose"]["status"]["message"],
+        "goal_pose_len": f"{g['pose']['landing']['step_length']:.3g}",
+        "goal_pose_qn_minus": f"{g['pose']['landing']['qN_minus']:.3g}",
+        "goal_pose_qn_plus": f"{g['pose']['landing']['qN_plus']:.3g}",
+        "goal_pose_kw": f"{g['pose']['landing']['kw_minus']:.3g}",
+        "goal_pose_dqn_plus": f"{g['pose']['landing']['dqN_plus']:.3g}",
+        "goal_dqn_plus0": f"{o['dqN_plus']:.3g}",
     }
 
 

@@ -224,7 +224,7 @@ def test_the_held_pose_is_the_compiled_one_and_levels_the_world_angles_off(posed
     assert hf[0, 3] == pytest.approx(KNEE_RESERVE * he, rel=1e-6)
     # along the tangent the swing thigh retracts on: 1.4 rad per rad of q_N
     _, dht, _ = plain.shape_ref(far)
-    assert 1 - dht[0, 2] - dht[0, 0] > 1.0
+    assert 1 - dht[0, 2] - dht[0, 0] == pytest.approx(1.40, abs=0.01)
     # the rule travels with the gait file
     back = Gait.from_dict(g.to_dict())
     assert back.landing == "hold-pose"
