@@ -220,6 +220,9 @@ CLEAR = {**HOLD, "clearance": 0.06}
 #: 60 mm-clearance one
 POSE = {**GUARD, "landing": "hold-pose", "motors": "model"}
 POSE_CLEAR = {**POSE, "clearance": 0.06}
+#: ... and a gait with 90 mm of clearance: on real steps the trailing foot must
+#: clear the upper level it leaves (60 mm: it scuffs from about 100 mm down)
+POSE_CLEAR9 = {**POSE, "clearance": 0.09}
 #: hold-knee with a faster speed law: ``beta0`` = 18 /s (4 x the paper's 4.5),
 #: ``gamma`` by the scaling rule (``gamma = beta0 ln(20) / psi_T``, so
 #: ``gamma / beta0`` and the momentum term of ``c`` are unchanged)
@@ -256,7 +259,14 @@ LIMITS = (
         for e in (0.5, 0.75)
     ),
     *(("rabbit_disc", o, e, "rigid") for o in (POSE, POSE_CLEAR) for e in (None, 0.5, 0.75)),
-    *(("rabbit_disc", {**o, **DAMP}, e, "mujoco") for o in (POSE, POSE_CLEAR) for e in (0.5, 0.75)),
+    # real steps only: on footholds a walk of this gait 164 mm down (bisecting
+    # between 128 and 200 mm) stalls the integrator in step 3 (t = 3.03 s)
+    *(("rabbit_disc", POSE_CLEAR9, e, "rigid") for e in (0.5, 0.75)),
+    *(
+        ("rabbit_disc", {**o, **DAMP}, e, "mujoco")
+        for o in (POSE, POSE_CLEAR, POSE_CLEAR9)
+        for e in (0.5, 0.75)
+    ),
 )
 #: the step down (footholds) of the cause: the guard's walk fails at 15 mm
 CAUSE_STEP = -0.015
@@ -524,6 +534,11 @@ SWEEPS = (
     (POSE_CLEAR, 0.75, "rigid"),
     ({**POSE_CLEAR, **DAMP}, 0.5, "mujoco"),
     ({**POSE_CLEAR, **DAMP}, 0.75, "mujoco"),
+    (POSE_CLEAR9, 0.5, "rigid"),
+    (POSE_CLEAR9, 0.75, "rigid"),
+    ({**POSE_CLEAR9, **DAMP}, 0.5, "mujoco"),
+    ({**POSE_CLEAR9, **DAMP}, 0.75, "mujoco"),
+    ({**POSE_CLEAR9}, 0.75, "mujoco"),
 )
 
 
@@ -881,6 +896,7 @@ def limits_values(res: dict) -> dict:
         "sweep_mm": SWEEP_MM,
         **goal_values(goal),
         "goal_verdict": goal_verdict(goal),
+        **pose9_up(lim["rows"]),
         "pose_sweeps": sweep_values(lim["pose_sweeps"]),
         **cause_values(lim["landing_cause"]),
         **bounce_values(lim["mujoco_bounce"], lim["rows"]),
@@ -911,6 +927,16 @@ GOAL_GROUNDS = {
 }
 
 
+def pose9_up(rows: list) -> dict:
+    """The step up of the 90 mm-clearance gait under ``hold-pose`` (rigid,
+    edge at :data:`BOUNCE_EDGE`): its percentage of the leg and why it fails."""
+    d = terrain_row(rows, POSE_CLEAR9, "rigid", BOUNCE_EDGE)
+    return {
+        "pose9_up": f"{100 * abs(d['up']['height']) / d['leg']:.2g} %",
+        "pose9_up_why": d["up"]["reason"],
+    }
+
+
 def goal_verdict(goal: dict) -> str:
     """Where the best rows reach the goal's step up and step down."""
     out = []
@@ -934,6 +960,9 @@ def sweep_values(sweeps: list) -> str:
                else f"gait with {1000 * w['clearance']:g} mm clearance")  # fmt: skip
         if w["contact_damping"] is not None:
             how += f", contact damping ratio {w['contact_damping']:g}"
+        elif w["engine"] == "mujoco":
+            how += ", MuJoCo's default contact"
+        w["label"] = f"{ground} ({how})"
         f = w["fails"]
         if not f:
             got = f"every size walks, to {1000 * LIMIT_MAX:g} mm"
@@ -946,19 +975,18 @@ def sweep_values(sweeps: list) -> str:
     reach = {"rigid": [], "mujoco": []}
     for w in sweeps:
         first = w["fails"][0] if w["fails"] else None
-        where = "footholds" if w["edge"] is None else f"the edge at {w['edge']:g} of a step"
-        reach[w["engine"]].append((first is None or first > goal, where))
+        reach[w["engine"]].append((first is None or first > goal, w["label"]))
     parts = []
     for eng, name in (("rigid", "the rigid engine"), ("mujoco", "MuJoCo")):
         yes = [w for ok, w in reach[eng] if ok]
         no = [w for ok, w in reach[eng] if not ok]
-        s = f"on {name} on {' and '.join(yes)}" if yes else f"on {name} on none"
+        s = f"on {name} on {'; '.join(yes)}" if yes else f"on {name} on none"
         if no:
-            s += f", not on {' nor '.join(no)}"
+            s += f"; not on {'; '.join(no)}"
         parts.append(s)
     out.append(
         f"\nJudged by these walks, every step down to the goal's {goal} mm walks "
-        + "; ".join(parts)
+        + ". And ".join(parts)
         + "."
     )
     return "\n".join(out)
