@@ -97,8 +97,10 @@ def test_momentum_periodicity_matches_the_impact():
     assert abs((g.S(g.q_minus)[0][0] - g.S(g.q_plus)[0][0]) - (om[0] - (W @ om)[0])) < 1e-10
 
 
-@pytest.mark.parametrize("target", [0.0, 5.0, -3.0])
+@pytest.mark.parametrize("target", [0.0, 5.0, -1.0])
 def test_requested_mean_disc_speed_is_met_in_closed_loop(target):
+    """Forward, none, backward (-1 rad/s: its design takes 4.5 s of CPU, -3
+    rad/s 23 s)."""
     tr = nominal_run("compass_disc", 12, target)
     for s in tr.steps:
         assert abs(s.mean_disc_speed - target) < 1e-7
@@ -223,9 +225,13 @@ def test_design_reports_what_it_promises():
 
 
 def test_uphill_request_fails_with_the_gravity_impulse_message():
+    """11.5 deg uphill with 5 deg steps: the stance leg leans 6.5 to 16.5 deg
+    back from the vertical (the hip behind the stance foot all step), so the
+    net gravity impulse is negative.  At 12 deg steps the message is the
+    same, after 41 s of CPU of multi-start instead of 7."""
     r = robot("compass_disc").with_params(slope=-0.2)
     with pytest.raises(dw.DesignError, match="net gravity impulse over the step is negative"):
-        design_gait(r, step_angle=np.radians(12))
+        design_gait(r, step_angle=np.radians(5))
 
 
 def test_bad_requests_are_input_errors():

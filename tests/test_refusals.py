@@ -370,29 +370,32 @@ def test_a_second_process_waits_for_the_first_compile(tmp_path):
 
 def test_a_damaged_kernel_module_is_rebuilt_by_the_command(tmp_path):
     """The same through the command: a copy of this session's generated
-    dynamics of compass_gait in a fresh cache, cut mid-docstring, is rebuilt
-    (a notice, the walker's numbers) instead of a SyntaxError on every run.
-    The session's numba cache of the package's own code is kept (the
-    generated modules' numba caches are by path, so theirs are fresh): 26 s
-    instead of 42 s quiet."""
+    dynamics of compass_disc in a fresh cache, cut mid-docstring, is rebuilt
+    (a notice, the paper's gait's numbers) instead of a SyntaxError on every
+    run.  ``design`` of the shipped paper's gait loads the dynamics and no
+    closed loop (whose numba cache is by path: a fresh cache would compile
+    it anew, 28 s of CPU); the session's numba cache of the package's own
+    code is kept."""
     import discwalker as dw
+    from discwalker.app.experiment import Experiment
 
-    r = dw.load_robot("compass_gait")
+    r = dw.load_robot("compass_disc")
     src = Path(r.kernels.__file__)
-    dst = tmp_path / src.parent.name / src.name
-    dst.parent.mkdir()
+    dst = tmp_path / "cache" / src.parent.name / src.name
+    dst.parent.mkdir(parents=True)
     text = src.read_text()
     dst.write_text(text[: text.index('"""', 10) + 20])
-    env = {**os.environ, "DISCWALKER_CACHE_DIR": str(tmp_path)}
+    env = {**os.environ, "DISCWALKER_CACHE_DIR": str(tmp_path / "cache")}
     res = subprocess.run(
-        [sys.executable, "-m", "discwalker.cli", "passive", "--robot", "compass_gait", "--json"],
-        capture_output=True,
-        text=True,
-        env=env,
-    )
+        [sys.executable, "-m", "discwalker.cli", "design", "--robot", "compass_disc", "--json",
+         "--out", str(tmp_path / "g.json")],
+        capture_output=True, text=True, env=env,
+    )  # fmt: skip
     assert res.returncode == 0, res.stderr
     assert "is damaged" in res.stderr and "Traceback" not in res.stderr
-    assert json.loads(res.stdout)["status"] == "stable"
+    exp = Experiment.from_values({})
+    paper = exp.gait(exp.model())
+    assert json.loads(res.stdout)["period"] == paper.info["period"]
     assert dst.read_text() == src.read_text()
 
 

@@ -57,10 +57,12 @@ def test_default_start_walks_down_a_slope():
 
 
 def test_slope_is_in_degrees_on_the_command_line(tmp_path):
-    res = cli("design", "--slope", "2", "--json", "--out", tmp_path / "g.json")
+    """2.8648 deg is 0.0500002 rad (the slope of the walk above, so that its
+    designed gait is the cached one: a design takes about 12 s of CPU)."""
+    res = cli("design", "--slope", "2.8648", "--json", "--out", tmp_path / "g.json")
     assert res.returncode == 0, res.stderr
     g = json.loads((tmp_path / "g.json").read_text())
-    assert abs(g["robot_params"]["environment"]["slope"] - 0.034906585039886591) < 1e-15
+    assert abs(g["robot_params"]["environment"]["slope"] - 0.05000019241113355) < 1e-15
 
 
 def test_resting_swing_foot_in_the_air_is_allowed_and_said():
