@@ -139,13 +139,29 @@ def robot(name: str) -> dw.Robot:
 
 @functools.cache
 def designed(name: str, degrees: float):
-    """A fresh design (SLSQP, not the gait cache) of preset ``name`` at a step
-    angle of ``degrees``, done once per test session: the modules that need
-    compass_disc's 12-degree gait share it (a design takes about 6 s; a Gait
-    is frozen)."""
+    """A fresh design (SLSQP by this session's code on this machine, not a
+    shipped reference gait) of preset ``name`` at a step angle of
+    ``degrees``, done once per test session: the modules that need
+    compass_disc's 12-degree gait share it (a design takes 5 to 25 s of
+    CPU; a Gait is frozen).  The pytest-xdist workers share it too: the
+    first to need it designs it into the compile cache under the gait
+    cache's key (the robot, the settings and the design code's fingerprint:
+    a change of the design code designs anew), the other waits for it."""
+    from discwalker.app.gait_cache import gait_key
+    from discwalker.dynamics.codegen import cache_root, generation_lock
     from discwalker.gait.design import design_gait
+    from discwalker.gait.gait import Gait
+    from discwalker.gait.settings import DesignSettings
 
-    return design_gait(robot(name), step_angle=np.radians(degrees))
+    r = robot(name)
+    st = DesignSettings(step_angle=np.radians(degrees))
+    path = cache_root() / "designed" / f"{gait_key(r, st)}.json"
+    with generation_lock(path.parent, f"the test design of {name} at {degrees} deg"):
+        if path.exists():
+            return Gait.load(path)
+        gait = design_gait(r, st)
+        gait.save(path)
+    return gait
 
 
 @pytest.fixture
