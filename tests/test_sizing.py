@@ -45,6 +45,11 @@ def test_size_names_the_lightest_disc_and_a_lighter_one_fails(tmp_path):
     assert lighter["mass"] == pytest.approx(LIGHTER * best["mass"])
     assert lighter["radius"] == best["radius"] and lighter["gear"] == best["gear"]
     assert lighter["failures"], "the disc 10 % lighter meets every target"
+    # the refinement's rows follow the grid's two (``refined`` was empty: the
+    # grid's list grew with them); it stopped on that disc: its row is reused,
+    # not designed again
+    assert res["refined"] == list(range(2, len(res["rows"]))) and len(res["rows"]) > 3
+    assert [r["mass"] for r in res["rows"]].count(lighter["mass"]) == 1
     assert all(res["rows"][i]["verified"] for i in res["frontier"]) and best["verified"]
     chosen = load_params(res["chosen_file"])
     assert chosen.disc.mass == pytest.approx(best["mass"])

@@ -275,7 +275,7 @@ def size_sweep(
         "robot": robot,
         "shape": shape,
         "gear": axes["gear"],
-        "designs": designs,
+        "designs": list(designs),  # the grid's, then the refinement's (appended)
         "dir": str((out / "designs").resolve()),
         "values": dict(values or {}),
         "terrain_std": float(terrain_std),
@@ -328,9 +328,20 @@ def size_sweep(
         res["chosen_file"] = str(chosen)
         res["refined"] = [r["index"] for r in rows[len(designs) :]]
         # the disc 10 % lighter, same radius and gear: which target does it miss?
-        lighter = _evaluate_new(spec, rows, LIGHTER * best["mass"], best["radius"], best["gear"])
-        lighter["failures"] = targets.failures(lighter)
-        lighter["meets"] = not lighter["failures"]
+        # (the refinement's last probe where it stopped there: not designed twice)
+        mass = LIGHTER * best["mass"]
+        lighter = next(
+            (
+                r
+                for r in rows[len(designs) :]
+                if (r["mass"], r["radius"], r["gear"]) == (mass, best["radius"], best["gear"])
+            ),
+            None,
+        )
+        if lighter is None:
+            lighter = _evaluate_new(spec, rows, mass, best["radius"], best["gear"])
+            lighter["failures"] = targets.failures(lighter)
+            lighter["meets"] = not lighter["failures"]
         res["lighter"] = lighter
     res["wall_time_s"] = time.time() - t0
     (out / "size.json").write_text(json.dumps(res, indent=1, default=float) + "\n")
