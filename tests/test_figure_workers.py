@@ -87,10 +87,9 @@ def test_figures_drawn_by_workers_equal_those_drawn_in_the_caller(tmp_path):
         import discwalker as dw
         from discwalker.closedloop.loop import ClosedLoop
         from discwalker.control.controllers import PaperController
-        from discwalker.gait.design import design_gait
         from discwalker.viz.walk_plot import write_walk_figures
         r = dw.load_robot("compass_disc")
-        g = design_gait(r, step_angle=np.radians(12))
+        g = dw.design_gait(r, step_angle=np.radians(12))  # the shipped paper's gait
         loop = ClosedLoop(r, PaperController(r, g, beta0=4.5, gamma=0.35).blocks())
         tr = loop.simulate(np.r_[0.0, np.radians(-20), np.radians(-10), 0, 0, 0], steps=3)
         with workers:

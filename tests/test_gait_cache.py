@@ -64,12 +64,18 @@ def test_no_cache_designs_anew_and_other_requests_are_not_served(monkeypatch, tm
 
 @pytest.mark.slow
 def test_a_fresh_design_agrees_with_the_reference_to_the_design_spread():
-    from discwalker.gait.design import design_gait
+    """The session's fresh design of the paper's gait (``conftest.designed``:
+    the same robot and settings as the experiment's default) against the
+    shipped reference."""
+    from conftest import designed, robot
+    from discwalker.gait.settings import DesignSettings
 
     exp = Experiment.from_values({})
     model, st = exp.model(), exp.design_settings()
+    assert st == DesignSettings(step_angle=np.radians(12.0))
+    assert model.params.to_dict() == robot("compass_disc").params.to_dict()
     ref = gc.reference_gait(model, st)
-    fresh = design_gait(model, st)
+    fresh = designed("compass_disc", 12)
     for k in ("period", "step_length", "effort"):
         a, b = fresh.info[k], ref.info[k]
         assert abs(a - b) <= DESIGN_SPREAD * abs(b), (k, a, b)
