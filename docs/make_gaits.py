@@ -929,9 +929,13 @@ GOAL_GROUNDS = {
 
 def pose9_up(rows: list) -> dict:
     """The step up of the 90 mm-clearance gait under ``hold-pose`` (rigid,
-    edge at :data:`BOUNCE_EDGE`): its percentage of the leg and why it fails."""
+    edge at :data:`BOUNCE_EDGE`): its percentage of the leg and why it fails;
+    the rule's settling length (``gait.POSE_SETTLE``)."""
+    from discwalker.gait.gait import POSE_SETTLE
+
     d = terrain_row(rows, POSE_CLEAR9, "rigid", BOUNCE_EDGE)
     return {
+        "pose_settle": f"{POSE_SETTLE:g}",
         "pose9_up": f"{100 * abs(d['up']['height']) / d['leg']:.2g} %",
         "pose9_up_why": d["up"]["reason"],
     }
