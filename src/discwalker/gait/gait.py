@@ -78,11 +78,10 @@ LANDING_RULES = ("tangent", "hold-knee", "hold-pose")
 #: foot lands: ``L = (1 - KNEE_RESERVE) |k_lim - h_e| / |h'_e|``
 KNEE_RESERVE = 0.1
 #: ``"hold-pose"``: the length (units of ``s``) over which the pose's angles
-#: level off past the tangent margin (:meth:`Gait.landing_rows`)
+#: level off past the tangent margin (:meth:`Gait.landing_rows`); chosen on
+#: ``rabbit_disc``'s foothold steps down (guard, its motors, every 10 mm to
+#: 200 mm): 0.4 walks them all, 0.1 to 0.3 and 0.5 to 1.0 fail some
 POSE_SETTLE = 0.4
-#: ``"hold-pose"``: how fast the trailing knee flexes before the start of the
-#: step [rad per rad of q_N] (:meth:`Gait.landing_rows`)
-POSE_LIFT = 0.0
 #: the shape coordinate the ``"hold-knee"`` rule holds
 SWING_KNEE = "q_kw"
 
@@ -267,33 +266,28 @@ class Gait:
         under ``"hold-pose"``): outside the tangent margin, ``d = q_N - q_e``
         from its edge ``q_e``, the row goes on as ``h = h_e + a d + sign(d)
         (h'_e - a) L (1 - exp(-|d| / L))`` (C1: its slope settles from
-        ``h'_e`` to ``a``; ``L = 0``: along the tangent).  ``"hold-pose"``:
-        past the end the swing knee as under ``"hold-knee"``, the stance knee
-        levels off (``a = 0``) and the rows measured from the stance thigh
-        (``q_r``, ``q_t``) take ``a = 1``, so the swing thigh's and the
-        torso's angles in the world level off (``theta = q_N - q_ks - h``)
-        while the stance leg turns on: the swing leg stops retracting and
-        keeps its angle of attack, its foot goes forward and down with the
-        hip and the knee's extension.  Before the start the same, but the
-        swing (trailing) knee flexes at ``lift`` rad per rad of ``q_N``
-        further back (``a = -lift``)."""
+        ``h'_e`` to ``a``; ``L = 0``: along the tangent).  ``"hold-pose"``,
+        past the end and before the start alike, over ``L =``
+        :data:`POSE_SETTLE` ``w``: the swing knee as under ``"hold-knee"``
+        (its own length; before the start over ``L``), the stance knee levels
+        off (``a = 0``) and the rows measured from the stance thigh (``q_r``,
+        ``q_t``) take ``a = 1``, so the swing thigh's and the torso's angles in
+        the world level off (``theta = q_N - q_ks - h``) while the stance leg
+        turns on: the swing leg stops retracting and keeps its angle of
+        attack, its foot goes forward and down with the hip and the knee's
+        extension."""
         if self.landing != "hold-pose":
             return None
         shape = [c for c in self.coordinates if c not in ("q_d", "q_N")]
-        L = float(self.settings.get("landing_settle", POSE_SETTLE))
-        Lb = float(self.settings.get("landing_settle_start", L))
-        reach = float(self.settings.get("landing_reach", 0.0))
-        lift = float(self.settings.get("landing_lift", POSE_LIFT))
+        L = POSE_SETTLE
         out = np.zeros((len(shape), 4))
         for i, c in enumerate(shape):
             if c == SWING_KNEE:
-                out[i] = 0.0, self._knee_settle(i), -lift, Lb
-            elif c == "q_r":
-                out[i] = 1.0 + reach, L, 1.0, Lb
-            elif c == "q_t":
-                out[i] = 1.0, L, 1.0, Lb
+                out[i] = 0.0, self._knee_settle(i), 0.0, L
+            elif c in ("q_r", "q_t"):
+                out[i] = 1.0, L, 1.0, L
             else:
-                out[i] = 0.0, L, 0.0, Lb
+                out[i] = 0.0, L, 0.0, L
         return out
 
     def with_landing(self, rule: str) -> Gait:
