@@ -25,6 +25,19 @@ LEG = 0.8  # rabbit_disc's leg [m] (its preset)
 STEPS = 8
 
 
+def compiled_is_numpy(g, blk, x):
+    """The compiled ``shape_eval`` of the packed gait ``blk`` at ``q_N = x``
+    equals ``g.shape_ref`` (h, h', h'') to 1e-12; returns ``shape_ref``'s h."""
+    n = g.n_shape
+    h, dh, ddh = np.zeros(n), np.zeros(n), np.zeros(n)
+    K.shape_eval(blk, 0, x, h, dh, ddh)
+    hn, dhn, ddhn = g.shape_ref(x)
+    np.testing.assert_allclose(h, hn[0], rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(dh, dhn[0], rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(ddh, ddhn[0], rtol=1e-12, atol=1e-12)
+    return hn
+
+
 def scenario(landing, motors="ideal"):
     exp = Experiment.from_values(
         {"motors": motors, "robot": "rabbit_disc", "friction_guard": True, "landing": landing}
@@ -92,15 +105,9 @@ def test_the_held_knee_is_the_compiled_one_and_stops_short_of_its_limit(held):
     g = held.gait
     assert g.landing == "hold-knee" and g.hold_rows() == 1 << 3  # q_kw, the 4th shape row
     blk = g.pack()
-    n = g.n_shape
-    h, dh, ddh = np.zeros(n), np.zeros(n), np.zeros(n)
     plain = g.with_landing("tangent")
     for x in np.linspace(g.q_plus - 0.3, g.q_minus + 0.6, 181):
-        K.shape_eval(blk, 0, x, h, dh, ddh)
-        hn, dhn, ddhn = g.shape_ref(x)
-        np.testing.assert_allclose(h, hn[0], rtol=1e-12, atol=1e-12)
-        np.testing.assert_allclose(dh, dhn[0], rtol=1e-12, atol=1e-12)
-        np.testing.assert_allclose(ddh, ddhn[0], rtol=1e-12, atol=1e-12)
+        hn = compiled_is_numpy(g, blk, x)
         # only the swing knee past the end differs from the tangent rule
         ht = plain.shape_ref(x)[0][0]
         np.testing.assert_array_equal(hn[0, :3], ht[:3])
@@ -195,16 +202,10 @@ def test_the_held_pose_is_the_compiled_one_and_levels_the_world_angles_off(posed
     rows = g.landing_rows()
     assert g.landing == "hold-pose" and g.hold_rows() == 0 and rows.shape == (4, 4)
     blk = g.pack()
-    n = g.n_shape
-    h, dh, ddh = np.zeros(n), np.zeros(n), np.zeros(n)
     plain = g.with_landing("tangent")
     m = g.tangent_margin * g.width
     for x in np.linspace(g.q_plus - 0.4, g.q_minus + 0.6, 201):
-        K.shape_eval(blk, 0, x, h, dh, ddh)
-        hn, dhn, ddhn = g.shape_ref(x)
-        np.testing.assert_allclose(h, hn[0], rtol=1e-12, atol=1e-12)
-        np.testing.assert_allclose(dh, dhn[0], rtol=1e-12, atol=1e-12)
-        np.testing.assert_allclose(ddh, ddhn[0], rtol=1e-12, atol=1e-12)
+        hn = compiled_is_numpy(g, blk, x)
         if g.q_plus - m <= x <= g.q_minus + m:  # the nominal step and its margin unchanged
             np.testing.assert_array_equal(hn, plain.shape_ref(x)[0])
     # C1 across both ends of the tangent margin
