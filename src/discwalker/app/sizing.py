@@ -328,16 +328,11 @@ def size_sweep(
         res["chosen_file"] = str(chosen)
         res["refined"] = [r["index"] for r in rows[len(designs) :]]
         # the disc 10 % lighter, same radius and gear: which target does it miss?
-        # (the refinement's last probe where it stopped there: not designed twice)
+        # (the refinement's last probe where it stopped there, of best's radius
+        # and gear as all its probes: not designed twice)
         mass = LIGHTER * best["mass"]
-        lighter = next(
-            (
-                r
-                for r in rows[len(designs) :]
-                if (r["mass"], r["radius"], r["gear"]) == (mass, best["radius"], best["gear"])
-            ),
-            None,
-        )
+        done = [r for r in rows[len(designs) :] if r["mass"] == mass]
+        lighter = done[-1] if done else None
         if lighter is None:
             lighter = _evaluate_new(spec, rows, mass, best["radius"], best["gear"])
             lighter["failures"] = targets.failures(lighter)

@@ -209,6 +209,11 @@ class Gait:
     def n_shape(self) -> int:
         return self.shape.shape[0]
 
+    @property
+    def shape_coordinates(self) -> list[str]:
+        """The names of the shape rows: the coordinates but ``q_d`` and ``q_N``."""
+        return [c for c in self.coordinates if c not in ("q_d", "q_N")]
+
     def _s(self, qN):
         return (np.atleast_1d(np.asarray(qN, dtype=float)) - self.q_plus) / self.width
 
@@ -234,7 +239,7 @@ class Gait:
         ``hold_rows``): the swing knee's under ``"hold-knee"``, else 0."""
         if self.landing != "hold-knee":
             return 0
-        shape = [c for c in self.coordinates if c not in ("q_d", "q_N")]
+        shape = self.shape_coordinates
         return 1 << shape.index(SWING_KNEE) if SWING_KNEE in shape else 0
 
     def hold_settle(self) -> float:
@@ -278,10 +283,9 @@ class Gait:
         extension."""
         if self.landing != "hold-pose":
             return None
-        shape = [c for c in self.coordinates if c not in ("q_d", "q_N")]
         L = POSE_SETTLE
-        out = np.zeros((len(shape), 4))
-        for i, c in enumerate(shape):
+        out = np.zeros((self.n_shape, 4))
+        for i, c in enumerate(self.shape_coordinates):
             if c == SWING_KNEE:
                 out[i] = 0.0, self._knee_settle(i), 0.0, L
             elif c in ("q_r", "q_t"):

@@ -27,7 +27,7 @@ def design_figure(gait, stem):
         f"{gait.info['step_angle_deg']:.3g} deg, period {gait.period:.3f} s, "
         f"speed {gait.info['speed']:.3f} m/s",
     )
-    names = [c for c in gait.coordinates if c not in ("q_d", "q_N")]
+    names = gait.shape_coordinates
     h = np.degrees(np.array(s["h_r"]))
     for j, n in enumerate(names):
         ax[0, 0].plot(qN, h[:, j], color=COLORS[j], label=n)
