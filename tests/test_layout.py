@@ -60,9 +60,12 @@ def test_the_packed_data_vector_follows_its_header():
     H = L.HEADER
     assert data[H["size"]] == data.size
     # every block starts after the header and inside the vector
-    blocks = [k for k in H.names if k not in ("size", "kind", "same_model", "spare")]
+    blocks = [k for k in H.names if k not in ("size", "kind", "same_model", "law", "estimate")]
     starts = sorted(int(data[H[k]]) for k in blocks if data[H[k]] >= 0)
     assert starts[0] == len(H) and starts[-1] < data.size and len(set(starts)) == len(starts)
+    # the law's address is this process's cfunc (the compiled loop calls it there);
+    # no sensor suite, no estimator's
+    assert data[H["law"]] == loop.loop.law.address > 0 and data[H["estimate"]] == 0.0
     # the plant's parameters sit where the compiled code reads them
     o = int(data[H["plant"]])
     k = loop.plant.kernels

@@ -40,7 +40,7 @@ from discwalker.control._qp import QP_OK, solve_qp
 from discwalker.gait._kernels import G_Q_MINUS, G_Q_PLUS, G_TANGENT_MARGIN, speed_at
 from discwalker.impact._kernel import plastic_impact
 from discwalker.sim import signatures as sig
-from discwalker.sim._pointers import address
+from discwalker.sim._pointers import address, call_law
 
 # isort: split
 # <structure>: replaced, for each robot structure, by its constants (NQ, NR,
@@ -373,17 +373,27 @@ def passive_inputs(data, w):
         data[w + W_Y + i] = 0.0
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
-def control_law(t, q, dq, data):
+@cfunc(sig.LAW, cache=True, nogil=True, error_model="numpy")
+def law(t, q_, dq_, data_):
     """The controller at ``(t, q, dq)`` (what it sees): inputs into scratch
     W_U, its outputs into W_Y, the model's accelerations into W_DDQ.
 
-    Returns (code, saturated).  The controller sees the *model* parameters.
-    With an ``envelope`` block the law's commands are realized within its
-    limits (:func:`within_envelope`); the bits of the limits that bound go to
-    scratch W_LIMITED (0: the law's own numbers), the changes of the
-    commanded accelerations to W_DV.
+    Returns ``2 * code + saturated``.  The controller sees the *model*
+    parameters.  With an ``envelope`` block the law's commands are realized
+    within its limits (:func:`within_envelope`); the bits of the limits that
+    bound go to scratch W_LIMITED (0: the law's own numbers), the changes of
+    the commanded accelerations to W_DV.
+
+    A cfunc, called through its address (:func:`control_law`): numba links
+    a callee's machine code into every function it finalizes, so the law
+    (the registered laws, the constrained realization: most of this
+    module's code) called directly from the flow, the monitor, the switch,
+    :func:`accel` and the sampled and MuJoCo modules was optimized and
+    compiled into each of them: about 2 s of CPU each, on a cold cache.
     """
+    data = carray(data_, (int(data_[H_SIZE]),))
+    q = carray(q_, (NQ,))
+    dq = carray(dq_, (NQ,))
     w = int(data[H_SCRATCH])
     data[w + W_LIMITED] = 0.0
     data[w + W_DV] = 0.0
@@ -392,7 +402,7 @@ def control_law(t, q, dq, data):
     kind = int(data[H_KIND])
     if kind == KIND_PASSIVE:
         passive_inputs(data, w)
-        return 0, 0
+        return 0
     D = block(data, w + W_D, NQ, NQ)
     H = data[w + W_H : w + W_H + NQ]
     G = data[w + W_G : w + W_G + NQ]
@@ -416,7 +426,16 @@ def control_law(t, q, dq, data):
     if code == 0 and oen >= 0:
         data[w + W_LIMITED] = within_envelope(q, dq, D, pm, data, oen, kind, ddq, u, hb)
     sat = saturate(u, data, int(data[H_LIMITS]))
-    return code, sat
+    return 2 * code + sat
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def control_law(t, q, dq, data):
+    """:func:`law` at ``(t, q, dq)`` through its address (``data[H_LAW]``,
+    written by ``ClosedLoop._pack``); returns (code, saturated).  ``q``,
+    ``dq`` C-contiguous."""
+    r = call_law(int(data[H_LAW]), t, address(q, 0), address(dq, 0), address(data, 0))
+    return r >> 1, r & 1
 
 
 @njit(cache=True, nogil=True, error_model="numpy")

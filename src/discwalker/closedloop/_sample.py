@@ -20,7 +20,7 @@ from discwalker.control._sensors import (
     sense,
 )
 from discwalker.sim import signatures as sig
-from discwalker.sim._pointers import address
+from discwalker.sim._pointers import address, call_estimate
 
 # isort: split
 # <structure>: replaced, for each robot structure, by its constants, the
@@ -114,13 +114,18 @@ def rigid_truth(t, x, data):
     data[osn + SN_FN + 1 - label] = 0.0
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
-def sense_and_estimate(t, x, data):
+@cfunc(sig.ESTIMATE, cache=True, nogil=True, error_model="numpy")
+def estimate(t, x_, data_):
     """With a sensor suite (discwalker.closedloop.sensing): read the sensors
     (the engine has written the true hip velocity and foot forces), run the
     estimator, put its estimate into SM_XS (in the estimator's labels) and
     its error against the true state ``x`` (in the plant's labels) into the
-    estimator block.  The estimator starts on the known start state."""
+    estimator block.  The estimator starts on the known start state.
+    Returns the plant's label.  A cfunc called through its address
+    (:func:`sense_and_estimate`), for the reason ``_glue.py``'s ``law`` is:
+    the estimator is compiled once, not into each function that calls it."""
+    data = carray(data_, (int(data_[H_SIZE]),))
+    x = carray(x_, (NX,))
     o = int(data[H_SAMPLED])
     osn = int(data[H_SENSORS])
     oe = int(data[H_ESTIMATOR])
@@ -172,6 +177,13 @@ def sense_and_estimate(t, x, data):
     e[EK_FRESH] = 1.0
     data[o + SM_PENDING] = 0.0
     return label
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def sense_and_estimate(t, x, data):
+    """:func:`estimate` at ``(t, x)`` through its address (``data[H_ESTIMATE]``,
+    written by ``ClosedLoop._pack``); returns the plant's label."""
+    return call_estimate(int(data[H_ESTIMATE]), t, address(x, 0), address(data, 0))
 
 
 @njit(cache=True, nogil=True, error_model="numpy")

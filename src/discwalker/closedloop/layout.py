@@ -119,6 +119,11 @@ HEADER = Layout(
         "estimator",
         "schedule",
         "profile",
+        # the address of the closed loop's control law (a cfunc of this process:
+        # ClosedLoop._pack writes it; exact in a float64, addresses < 2**53)
+        "law",
+        # with a sensor suite, the address of its estimator (_sample.py's estimate)
+        "estimate",
     ],
 )
 assert HEADER["size"] == 0  # discwalker.sim: data[0] holds the length of data

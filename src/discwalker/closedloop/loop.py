@@ -419,13 +419,11 @@ class ClosedLoop:
         header = np.zeros(len(H))
         header[H["kind"]] = self.blocks.kind
         header[H["same_model"]] = float(np.array_equal(model.p, r.p))
-        header[H["sampled"]] = -1.0
-        header[H["motors"]] = -1.0
-        header[H["envelope"]] = -1.0
-        header[H["sensors"]] = -1.0
-        header[H["estimator"]] = -1.0
-        header[H["schedule"]] = -1.0
-        header[H["profile"]] = -1.0
+        optional = "sampled motors envelope sensors estimator schedule profile".split()
+        header[[H[slot] for slot in optional]] = -1.0  # absent unless placed below
+        header[H["law"]] = self.loop.law.address  # this process's (see layout.HEADER)
+        if self.sampling is not None and self.sampling.sensing is not None:
+            header[H["estimate"]] = load_sampled(r).estimate.address
         data = [header]
         pos = len(H)
         for slot, arr in parts:

@@ -16,3 +16,11 @@ RESET = types.int64(types.float64, _P, _P, _P, _P)
 MONITOR = types.int64(types.float64, _P, _P, _P, _P, types.int64)
 SAMPLE = GUARD  # float64(t, x*, data*) -> the next sample time
 SWITCH = GUARD  # float64(t, x*, data*): its sign changes where the flow is not smooth
+#: not one of the five: the closed loop's control law (``closedloop/_glue.py``'s
+#: ``law``), int64(t, q*, dq*, data*) -> 2 * code + saturated, called through
+#: its address (:func:`discwalker.sim._pointers.call_law`)
+LAW = types.int64(types.float64, _P, _P, _P)
+#: not one of the five: the sampled controller's sensors and estimator
+#: (``closedloop/_sample.py``'s ``estimate``), int64(t, x*, data*) -> the
+#: plant's label, called through its address (``call_estimate``)
+ESTIMATE = types.int64(types.float64, _P, _P)
