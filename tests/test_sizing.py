@@ -31,9 +31,13 @@ def test_regearing_keeps_the_motor_and_bad_grids_are_input_errors():
 def test_size_names_the_lightest_disc_and_a_lighter_one_fails(tmp_path):
     from discwalker.viz.sizing import tradeoff_figure
 
+    # a grid that brackets the answer (1.15 kg meets the targets, 0.975 kg
+    # does not): the refinement bisects once (1.0625 kg), then evaluates the
+    # disc 10 % lighter (1.035 kg) and stops; four designs, each about 8 s of
+    # CPU on a cold cache (the grid 0.8, 1.5 took six for the same claims)
     res = size_sweep(
         "compass_disc",
-        grid("0.8,1.5", "0.12", "4"),
+        grid("0.975,1.15", "0.12", "4"),
         tmp_path,
         targets=Targets(min_margin=0.1),
         log=lambda m: None,

@@ -141,7 +141,12 @@ BIT_RELAXED = 64
 QP_TOL = 1e-9
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+#: add_row's one signature: called with each limit's tag, a constant, numba
+#: would otherwise compile one version per tag (Literal[int] arguments)
+ADD_ROW = "int64(float64[:, ::1], float64[::1], float64[::1], int64, float64[::1], float64, int64)"
+
+
+@njit(ADD_ROW, cache=True, nogil=True, error_model="numpy")
 def add_row(A, b, bit, m, a, rhs, tag):
     """Append the row ``a . delta <= rhs`` scaled to unit norm (a row with no
     dependence on ``delta`` is left out: the law cannot change it)."""
