@@ -38,6 +38,7 @@ import discwalker as dw  # noqa: E402
 PRESETS = ("compass_gait", "compass_disc", "torso_disc", "simplest_walker")
 
 
+@pytest.hookimpl(optionalhook=True)  # pytest-xdist's hook: without it (.ci/lower-bounds) unused
 def pytest_xdist_auto_num_workers(config):
     """``-n auto`` (the README's test command): one worker per core the
     process may use, at most 4 (each worker compiles the kernels its tests
@@ -93,6 +94,7 @@ def pytest_collection_modifyitems(session, config, items):
     items.sort(key=lambda item: (-seconds[_unit(item.nodeid)], _unit(item.nodeid)))
 
 
+@pytest.hookimpl(optionalhook=True)
 def pytest_xdist_make_scheduler(config, log):
     """``--dist loadfile`` with :data:`_SHARED_UNITS` grouped into one unit."""
     if config.getoption("dist") != "loadfile":

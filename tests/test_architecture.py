@@ -168,7 +168,7 @@ def test_long_modules_say_why_in_their_docstring():
 
 def test_the_closed_loops_generated_modules_are_their_sources_specialized(tmp_path):
     """The closed loop's compiled modules are generated from real, linted
-    sources (``closedloop/_glue.py``, ``_sample.py``, ``_mujoco.py``): the
+    sources (``closedloop/_glue.py``, ``_sample.py``, ``_sense.py``, ``_mujoco.py``): the
     generated text is the source with only its structure block replaced (by
     the structure's constants and explicit imports of every name it uses from
     the generated kernels), and it passes pyflakes' checks (ruff's F rules:
@@ -177,7 +177,7 @@ def test_the_closed_loops_generated_modules_are_their_sources_specialized(tmp_pa
     import sys
 
     import discwalker as dw
-    from discwalker.closedloop.loop import loop_source, sampled_source
+    from discwalker.closedloop.loop import loop_source, sampled_source, sensing_source
     from discwalker.closedloop.mujoco_engine import sample_kernels_source
     from discwalker.dynamics.codegen import BLOCK_END, BLOCK_START
 
@@ -185,6 +185,7 @@ def test_the_closed_loops_generated_modules_are_their_sources_specialized(tmp_pa
     for make, src in (
         (loop_source, "_glue.py"),
         (sampled_source, "_sample.py"),
+        (sensing_source, "_sense.py"),
         (sample_kernels_source, "_mujoco.py"),
     ):
         text = make(r)

@@ -13,20 +13,14 @@ import math
 
 from numba import carray, cfunc, njit
 
-from discwalker.control._sensors import (
-    estimate_velocity,
-    measure_angles,
-    seed_noise,
-    sense,
-)
+from discwalker.control._sensors import estimate_velocity, measure_angles, seed_noise
 from discwalker.sim import signatures as sig
 from discwalker.sim._pointers import address, call_estimate
 
 # isort: split
 # <structure>: replaced, for each robot structure, by its constants, the
 # generated closed-loop module's control_law, memo_clear, memo_store, accel,
-# com_force, patch_slope, step_index, the estimators' estimator_start and
-# estimator_update, and the kernels' point_jacobians
+# com_force, patch_slope, step_index, and the shared-trigonometry kernels
 from discwalker.closedloop._reference import *  # noqa: F403
 
 # </structure>
@@ -114,75 +108,13 @@ def rigid_truth(t, x, data):
     data[osn + SN_FN + 1 - label] = 0.0
 
 
-@cfunc(sig.ESTIMATE, cache=True, nogil=True, error_model="numpy")
-def estimate(t, x_, data_):
-    """With a sensor suite (discwalker.closedloop.sensing): read the sensors
-    (the engine has written the true hip velocity and foot forces), run the
-    estimator, put its estimate into SM_XS (in the estimator's labels) and
-    its error against the true state ``x`` (in the plant's labels) into the
-    estimator block.  The estimator starts on the known start state.
-    Returns the plant's label.  A cfunc called through its address
-    (:func:`sense_and_estimate`), for the reason ``_glue.py``'s ``law`` is:
-    the estimator is compiled once, not into each function that calls it."""
-    data = carray(data_, (int(data_[H_SIZE]),))
-    x = carray(x_, (NX,))
-    o = int(data[H_SAMPLED])
-    osn = int(data[H_SENSORS])
-    oe = int(data[H_ESTIMATOR])
-    s = data[osn : osn + SN_LEN]
-    e = data[oe : oe + EK_LEN]
-    first = data[o + SM_COUNT] == 0.0
-    if first:
-        seed_noise(s[SN_SEED])
-    label = sensor_clock(data)
-    orl = int(data[H_RELABEL])
-    R = carray(address(data, orl), (NQ, NQ))  # views without the reshape helper
-    U = carray(address(data, o + SM_U_RELABEL), (NU, NU))
-    sense(s, x, R, first)
-    if first:
-        estimator_start(e, x)
-    else:
-        lab = int(e[EK_LABEL_HAT])
-        ua = data[o + SM_QM : o + SM_QM + NU]  # the held torques in the estimator's labels
-        for i in range(NU):
-            if lab == label:
-                ua[i] = data[o + SM_U_HOLD + i]
-            else:
-                a = 0.0
-                for j in range(NU):
-                    a += U[i, j] * data[o + SM_U_HOLD + j]
-                ua[i] = a
-        arm = data[o + SM_QM_PREV : o + SM_QM_PREV + NU]
-        omo = int(data[H_MOTORS])
-        for i in range(NU):
-            arm[i] = data[omo + MO_ARMATURE + i] if omo >= 0 else 0.0
-        om = int(data[H_MODEL])
-        pending = data[o + SM_PENDING] != 0.0
-        estimator_update(e, s, data[om : om + NP], ua, R, U, arm, pending)
-    xs = data[o + SM_XS : o + SM_XS + NX]
-    lab = int(e[EK_LABEL_HAT])
-    for i in range(NX):
-        xs[i] = e[EK_XHAT + i]
-    for i in range(NQ):
-        a = xs[i]
-        v = xs[NQ + i]
-        if lab != label:
-            a = 0.0
-            v = 0.0
-            for j in range(NQ):
-                a += R[i, j] * xs[j]
-                v += R[i, j] * xs[NQ + j]
-        e[EK_ERR + i] = a - x[i]
-        e[EK_ERR + NQ + i] = v - x[NQ + i]
-    e[EK_FRESH] = 1.0
-    data[o + SM_PENDING] = 0.0
-    return label
-
-
 @njit(cache=True, nogil=True, error_model="numpy")
 def sense_and_estimate(t, x, data):
-    """:func:`estimate` at ``(t, x)`` through its address (``data[H_ESTIMATE]``,
-    written by ``ClosedLoop._pack``); returns the plant's label."""
+    """With a sensor suite: ``_sense.py``'s ``estimate`` at ``(t, x)``
+    through its address (``data[H_ESTIMATE]``, written by
+    ``ClosedLoop._pack``): read the sensors, run the estimator, its estimate
+    into SM_XS; returns the plant's label.  The estimator is a module of its
+    own, compiled only for a run with a sensor suite."""
     return call_estimate(int(data[H_ESTIMATE]), t, address(x, 0), address(data, 0))
 
 

@@ -5,8 +5,12 @@ gait and gains) and the validity thresholds into the flat data vector of
 :mod:`discwalker.closedloop.layout`, loads the generated closed-loop functions of
 the robot's structure (``_glue.py``, compiled once per structure and cached
 on disk; the sampled controller's time event, ``_sample.py``, only when a
-run samples the controller) and hands both to the generic core
+run samples the controller; its sensors and estimator, ``_sense.py``, only
+with a sensor suite) and hands both to the generic core
 :func:`discwalker.sim.hybrid.simulate`.
+
+Length: about 520 lines: the loop, its checks, and the loaders of the
+generated modules it packs the addresses of (one fingerprint names them all).
 """
 
 from __future__ import annotations
@@ -39,6 +43,7 @@ from .terrain import Profile, Terrain
 
 _SOURCE = Path(__file__).with_name("_glue.py")
 _SAMPLE_SOURCE = Path(__file__).with_name("_sample.py")
+_SENSE_SOURCE = Path(__file__).with_name("_sense.py")
 _ESTIMATOR_SOURCE = Path(__file__).with_name("_estimator.py")
 #: what the generated closed loop is made of (its fingerprint hashes these)
 LOOP_SOURCES = ("description", "dynamics", "impact", "gait", "control", "sim", "closedloop")
@@ -82,13 +87,23 @@ def sampled_source(robot: Robot) -> str:
     """The text of the generated sampled-controller module of ``robot``'s
     structure (``_sample.py`` specialized on :func:`load_loop`'s module)."""
     loop = load_loop(robot)
-    est = load_estimator(robot)
     constants = f"NQ = {robot.n}\n" + L.template_constants(robot.n, robot.n_shape, loop.NPTS)
     return specialize(
         _SAMPLE_SOURCE,
         _title(robot.structure),
         constants,
-        [loop, est, load_trig(robot), load_kernels(robot.structure)],
+        [loop, load_trig(robot), load_kernels(robot.structure)],
+    )
+
+
+def sensing_source(robot: Robot) -> str:
+    """The text of the generated sensors-and-estimator module of ``robot``'s
+    structure (``_sense.py`` specialized on :func:`load_sampled`'s and
+    :func:`load_estimator`'s modules)."""
+    sampled = load_sampled(robot)
+    constants = f"NQ = {robot.n}\n" + L.template_constants(robot.n, robot.n_shape, sampled.NPTS)
+    return specialize(
+        _SENSE_SOURCE, _title(robot.structure), constants, [sampled, load_estimator(robot)]
     )
 
 
@@ -143,13 +158,25 @@ def load_estimator(robot: Robot):
 def load_sampled(robot: Robot):
     """The generated time event of the sampled controller (``sample``) on
     :func:`load_loop`'s module: apart from it, so that only a run that samples
-    the controller compiles it (and the sensor models and estimators it calls)."""
+    the controller compiles it (its sensors and estimator: :func:`load_sensing`)."""
     st = robot.structure
     load_loop(robot)  # imported by name by the generated module
-    load_estimator(robot)
+    load_trig(robot)
     name = f"dwsample_{st.key}_{loop_fingerprint()}"
     return load_generated(
         name, lambda: sampled_source(robot), f"the sampled controller of {st.key}"
+    )
+
+
+def load_sensing(robot: Robot):
+    """The generated sensors and state estimator (``estimate``) of the sampled
+    controller: compiled only for a run with a sensor suite."""
+    st = robot.structure
+    load_sampled(robot)  # both imported by name by the generated module
+    load_estimator(robot)
+    name = f"dwsense_{st.key}_{loop_fingerprint()}"
+    return load_generated(
+        name, lambda: sensing_source(robot), f"the sensors and estimator of {st.key}"
     )
 
 
@@ -423,7 +450,7 @@ class ClosedLoop:
         header[[H[slot] for slot in optional]] = -1.0  # absent unless placed below
         header[H["law"]] = self.loop.law.address  # this process's (see layout.HEADER)
         if self.sampling is not None and self.sampling.sensing is not None:
-            header[H["estimate"]] = load_sampled(r).estimate.address
+            header[H["estimate"]] = load_sensing(r).estimate.address
         data = [header]
         pos = len(H)
         for slot, arr in parts:
