@@ -145,7 +145,7 @@ def estimator_source(robot: Robot) -> str:
 def load_estimator(robot: Robot):
     """The generated state estimators of ``robot``'s structure (``_estimator.py``:
     ``estimator_update`` and the EKF's prediction, measurements and impact
-    reset), imported by :func:`load_sampled`'s module."""
+    reset), imported by :func:`load_sensing`'s module."""
     st = robot.structure
     load_kernels(st)  # imported by name by the generated module
     load_trig(robot)
