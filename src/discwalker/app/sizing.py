@@ -332,8 +332,9 @@ def size_sweep(
         # and gear as all its probes: not designed twice)
         mass = LIGHTER * best["mass"]
         done = [r for r in rows[len(designs) :] if r["mass"] == mass]
-        lighter = done[-1] if done else None
-        if lighter is None:
+        if done:
+            lighter = done[-1]
+        else:
             lighter = _evaluate_new(spec, rows, mass, best["radius"], best["gear"])
             lighter["failures"] = targets.failures(lighter)
             lighter["meets"] = not lighter["failures"]

@@ -122,7 +122,7 @@ HEADER = Layout(
         # the address of the closed loop's control law (a cfunc of this process:
         # ClosedLoop._pack writes it; exact in a float64, addresses < 2**53)
         "law",
-        # with a sensor suite, the address of its estimator (_sample.py's estimate)
+        # with a sensor suite, the address of its estimator (_sense.py's estimate)
         "estimate",
     ],
 )

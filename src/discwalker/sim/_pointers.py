@@ -64,8 +64,8 @@ def call_law(typingctx, fn, t, q, dq, data):
 def call_estimate(typingctx, fn, t, x, data):
     """``(*fn)(t, x, data)`` for ``fn`` the address of a cfunc of signature
     :data:`discwalker.sim.signatures.ESTIMATE` (the sampled controller's
-    sensors and estimator, ``closedloop/_sample.py``: ``sense_and_estimate``;
-    the reason as for :func:`call_law`)."""
+    sensors and estimator, ``closedloop/_sense.py``'s ``estimate``, called by
+    ``_sample.py``'s ``sense_and_estimate``; the reason as for :func:`call_law`)."""
     if not isinstance(fn, types.Integer):
         return None
     P = types.CPointer(types.float64)

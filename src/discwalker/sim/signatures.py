@@ -21,6 +21,6 @@ SWITCH = GUARD  # float64(t, x*, data*): its sign changes where the flow is not 
 #: its address (:func:`discwalker.sim._pointers.call_law`)
 LAW = types.int64(types.float64, _P, _P, _P)
 #: not one of the five: the sampled controller's sensors and estimator
-#: (``closedloop/_sample.py``'s ``estimate``), int64(t, x*, data*) -> the
+#: (``closedloop/_sense.py``'s ``estimate``), int64(t, x*, data*) -> the
 #: plant's label, called through its address (``call_estimate``)
 ESTIMATE = types.int64(types.float64, _P, _P)
