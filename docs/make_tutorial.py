@@ -20,9 +20,20 @@ ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
 
 
-def run(cmd: str, cwd: Path) -> str:
-    env = {**os.environ, "DISCWALKER_QUIET": "1"}
-    res = subprocess.run(cmd, shell=True, cwd=cwd, capture_output=True, text=True, env=env)
+#: what the commands run with: the progress bars and first-use notices silenced
+ENV = {"DISCWALKER_QUIET": "1"}
+
+
+def shell(cmd: str, cwd: Path) -> subprocess.CompletedProcess:
+    """``cmd`` run by the shell in ``cwd`` with :data:`ENV`."""
+    env = {**os.environ, **ENV}
+    return subprocess.run(cmd, shell=True, cwd=cwd, capture_output=True, text=True, env=env)
+
+
+def run(cmd: str, cwd: Path, execute=shell) -> str:
+    """``$ cmd`` and what it printed (stdout, then stderr), run by ``execute``
+    (:func:`shell`, or a stand-in with its signature and :data:`ENV`)."""
+    res = execute(cmd, cwd)
     out = (res.stdout + res.stderr).rstrip()
     # Dask's notice that another cluster (someone else's) holds the dashboard port
     # says nothing about the command: keep it out of the tutorial
@@ -73,11 +84,15 @@ def prepare(tmp: Path) -> str:
     return exp
 
 
-def outputs(tmp: Path) -> dict:
+def outputs(tmp: Path, execute=shell) -> dict:
     """Every command of :data:`COMMANDS` run in order in ``tmp`` (prepared by
-    :func:`prepare`): ``{key: "$ command\\noutput"}``, with ``tmp`` written as
-    /tmp/tutorial (``tests/test_tutorial_outputs.py`` reruns them)."""
-    return {key: run(cmd, tmp).replace(str(tmp), "/tmp/tutorial") for key, cmd in COMMANDS.items()}
+    :func:`prepare`) by ``execute`` (see :func:`run`): ``{key: "$ command\\noutput"}``,
+    with ``tmp`` written as /tmp/tutorial (``tests/test_tutorial_outputs.py``
+    reruns them)."""
+    return {
+        key: run(cmd, tmp, execute).replace(str(tmp), "/tmp/tutorial")
+        for key, cmd in COMMANDS.items()
+    }
 
 
 def main() -> None:

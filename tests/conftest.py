@@ -223,3 +223,105 @@ def reproduction(tmp_path_factory):
     out = tmp_path_factory.mktemp("reproduce")
     reproduce(out, animate=False, log=lambda *args, **kw: None)
     return out, json.loads((out / "summary.json").read_text())
+
+
+#: the commands :func:`discwalker_cli` runs as a process of their own: those
+#: that start a Dask cluster of worker processes (``run`` may name one of them)
+_OWN_PROCESS = frozenset({"basin", "montecarlo", "run"})
+
+#: a fresh interpreter's warning filters (``python -c "import warnings;
+#: print(warnings.filters)"``, Python 3.11): what a user's command shows
+_FRESH_FILTERS = (
+    ("default", DeprecationWarning, "__main__"),
+    ("ignore", DeprecationWarning, ""),
+    ("ignore", PendingDeprecationWarning, ""),
+    ("ignore", ImportWarning, ""),
+    ("ignore", ResourceWarning, ""),
+)
+
+
+def discwalker_cli(*args, cwd=None, env=None, environ=None, timeout=None, module="discwalker.cli"):
+    """``discwalker ARGS`` (``python -m MODULE ARGS``), as a
+    :class:`subprocess.CompletedProcess` (``returncode``, ``stdout``,
+    ``stderr``: text).
+
+    Run in this process (:func:`discwalker.cli.main`: the parser, the
+    dispatch, the error and exit-code handling of the command; only the
+    interpreter's start and :func:`discwalker.cli.console`'s signal handlers
+    are skipped), which saves each command the 1.1 to 1.6 s of CPU that
+    importing numpy, scipy and numba and loading the compiled modules costs
+    a new process.  ``environ`` is set in ``os.environ`` meanwhile (for the
+    variables a command reads as it runs, e.g. ``DISCWALKER_QUIET``).  The
+    warnings are shown on stderr with a fresh
+    interpreter's filters, as the command shows them (pytest's own
+    recording is set aside meanwhile), and the figures are drawn in this
+    process (``DISCWALKER_FIGURE_WORKERS=0``: a forked worker would write
+    its warnings past the captured stderr).
+
+    As a process of its own (with ``environ`` added to this process's
+    environment), where this process cannot stand for one: an ``env`` given
+    (a whole environment: what a command reads at import), a command that starts
+    Dask workers (:data:`_OWN_PROCESS`, ``--workers``, ``--scheduler``), or
+    ``module`` other than the CLI's.  The tests of signals, of first-use
+    compiles and of ``console``'s exit run their processes themselves."""
+    import contextlib
+    import io
+    import subprocess
+    import sys
+    import warnings
+
+    argv = [str(a) for a in args]
+    command = next((a for a in argv if not a.startswith("-")), None)
+    own = (
+        env is not None
+        or module not in ("discwalker", "discwalker.cli")
+        or command in _OWN_PROCESS
+        or any(a.split("=", 1)[0] in ("--workers", "--scheduler") for a in argv)
+    )
+    if own:
+        if environ:
+            env = {**(os.environ if env is None else env), **environ}
+        return subprocess.run(
+            [sys.executable, "-m", module, *argv],
+            capture_output=True,
+            text=True,
+            cwd=cwd,
+            env=env,
+            timeout=timeout,
+        )
+    from discwalker.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        sys.stderr.write(warnings.formatwarning(message, category, filename, lineno, line))
+
+    settings = {**(environ or {}), "DISCWALKER_FIGURE_WORKERS": "0"}
+    old_cwd, old_env = os.getcwd(), {k: os.environ.get(k) for k in settings}
+    os.environ.update(settings)
+    try:
+        with (
+            contextlib.redirect_stdout(out),
+            contextlib.redirect_stderr(err),
+            warnings.catch_warnings(),
+        ):
+            warnings.resetwarnings()
+            for action, category, mod in reversed(_FRESH_FILTERS):
+                warnings.filterwarnings(action, category=category, module=mod)
+            warnings.showwarning = show
+            if cwd is not None:
+                os.chdir(cwd)
+            try:
+                code = main(argv)
+            except SystemExit as exc:  # argparse: --help, --version, a usage error
+                code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+                if isinstance(exc.code, str):
+                    print(exc.code, file=sys.stderr)
+    finally:
+        os.chdir(old_cwd)
+        for k, v in old_env.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+    return subprocess.CompletedProcess(["discwalker", *argv], code, out.getvalue(), err.getvalue())

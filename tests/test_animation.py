@@ -7,7 +7,6 @@ import json
 import math
 import re
 import subprocess
-import sys
 from types import SimpleNamespace
 
 import imageio_ffmpeg
@@ -16,7 +15,7 @@ import pytest
 from PIL import Image
 
 import discwalker as dw
-from conftest import designed, robot
+from conftest import designed, discwalker_cli, robot
 from discwalker.analysis.passive import find_passive_cycle
 from discwalker.closedloop.loop import Checks, ClosedLoop
 from discwalker.errors import InputError
@@ -343,7 +342,6 @@ def test_a_failing_ffmpeg_leaves_no_broken_mp4(passive, tmp_path, monkeypatch):
 def test_html_player_script_runs_in_node(tmp_path, disc_walk):
     """The player's inline script runs (node, a stub DOM) and draws frames."""
     import shutil
-    import subprocess
 
     node = shutil.which("node")
     if node is None:
@@ -454,13 +452,7 @@ def test_progress_bar_on_stderr(passive, tmp_path, monkeypatch, capsys):
 
 
 def test_animate_command_writes_mp4_and_says_when_the_rate_was_lowered(tmp_path):
-    def cli(*args):
-        return subprocess.run(
-            [sys.executable, "-m", "discwalker.cli", *map(str, args)],
-            capture_output=True,
-            text=True,
-        )
-
+    cli = discwalker_cli
     out = tmp_path / "s"
     res = cli("simulate", "--steps", "2", "--from-orbit", "--out", out, "--no-figures")
     assert res.returncode == 0, res.stderr
@@ -482,9 +474,5 @@ def test_animate_command_writes_mp4_and_says_when_the_rate_was_lowered(tmp_path)
     "args,needle", [(["--fps", "0"], "--fps 0"), (["--max-frames", "0"], "--max-frames 0")]
 )
 def test_animate_command_refuses_a_bad_rate_in_one_line(tmp_path, args, needle):
-    res = subprocess.run(
-        [sys.executable, "-m", "discwalker.cli", "animate", str(tmp_path), *args],
-        capture_output=True,
-        text=True,
-    )
+    res = discwalker_cli("animate", tmp_path, *args)
     assert res.returncode == 2 and needle in res.stderr and "Traceback" not in res.stderr

@@ -16,7 +16,7 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import linear_sum_assignment
 
-from conftest import designed, robot
+from conftest import designed, discwalker_cli, robot
 from discwalker.analysis import zero_dynamics as ZD
 from discwalker.analysis.closed_form import closed_form_jacobian
 from discwalker.analysis.fixed_points import newton
@@ -156,12 +156,7 @@ def test_model_error_leaves_hzd_no_walking_orbit_and_the_zero_dynamics_says_when
 
 
 def _cli(*args):
-    import subprocess
-    import sys
-
-    return subprocess.run(
-        [sys.executable, "-m", "discwalker.cli", *map(str, args)], capture_output=True, text=True
-    )
+    return discwalker_cli(*args)
 
 
 def test_poincare_command_takes_every_controller():

@@ -16,17 +16,15 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from conftest import discwalker_cli
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def cli(*args, cwd=None, **kw):
-    return subprocess.run(
-        [sys.executable, "-m", "discwalker.cli", *map(str, args)],
-        capture_output=True,
-        text=True,
-        cwd=cwd,
-        **kw,
-    )
+    """``discwalker ARGS`` (:func:`conftest.discwalker_cli`: in this process
+    unless the command needs one of its own)."""
+    return discwalker_cli(*args, cwd=cwd, **kw)
 
 
 def not_blank(png):

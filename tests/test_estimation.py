@@ -8,15 +8,13 @@ from __future__ import annotations
 import functools
 import json
 import re
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 import scipy.linalg
 
-from conftest import message_lines
+from conftest import discwalker_cli, message_lines
 from discwalker.app.experiment import Experiment
 from discwalker.closedloop import layout as L
 from discwalker.closedloop.loop import ClosedLoop, load_estimator, load_trig
@@ -635,9 +633,7 @@ def test_sensors_option_parses_changes_and_refuses_bad_specs():
 
 
 def cli(*args):
-    return subprocess.run(
-        [sys.executable, "-m", "discwalker", *args], capture_output=True, text=True, timeout=600
-    )
+    return discwalker_cli(*args, timeout=600)
 
 
 @pytest.mark.parametrize(

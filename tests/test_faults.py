@@ -43,7 +43,7 @@ import numpy as np
 import pytest
 
 import discwalker as dw
-from conftest import message_lines
+from conftest import discwalker_cli, message_lines
 from discwalker import files as dwfiles
 from discwalker import interrupts
 from discwalker.interrupts import Interrupted
@@ -79,6 +79,13 @@ def run(*args, cwd=None, env=None, timeout=600):
     proc = start(*args, cwd=cwd, env=env)
     out, err = proc.communicate(timeout=timeout)
     return proc.returncode, out, err
+
+
+def here(*args, cwd=None):
+    """The CLI in this process (:func:`conftest.discwalker_cli`), for the runs
+    that no signal or fault injection reaches: ``(returncode, stdout, stderr)``."""
+    res = discwalker_cli(*args, cwd=cwd)
+    return res.returncode, res.stdout, res.stderr
 
 
 def press(proc, sig=signal.SIGINT) -> None:
@@ -190,7 +197,7 @@ def check_files(root, killed: bool = False) -> list[Path]:
 def warm():
     """Compile and cache the kernels the commands load (a first use takes
     minutes: no signal should land in a compilation)."""
-    code, _, err = run("simulate", "--steps", "3", "--json")
+    code, _, err = here("simulate", "--steps", "3", "--json")
     assert code == 0, err
     return True
 
@@ -571,9 +578,9 @@ def test_simulate_killed_while_writing_leaves_only_complete_files(moment, tmp_pa
 
 def test_force_removes_what_the_new_run_does_not_write(tmp_path, warm):
     out = tmp_path / "w"
-    code, _, err = run("simulate", "--steps", "3", "--out", out, "--animate")
+    code, _, err = here("simulate", "--steps", "3", "--out", out, "--animate")
     assert code == 0 and (out / "animation.mp4").exists(), err
-    code, _, err = run("simulate", "--steps", "3", "--out", out, "--force", "--no-figures")
+    code, _, err = here("simulate", "--steps", "3", "--out", out, "--force", "--no-figures")
     assert code == 0, err
     assert not list(out.glob("animation.*")) and not list(out.glob("*.png"))
     check_files(out)
@@ -733,10 +740,10 @@ def test_a_full_disk_names_the_file_and_leaves_no_part_of_it(tmp_path, warm):
 
 
 def test_a_full_disk_keeps_the_previous_gait_file(tmp_path, warm):
-    code, _, err = run("design", "--out", "g.json", cwd=tmp_path)
+    code, _, err = here("design", "--out", "g.json", cwd=tmp_path)
     assert code == 0, err
     before = (tmp_path / "g.json").read_bytes()
-    code, _, err = run("design", "--out", "g.json", cwd=tmp_path)
+    code, _, err = here("design", "--out", "g.json", cwd=tmp_path)
     assert code == 2 and "--force" in err  # design no longer overwrites without it
     code, _, err = run(
         "design", "--out", "g.json", "--force", cwd=tmp_path, env=_full_disk("*g*.json")
@@ -757,7 +764,7 @@ def test_a_real_full_file_system(tmp_path, warm):
     if r.returncode != 0:
         pytest.skip("cannot mount a tmpfs here")
     try:
-        code, stdout, err = run("simulate", "--steps", "40", "--out", mnt / "w", "--svg")
+        code, stdout, err = here("simulate", "--steps", "40", "--out", mnt / "w", "--svg")
         lines = message_lines(err)
         assert code == 2 and len(lines) == 1, err
         assert f"cannot write {mnt}/w/" in lines[0] and "No space left on device" in lines[0]
@@ -767,7 +774,7 @@ def test_a_real_full_file_system(tmp_path, warm):
 
 
 def test_a_read_only_output_is_one_line(read_only_dir, warm):
-    code, _, err = run("simulate", "--steps", "2", "--out", read_only_dir / "w")
+    code, _, err = here("simulate", "--steps", "2", "--out", read_only_dir / "w")
     lines = message_lines(err)
     assert code == 2 and len(lines) == 1 and f"{read_only_dir}/w" in lines[0], err
 

@@ -13,25 +13,19 @@ docs/start-up.md), printing and reporting the gamma it used.
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from dataclasses import replace
 
 import numpy as np
 import pytest
 
+from conftest import discwalker_cli
 from discwalker.analysis import gains as G
 from discwalker.app.experiment import AUTO, OPTION_BY_NAME, Experiment, check_values
 from discwalker.errors import InputError
 
 
 def cli(*args):
-    return subprocess.run(
-        [sys.executable, "-m", "discwalker.cli", *map(str, args)],
-        capture_output=True,
-        text=True,
-        timeout=900,
-    )
+    return discwalker_cli(*args, timeout=900)
 
 
 def objects(robot, **values):

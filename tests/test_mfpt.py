@@ -3,12 +3,10 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
-
 import numpy as np
 import pytest
 
+from conftest import discwalker_cli
 from discwalker.analysis.mfpt import Mesh, chain_mfpt, chain_rows, dh_nodes, multilinear
 from discwalker.app.experiment import Experiment
 from discwalker.app.mfpt import mfpt_study
@@ -193,11 +191,7 @@ def test_mfpt_cli_bad_input_exits_2_with_one_line():
         ["--terrain-std", "0.002", "--mesh", "1"],
         ["--terrain-std", "0.002", "--controller", "passive", "--kp", "3"],
     ):
-        res = subprocess.run(
-            [sys.executable, "-m", "discwalker.cli", "mfpt", *args],
-            capture_output=True,
-            text=True,
-        )
+        res = discwalker_cli("mfpt", *args)
         lines = [ln for ln in res.stderr.splitlines() if ln.startswith("discwalker: error")]
         assert res.returncode == 2 and len(lines) == 1, res.stderr
 

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import discwalker as dw
-from conftest import designed, robot
+from conftest import designed, discwalker_cli, robot
 from discwalker.closedloop import layout as L
 from discwalker.closedloop.loop import ClosedLoop
 from discwalker.control.controllers import PaperController
@@ -112,8 +112,6 @@ def test_design_refuses_a_disc_speed_limit_it_cannot_keep_and_names_it(tmp_path)
     with a 5 rad/s limit no gait exists, and the command exits 2 naming the
     limit and the speed the best gait it found needs."""
     import re
-    import subprocess
-    import sys
 
     from discwalker.description.loader import to_toml
 
@@ -122,11 +120,7 @@ def test_design_refuses_a_disc_speed_limit_it_cannot_keep_and_names_it(tmp_path)
     )
     f = tmp_path / "slow_disc.toml"
     f.write_text(to_toml(p))
-    res = subprocess.run(
-        [sys.executable, "-m", "discwalker", "design", "--robot", str(f), "--no-cache"],
-        capture_output=True,
-        text=True,
-    )
+    res = discwalker_cli("design", "--robot", f, "--no-cache")
     assert res.returncode == 2, res.stdout + res.stderr
     m = re.search(
         r"the gait needs a disc speed of ([0-9.]+) rad/s > limits.max_disc_speed = 5", res.stderr

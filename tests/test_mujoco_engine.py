@@ -20,14 +20,13 @@ from __future__ import annotations
 import ctypes
 import functools
 import json
-import subprocess
 import sys
 
 import numpy as np
 import pytest
 
 import discwalker as dw
-from conftest import robot
+from conftest import discwalker_cli, robot
 from discwalker.app.experiment import Experiment
 from discwalker.closedloop import layout as L
 from discwalker.closedloop.loop import ClosedLoop
@@ -57,12 +56,7 @@ def walk(regulate: bool = False, band_filter: bool = True, steps: int = STEPS):
 
 
 def cli(*args, **kw):
-    return subprocess.run(
-        [sys.executable, "-m", "discwalker.cli", *map(str, args)],
-        capture_output=True,
-        text=True,
-        **kw,
-    )
+    return discwalker_cli(*args, **kw)
 
 
 def test_cli_walks_30_steps_from_rest_within_3_percent_of_the_rigid_model(tmp_path):

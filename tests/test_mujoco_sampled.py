@@ -14,13 +14,11 @@ from __future__ import annotations
 
 import functools
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 
-from conftest import designed, message_lines, robot
+from conftest import designed, discwalker_cli, message_lines, robot
 from discwalker.closedloop import layout as L
 from discwalker.closedloop.loop import ClosedLoop, motors_block
 from discwalker.closedloop.mujoco_engine import MujocoEngine, MujocoLoop
@@ -115,9 +113,7 @@ def test_motors_set_the_armature_and_keep_the_held_torque_in_the_envelope():
 
 
 def cli(*args):
-    return subprocess.run(
-        [sys.executable, "-m", "discwalker.cli", *map(str, args)], capture_output=True, text=True
-    )
+    return discwalker_cli(*args)
 
 
 def test_engines_report_json_text_and_figure(tmp_path):

@@ -3,12 +3,10 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
-
 import numpy as np
 import pytest
 
+from conftest import discwalker_cli
 from discwalker.analysis.scenarios import run_with_push
 from discwalker.app.experiment import Experiment
 from discwalker.app.pushes import map_axes, push_figure, push_map
@@ -133,11 +131,7 @@ def test_simulate_bad_push_phase_exits_2_with_one_line(args, needle):
 
 
 def test_pushes_bad_input_exits_2_with_one_line():
-    res = subprocess.run(
-        [sys.executable, "-m", "discwalker.cli", "pushes", "--impulses", "1"],
-        capture_output=True,
-        text=True,
-    )
+    res = discwalker_cli("pushes", "--impulses", "1")
     lines = [ln for ln in res.stderr.splitlines() if ln.startswith("discwalker: error")]
     assert res.returncode == 2 and len(lines) == 1, res.stderr
 

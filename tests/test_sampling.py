@@ -6,12 +6,11 @@ from __future__ import annotations
 
 import functools
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 
+from conftest import discwalker_cli
 from discwalker.app.experiment import Experiment
 from discwalker.closedloop.loop import ClosedLoop
 from discwalker.closedloop.sampling import Noise, Sampling
@@ -172,9 +171,7 @@ def test_bad_sampling_settings_are_refused():
 
 
 def cli(*args):
-    return subprocess.run(
-        [sys.executable, "-m", "discwalker.cli", *map(str, args)], capture_output=True, text=True
-    )
+    return discwalker_cli(*args)
 
 
 def _torque_changes(out):

@@ -12,13 +12,12 @@ docs/start-up.md holds the numbers of these runs; a bad margin exits 2.
 from __future__ import annotations
 
 import importlib.util
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from conftest import discwalker_cli
 from discwalker.app.experiment import Experiment
 from discwalker.app.runs import run_walk
 from discwalker.closedloop.layout import FAILURES
@@ -129,11 +128,7 @@ def test_start_up_doc_holds_the_numbers_of_the_runs():
 
 
 def test_bad_margin_exits_2_with_one_line():
-    res = subprocess.run(
-        [sys.executable, "-m", "discwalker.cli", "simulate", "--startup-margin", "2"],
-        capture_output=True,
-        text=True,
-    )
+    res = discwalker_cli("simulate", "--startup-margin", "2")
     lines = [ln for ln in res.stderr.splitlines() if ln.startswith("discwalker: error")]
     assert res.returncode == 2 and len(lines) == 1 and "Traceback" not in res.stderr
     assert "startup_margin" in lines[0] and "0.95" in lines[0]

@@ -9,12 +9,13 @@ left out of the comparison."""
 from __future__ import annotations
 
 import importlib.util
-import os
 import re
-import sys
+import shlex
 from pathlib import Path
 
 import pytest
+
+from conftest import discwalker_cli
 
 ROOT = Path(__file__).resolve().parents[1]
 #: what a run prints that is not its result: wall times
@@ -42,16 +43,28 @@ def _normal(block: str) -> list[str]:
     return [WALL_TIME.sub("in _ s", ln.rstrip()) for ln in block.splitlines()]
 
 
+def in_process(environ: dict):
+    """A stand-in for make_tutorial's shell: each ``discwalker ...`` command
+    through :func:`conftest.discwalker_cli` (in this process unless it starts
+    Dask workers), with ``environ`` set meanwhile."""
+
+    def execute(cmd: str, cwd: Path):
+        argv = shlex.split(cmd)
+        assert argv[0] == "discwalker", cmd
+        return discwalker_cli(*argv[1:], cwd=cwd, environ=environ)
+
+    return execute
+
+
 @pytest.mark.slow
-def test_every_tutorial_command_gives_its_documented_output(tmp_path, monkeypatch):
+def test_every_tutorial_command_gives_its_documented_output(tmp_path):
     mt = make_tutorial()
-    monkeypatch.setenv("PATH", f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}")
     exp = mt.prepare(tmp_path)
     assert exp == (ROOT / "examples" / "paper_from_rest.toml").read_text()
     page = (ROOT / "docs" / "tutorial.md").read_text()
     documented = _blocks(page)
     assert f"```toml\n{exp.strip()}\n```" in page  # the tutorial's exp.toml is the example's
-    fresh = mt.outputs(tmp_path)
+    fresh = mt.outputs(tmp_path, in_process(mt.ENV))
     assert set(mt.COMMANDS) == set(fresh)
     stale = []
     for key, cmd in mt.COMMANDS.items():
