@@ -14,7 +14,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from conftest import message_lines
+from conftest import discwalker_cli, message_lines
 from discwalker.export import ExportSettings, export_controller
 from discwalker.export.host import build_host, build_program, compiler
 from discwalker.export.verify import (
@@ -776,11 +776,7 @@ def test_export_page_is_what_its_stored_runs_give():
 
 
 def cli(*args):
-    import sys
-
-    return subprocess.run(
-        [sys.executable, "-m", "discwalker.cli", *map(str, args)], capture_output=True, text=True
-    )
+    return discwalker_cli(*args)
 
 
 def test_cli_export_of_a_gait_file_builds(tmp_path):
