@@ -212,17 +212,22 @@ def configuration(r: dw.Robot, **angles: float) -> np.ndarray:
 
 
 @pytest.fixture(scope="session")
-def reproduction(tmp_path_factory):
-    """``discwalker reproduce`` run once per session, in-process and without
-    the animation (about a minute): ``(output directory, summary.json as read
-    back from disk)``.  Shared by the golden test and the docs test."""
-    import json
+def reproduce_command(tmp_path_factory):
+    """``discwalker reproduce --out DIR --no-animation`` run once per session
+    (:func:`discwalker_cli`: in this process; about a minute on a cold
+    cache): ``(DIR, its summary.json as read back from disk, the command's
+    CompletedProcess)``.  The golden test, the docs test and the command's
+    own test share it."""
+    out = tmp_path_factory.mktemp("reproduce") / "repro"
+    res = discwalker_cli("reproduce", "--out", out, "--no-animation")
+    assert res.returncode == 0, res.stderr
+    return out, json.loads((out / "summary.json").read_text()), res
 
-    from discwalker.app.reproduce import reproduce
 
-    out = tmp_path_factory.mktemp("reproduce")
-    reproduce(out, animate=False, log=lambda *args, **kw: None)
-    return out, json.loads((out / "summary.json").read_text())
+@pytest.fixture(scope="session")
+def reproduction(reproduce_command):
+    """``(output directory, summary.json)`` of :func:`reproduce_command`."""
+    return reproduce_command[:2]
 
 
 #: the commands :func:`discwalker_cli` runs as a process of their own: those

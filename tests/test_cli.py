@@ -195,21 +195,6 @@ def test_poincare_compare_and_gains_commands(tmp_path):
     assert not_blank(tmp_path / "g" / "gains.png")
 
 
-def test_reproduce_runs_and_reports(tmp_path):
-    out = tmp_path / "repro"
-    res = cli("reproduce", "--out", out, "--no-animation")
-    assert res.returncode == 0, res.stderr
-    s = json.loads((out / "summary.json").read_text())
-    a = s["runs"]["a_exact_model"]
-    assert a["ok"] and a["steps"] == 50 and a["converged_at_step"] <= 4
-    assert all(r["ok"] for r in s["runs"].values())
-    assert abs(s["runs"]["c_errors_with_disc_regulation"]["final_mean_disc_speed"]) < 1e-6
-    assert s["poincare"]["spectral_radius"] < 1
-    assert "Poincare eigenvalues" in res.stdout and str(out) in res.stdout
-    for f in ("gait.png", "a_exact_model/states.png", "claims.md", "manifest.json"):
-        assert (out / f).exists()
-
-
 @pytest.mark.parametrize(
     "args,needle",
     [

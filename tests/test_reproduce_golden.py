@@ -76,3 +76,18 @@ def test_reproduce_gives_the_golden_key_figures(reproduction):
     assert all(summary["runs"][k]["actuators"] == "ideal" for k in ideal)
     bad = list(differences(golden, summary))
     assert not bad, "\n".join(["reproduce differs from the golden copy " + CONDITION, *bad])
+
+
+@pytest.mark.slow
+def test_reproduce_runs_and_reports(reproduce_command):
+    """The command (``discwalker reproduce --no-animation``): exit 0, the
+    summary's walks, the printed report and the files it names."""
+    out, s, res = reproduce_command
+    a = s["runs"]["a_exact_model"]
+    assert a["ok"] and a["steps"] == 50 and a["converged_at_step"] <= 4
+    assert all(r["ok"] for r in s["runs"].values())
+    assert abs(s["runs"]["c_errors_with_disc_regulation"]["final_mean_disc_speed"]) < 1e-6
+    assert s["poincare"]["spectral_radius"] < 1
+    assert "Poincare eigenvalues" in res.stdout and str(out) in res.stdout
+    for f in ("gait.png", "a_exact_model/states.png", "claims.md", "manifest.json"):
+        assert (out / f).exists()
