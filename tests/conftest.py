@@ -62,6 +62,16 @@ _SHARED_UNITS = {
 _DURATIONS = Path(__file__).with_name("durations.json")
 
 
+#: the units handed out first, one to each worker in this order, before the
+#: others (longest first).  On a cold compile cache most units begin by
+#: compiling compass_disc's closed loop (20 to 45 s of CPU), and a second
+#: worker that needs it too waits for the first one's compile (measured: a
+#: 27 and a 43 s wait at the start of the suite, one core idle).  test_export
+#: compiles it; test_gait's first tests design gaits (SLSQP: about a minute,
+#: no closed loop), so the second worker works beside that compile.
+_STARTERS = ("tests/test_export.py", "tests/test_gait.py")
+
+
 def _unit(nodeid: str) -> str:
     """The unit of work (a file, or a group of files) of a test."""
     path = nodeid.split("::", 1)[0]
@@ -88,10 +98,17 @@ def pytest_configure(config):
 
 
 def pytest_collection_modifyitems(session, config, items):
-    """Order the tests by unit of work, longest first (stable: a file's tests
-    keep their order, a unit's files stay together)."""
+    """Order the tests by unit of work: :data:`_STARTERS` first, then
+    longest first (stable: a file's tests keep their order, a unit's files
+    stay together)."""
     seconds = _unit_seconds(items)
-    items.sort(key=lambda item: (-seconds[_unit(item.nodeid)], _unit(item.nodeid)))
+
+    def key(item):
+        unit = _unit(item.nodeid)
+        first = _STARTERS.index(unit) if unit in _STARTERS else len(_STARTERS)
+        return first, -seconds[unit], unit
+
+    items.sort(key=key)
 
 
 @pytest.hookimpl(optionalhook=True)

@@ -1,7 +1,7 @@
 """The suite's own scheduling under pytest-xdist (conftest): files that share
 an expensive session fixture form one unit of work, and units are handed out
-longest first by the recorded durations (issue 22: the test command's wall
-time on two cores)."""
+longest first by the recorded durations, after the starters (issue 22: the
+test command's wall time on two cores)."""
 
 from __future__ import annotations
 
@@ -45,6 +45,7 @@ def test_units_are_ordered_longest_first_and_stay_together(monkeypatch, tmp_path
         )
     )
     monkeypatch.setattr(conftest, "_DURATIONS", durations)
+    monkeypatch.setattr(conftest, "_STARTERS", ())
     ids = [
         "tests/test_a.py::t1",
         "tests/test_a.py::t2",
@@ -65,3 +66,21 @@ def test_units_are_ordered_longest_first_and_stay_together(monkeypatch, tmp_path
         "tests/test_a.py::t1",  # 1 s
         "tests/test_a.py::t2",
     ]
+
+
+def test_the_starters_come_first_in_their_order(monkeypatch):
+    """:data:`conftest._STARTERS` are handed out before every other unit
+    (an unrecorded file included), in their order; the rest longest first."""
+    monkeypatch.setattr(conftest, "_STARTERS", ("tests/test_b.py", "tests/test_a.py"))
+    ids = ["tests/test_a.py::t1", "tests/test_new.py::t1", "tests/test_b.py::t1"]
+    items = [SimpleNamespace(nodeid=i) for i in ids]
+    conftest.pytest_collection_modifyitems(None, None, items)
+    assert [i.nodeid for i in items] == [
+        "tests/test_b.py::t1",
+        "tests/test_a.py::t1",
+        "tests/test_new.py::t1",
+    ]
+
+
+def test_the_starters_are_test_files():
+    assert all((TESTS.parent / p).is_file() for p in conftest._STARTERS)
