@@ -33,6 +33,7 @@ mass of the whole legs; a straight-legged walker has no knees and its
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import sympy as sp
@@ -107,8 +108,14 @@ def _mass_matrix_of_terms(bodies, q) -> sp.Matrix:
     return D.applyfunc(sp.expand)
 
 
+@functools.cache
 def derive(structure: Structure) -> SymbolicModel:
     """Derive the swing-phase dynamics of ``structure`` symbolically.
+
+    Once per structure and process (2 to 6 s of sympy each time: an export
+    needs it twice, the C code and the total mass, and a study exports one
+    controller after another): the returned model is shared, so its
+    matrices are read, never modified in place.
 
     Positions are built as sums of rotating terms ``c u(theta)`` (see
     :func:`_vec`).  A kneed walker's ``D`` comes from them in closed form
