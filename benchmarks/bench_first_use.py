@@ -39,9 +39,9 @@ name, first = sys.argv[1], sys.argv[2] == "first"
 st = Structure.of(load_params(name))
 if first:
     t = time.perf_counter()
-    model = symbolic.derive(st)
+    symbolic.derive(st)
     T["sympy derivation"] = time.perf_counter() - t
-    symbolic.derive = lambda s: model  # generate_source derives again otherwise
+    # generate_source's own derive() is the cached one (symbolic.derive: once per process)
     t = time.perf_counter()
     text = codegen.generate_source(st)
     T["code generation"] = time.perf_counter() - t
