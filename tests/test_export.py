@@ -135,6 +135,27 @@ def test_the_exported_files_compile_cleanly_and_the_readme_loop_runs(tmp_path, r
     assert len(out) == 10 and all(np.isfinite(float(v)) for v in out)
 
 
+def test_exports_share_one_derivation_and_leave_it_as_it_was():
+    """``derive`` runs once per structure and process (``functools.cache``):
+    two more exports of compass_disc derive nothing again, and they leave
+    the shared symbolic model's matrices as they were."""
+    import sympy as sp
+
+    from discwalker.dynamics.symbolic import derive
+
+    m = setup("compass_disc", "paper")[1]
+    model = derive(m.structure)
+    before = {k: sp.Matrix(getattr(model, k)) for k in ("D", "C", "G", "angles")}
+    before["com"] = sp.Matrix(model.points["com"])
+    misses = derive.cache_info().misses
+    export_controller(setup("compass_disc", "hzd")[3])
+    export_controller(setup("compass_disc", "time")[3])
+    assert derive.cache_info().misses == misses and derive(m.structure) is model
+    after = {k: getattr(model, k) for k in ("D", "C", "G", "angles")}
+    after["com"] = model.points["com"]
+    assert all(before[k] == after[k] for k in before)
+
+
 def test_header_carries_the_gait_digest_and_no_mutable_globals():
     e = exported()
     _, _, g, _ = setup()
