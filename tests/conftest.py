@@ -272,20 +272,20 @@ def discwalker_cli(*args, cwd=None, env=None, environ=None, timeout=None, module
     interpreter's start and :func:`discwalker.cli.console`'s signal handlers
     are skipped), which saves each command the 1.1 to 1.6 s of CPU that
     importing numpy, scipy and numba and loading the compiled modules costs
-    a new process.  ``environ`` is set in ``os.environ`` meanwhile (for the
+    a new process.  ``environ`` is set in ``os.environ`` meanwhile (the
     variables a command reads as it runs, e.g. ``DISCWALKER_QUIET``).  The
-    warnings are shown on stderr with a fresh
-    interpreter's filters, as the command shows them (pytest's own
-    recording is set aside meanwhile), and the figures are drawn in this
-    process (``DISCWALKER_FIGURE_WORKERS=0``: a forked worker would write
-    its warnings past the captured stderr).
+    warnings are shown on stderr with a fresh interpreter's filters, as the
+    command shows them (pytest's own recording is set aside meanwhile), and
+    the figures are drawn in this process (``DISCWALKER_FIGURE_WORKERS=0``:
+    a forked worker would write its warnings past the captured stderr).
 
     As a process of its own (with ``environ`` added to this process's
-    environment), where this process cannot stand for one: an ``env`` given
-    (a whole environment: what a command reads at import), a command that starts
-    Dask workers (:data:`_OWN_PROCESS`, ``--workers``, ``--scheduler``), or
-    ``module`` other than the CLI's.  The tests of signals, of first-use
-    compiles and of ``console``'s exit run their processes themselves."""
+    environment) where this process cannot stand for one: an ``env`` given
+    (a whole environment: what a command reads at import), a command that
+    starts Dask workers (:data:`_OWN_PROCESS`, ``--workers``,
+    ``--scheduler``), or ``module`` other than the CLI's.  The tests of
+    signals, of first-use compiles and of ``console``'s exit start their
+    processes themselves."""
     import contextlib
     import io
     import subprocess
