@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from conftest import discwalker_cli
+from conftest import discwalker_cli, message_lines
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -35,6 +35,27 @@ def not_blank(png):
 def one_line_error(res):
     lines = [ln for ln in res.stderr.splitlines() if ln.startswith("discwalker: error")]
     return res.returncode == 2 and len(lines) == 1 and "Traceback" not in res.stderr
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["simulate", "--steps", "0"],  # a refusal: one line on stderr, exit 2
+        ["frobnicate"],  # argparse's own error: usage and exit 2
+        ["robots", "show", "compass_disc"],
+        ["passive", "--robot", "compass_gait", "--json"],
+    ],
+    ids=["refusal", "usage", "robots-show", "passive-json"],
+)
+def test_the_command_in_this_process_is_the_command_in_its_own(args):
+    """:func:`conftest.discwalker_cli` in this process (what most tests here
+    run) prints what ``python -m discwalker.cli`` prints and exits with its
+    code (the first-use notices aside: this process compiled long ago)."""
+    here = cli(*args)
+    own = discwalker_cli(*args, env=dict(os.environ))  # an env: a process of its own
+    assert here.returncode == own.returncode
+    assert here.stdout == own.stdout
+    assert message_lines(here.stderr) == message_lines(own.stderr)
 
 
 def test_passive_json_keys_and_numbers():
