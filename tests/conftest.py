@@ -262,7 +262,9 @@ _FRESH_FILTERS = (
 )
 
 
-def discwalker_cli(*args, cwd=None, env=None, environ=None, timeout=None, module="discwalker.cli"):
+def discwalker_cli(
+    *args, cwd=None, env=None, environ=None, timeout=None, module="discwalker.cli", own_process=None
+):
     """``discwalker ARGS`` (``python -m MODULE ARGS``), as a
     :class:`subprocess.CompletedProcess` (``returncode``, ``stdout``,
     ``stderr``: text).
@@ -283,9 +285,10 @@ def discwalker_cli(*args, cwd=None, env=None, environ=None, timeout=None, module
     environment) where this process cannot stand for one: an ``env`` given
     (a whole environment: what a command reads at import), a command that
     starts Dask workers (:data:`_OWN_PROCESS`, ``--workers``,
-    ``--scheduler``), or ``module`` other than the CLI's.  The tests of
-    signals, of first-use compiles and of ``console``'s exit start their
-    processes themselves."""
+    ``--scheduler``), or ``module`` other than the CLI's.  ``own_process``
+    True or False overrides that choice (False: a refusal of a Dask command,
+    which comes before any cluster).  The tests of signals, of first-use
+    compiles and of ``console``'s exit start their processes themselves."""
     import contextlib
     import io
     import subprocess
@@ -294,12 +297,15 @@ def discwalker_cli(*args, cwd=None, env=None, environ=None, timeout=None, module
 
     argv = [str(a) for a in args]
     command = next((a for a in argv if not a.startswith("-")), None)
-    own = (
-        env is not None
-        or module not in ("discwalker", "discwalker.cli")
-        or command in _OWN_PROCESS
-        or any(a.split("=", 1)[0] in ("--workers", "--scheduler") for a in argv)
-    )
+    assert env is None or own_process is not False, "a whole env needs a process of its own"
+    own = own_process
+    if own is None:
+        own = (
+            env is not None
+            or module not in ("discwalker", "discwalker.cli")
+            or command in _OWN_PROCESS
+            or any(a.split("=", 1)[0] in ("--workers", "--scheduler") for a in argv)
+        )
     if own:
         if environ:
             env = {**(os.environ if env is None else env), **environ}

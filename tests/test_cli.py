@@ -52,7 +52,7 @@ def test_the_command_in_this_process_is_the_command_in_its_own(args):
     run) prints what ``python -m discwalker.cli`` prints and exits with its
     code (the first-use notices aside: this process compiled long ago)."""
     here = cli(*args)
-    own = discwalker_cli(*args, env=dict(os.environ))  # an env: a process of its own
+    own = discwalker_cli(*args, own_process=True)
     assert here.returncode == own.returncode
     assert here.stdout == own.stdout
     assert message_lines(here.stderr) == message_lines(own.stderr)

@@ -40,7 +40,7 @@ def test_terrain_md_says_the_roughness_is_in_metres():
     assert "`--terrain-std S` in metres" in text
 
 
-def test_mfpt_reports_a_censored_estimate_of_its_walks(capsys):
+def test_mfpt_reports_a_censored_estimate_of_its_walks():
     """``mfpt``'s Monte Carlo interval was z = 1.96 on skewed, censored step
     counts; it is now the censored exponential MLE with Garwood's interval,
     computed from the walks it reports (``--json``: their steps)."""
@@ -51,14 +51,14 @@ def test_mfpt_reports_a_censored_estimate_of_its_walks(capsys):
 
     argv = ["mfpt", "--terrain-std", "0.006", "--mesh", "3", "--samples", "3"]
     argv += ["--trials", "12", "--cap", "30"]
-    code, err, out = run_main(capsys, [*argv, "--json"])
+    code, err, out = run_main([*argv, "--json"])
     assert code == 0, err
     mc = json.loads(out)["monte_carlo"]
     steps = mc["steps"]
     m, (lo, hi) = censored_mfpt(steps, [s >= 30 for s in steps])
     assert mc["capped"] == sum(s >= 30 for s in steps) and "Garwood" in mc["estimator"]
     assert mc["ci95"][0] == lo and (mc["ci95"][1] == hi or mc["ci95"][1] is None)
-    code, err, out = run_main(capsys, argv)
+    code, err, out = run_main(argv)
     assert code == 0 and "censored exponential MLE, Garwood interval" in out
 
 

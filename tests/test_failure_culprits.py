@@ -33,14 +33,12 @@ def limited(tmp_path_factory):
     return robot, gait
 
 
-def test_a_torque_limit_names_the_joint_the_torque_the_limit_and_saturate(
-    capsys, tmp_path, limited
-):
+def test_a_torque_limit_names_the_joint_the_torque_the_limit_and_saturate(tmp_path, limited):
     robot, gait = limited
     out = tmp_path / "walk"
     argv = ["simulate", "--robot", robot, "--gait", gait, "--motors", "ideal", "--steps", "1"]
     argv += ["--out", out]
-    code, err, stdout = run_main(capsys, argv)
+    code, err, stdout = run_main(argv)
     assert code == 1, err
     line = stdout.splitlines()[0]
     assert "q_d asks 38.0" in line and "limit 10 N m (limits.torque.q_d)" in line, line
@@ -50,16 +48,16 @@ def test_a_torque_limit_names_the_joint_the_torque_the_limit_and_saturate(
     assert not list(out.glob("*.png")) and (out / "steps.csv").exists()
     status = json.loads((out / "summary.json").read_text())["status"]
     assert status["detail"].startswith("q_d asks 38.0")
-    code, err, _ = run_main(capsys, [*argv[:-2], "--saturate"])
+    code, err, _ = run_main([*argv[:-2], "--saturate"])
     assert code == 0, err
 
 
-def test_a_slip_reports_the_demand_at_the_failing_instant(capsys):
+def test_a_slip_reports_the_demand_at_the_failing_instant():
     """torso_disc at rest without the start-up rule slips at t = 0: the
     demand there (1.196 > mu = 0.8), which no completed step holds."""
     argv = ["simulate", "--robot", "torso_disc", "--from-rest=-10,-20", "--startup", "off"]
     argv += ["--motors", "ideal"]  # the preset's motors keep the law inside them
-    code, err, out = run_main(capsys, [*argv, "--steps", "1", "--json"])
+    code, err, out = run_main([*argv, "--steps", "1", "--json"])
     d = json.loads(out)
     assert code == 1 and d["metrics"]["steps"] == 0
     assert abs(d["metrics"]["friction_at_failure"] - 1.196) < 5e-4
@@ -67,22 +65,22 @@ def test_a_slip_reports_the_demand_at_the_failing_instant(capsys):
         "needs a friction coefficient of 1.196" in d["status"]["message"]
         and "mu = 0.8" in d["status"]["message"]
     )
-    code, err, out = run_main(capsys, [*argv, "--steps", "1"])
+    code, err, out = run_main([*argv, "--steps", "1"])
     assert code == 1 and "friction need at failure 1.196" in out
 
 
-def test_a_rough_ground_failure_says_the_foothold(capsys):
+def test_a_rough_ground_failure_says_the_foothold():
     """std 4 cm, seed 1: the first foothold is 13.8 mm up and the walk slips
     in step 0, before any step record (steps.csv would be empty)."""
     code, err, out = run_main(
-        capsys, ["simulate", "--terrain", "std=0.04,seed=1", "--steps", "3", "--json"]
+        ["simulate", "--terrain", "std=0.04,seed=1", "--steps", "3", "--json"]
     )
     st = json.loads(out)["status"]
     assert code == 1 and st["step"] == 0
     assert "the foothold ending step 0 is 13.8 mm above the stance foot" in st["message"]
 
 
-def test_a_robot_without_actuators_is_warned_of_an_implausible_start(capsys, monkeypatch, tmp_path):
+def test_a_robot_without_actuators_is_warned_of_an_implausible_start(monkeypatch, tmp_path):
     """torso_disc without its [motors] tables declares no actuators; its start
     from rest asks the disc for about 90 kW (over 2000 W per kg, where 100 W
     per kg is plausible).  The preset itself declares motors: no warning.  The
@@ -95,26 +93,24 @@ def test_a_robot_without_actuators_is_warned_of_an_implausible_start(capsys, mon
     bare = tmp_path / "torso_disc.toml"
     bare.write_text(text[: text.index("[motors.")])
     monkeypatch.setattr(progress, "_WARNED", set())  # said once per process: not yet here
-    code, err, _ = run_main(capsys, ["simulate", "--robot", bare, "--steps", "1"])
+    code, err, _ = run_main(["simulate", "--robot", bare, "--steps", "1"])
     assert code == 0 and "torso_disc declares no actuator limits or motors" in err
     per_kg = float(re.search(r"kW on q_d \(([0-9.]+) W per kg", err).group(1))
     assert per_kg > 1000 and "plausible: <= 100" in err
     for robot in ("compass_disc", "torso_disc"):
-        code, err, _ = run_main(capsys, ["simulate", "--robot", robot, "--steps", "1"])
+        code, err, _ = run_main(["simulate", "--robot", robot, "--steps", "1"])
         assert code == 0 and "declares no actuator" not in err
-    code, err, _ = run_main(capsys, ["simulate", "--robot", bare, "--from-orbit"])
+    code, err, _ = run_main(["simulate", "--robot", bare, "--from-orbit"])
     assert code == 0 and "declares no actuator" not in err  # the orbit needs 20 W/kg
 
 
-def test_a_controller_that_cannot_drive_the_robot_fails_before_the_design(capsys):
+def test_a_controller_that_cannot_drive_the_robot_fails_before_the_design():
     """rabbit has no disc: the paper controller is refused before its gait is
     designed (it was refused after 544 s of SLSQP); a mean disc speed for it
     likewise."""
-    code, err, _ = run_main(capsys, ["simulate", "--robot", "rabbit", "--no-cache"])
+    code, err, _ = run_main(["simulate", "--robot", "rabbit", "--no-cache"])
     assert refused(code, err, "robot 'rabbit' has no disc") and "designing" not in err
-    code, err, _ = run_main(
-        capsys, ["design", "--robot", "rabbit", "--mean-disc-speed", "3", "--no-cache"]
-    )
+    code, err, _ = run_main(["design", "--robot", "rabbit", "--mean-disc-speed", "3", "--no-cache"])
     assert refused(code, err, "rabbit") and "mean" in err and "designing" not in err
     from discwalker import load_robot
     from discwalker.errors import InputError

@@ -15,18 +15,18 @@ from test_refusals import run_main
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def test_one_step_numbering_in_the_cli_files_and_animation(capsys, tmp_path):
+def test_one_step_numbering_in_the_cli_files_and_animation(tmp_path):
     """Steps count from 0 in the printed status, steps.csv and the animation's
     frame labels (docs/conventions.md); the animation showed step + 1."""
     out = tmp_path / "walk"
     code, err, stdout = run_main(
-        capsys, ["simulate", "--steps", "3", "--from-orbit", "--out", out, "--no-figures"]
+        ["simulate", "--steps", "3", "--from-orbit", "--out", out, "--no-figures"]
     )
     assert code == 0, err
     assert "in step 2)" in stdout  # the last of 3 steps
     with (out / "steps.csv").open() as f:
         assert [int(r["step"]) for r in csv.DictReader(f)] == [0, 1, 2]
-    code, err, _ = run_main(capsys, ["animate", out, "--fps", "10"])
+    code, err, _ = run_main(["animate", out, "--fps", "10"])
     assert code == 0, err
     html = (out / "animation.html").read_text()
     steps = json.loads(re.search(r'"step": ?(\[[^\]]*\])', html).group(1))
@@ -34,11 +34,11 @@ def test_one_step_numbering_in_the_cli_files_and_animation(capsys, tmp_path):
     assert "step (0: the first)" in (ROOT / "src/discwalker/viz/figures.py").read_text()
 
 
-def test_the_push_map_prints_forward_pushes_on_top(capsys):
+def test_the_push_map_prints_forward_pushes_on_top():
     """As the figure (impulse axis up) and docs/pushes.md's text maps; the
     command printed the backward pushes first."""
     code, err, out = run_main(
-        capsys, ["pushes", "--impulses", "3", "--phases", "1", "--steps", "5", "--max-impulse", "1"]
+        ["pushes", "--impulses", "3", "--phases", "1", "--steps", "5", "--max-impulse", "1"]
     )
     assert code == 0, err
     rows = [ln.split()[0] for ln in out.splitlines() if ln.strip().endswith(("o", "x", "~"))]
@@ -85,44 +85,42 @@ def test_design_gait_from_a_script_prints_no_design_notice():
     assert "designing" not in res.stderr and 0.6 < float(res.stdout) < 0.75
 
 
-def test_robots_show_lists_the_motors(capsys):
-    code, err, out = run_main(capsys, ["robots", "show", "compass_disc"])
+def test_robots_show_lists_the_motors():
+    code, err, out = run_main(["robots", "show", "compass_disc"])
     assert code == 0 and "motor on q_d: no-load 400 rad/s, stall 24 N m" in out
     assert "reflected 0.00192 kg m^2" in out  # 4^2 x 1.2e-4
-    code, err, out = run_main(capsys, ["robots", "show", "compass_disc", "--json"])
+    code, err, out = run_main(["robots", "show", "compass_disc", "--json"])
     m = json.loads(out)["motors"]
     assert set(m) == {"q_d", "q_r"} and m["q_r"]["gear_ratio"] == 30.0
-    code, err, out = run_main(capsys, ["robots", "show", "compass_gait"])
+    code, err, out = run_main(["robots", "show", "compass_gait"])
     assert code == 0 and "no actuator limits or motors declared" in out
 
 
-def test_robots_export_writes_a_preset_to_start_from(capsys, tmp_path):
+def test_robots_export_writes_a_preset_to_start_from(tmp_path):
     """The preset's own file (its comments: where the numbers come from),
     loadable as a robot with the same description; not overwritten silently."""
     from discwalker.description import load_params
 
     out = tmp_path / "my.toml"
-    code, err, stdout = run_main(capsys, ["robots", "export", "compass_disc", "--out", out])
+    code, err, stdout = run_main(["robots", "export", "compass_disc", "--out", out])
     assert code == 0 and str(out) in stdout
     text = out.read_text()
     assert text.startswith("# Exported by discwalker") and "maxon EC 45" in text
     assert load_params(out) == load_params("compass_disc")
-    code, err, _ = run_main(capsys, ["robots", "export", "compass_disc", "--out", out])
+    code, err, _ = run_main(["robots", "export", "compass_disc", "--out", out])
     assert code == 2 and "--force" in err
-    code, err, stdout = run_main(capsys, ["robots", "export", out])  # a file: written back
+    code, err, stdout = run_main(["robots", "export", out])  # a file: written back
     again = tmp_path / "again.toml"
     again.write_text(stdout)
     assert code == 0 and "[motors" in stdout and load_params(again) == load_params(out)
 
 
-def test_realism_is_a_subcommand_printing_a_table(capsys, tmp_path):
+def test_realism_is_a_subcommand_printing_a_table(tmp_path):
     """``discwalker realism`` prints one table row per controller and start
     (it was ``python -m discwalker.app.realism`` printing dicts); 2 steps, 1
     seed: the thresholds of a short walk, the table's shape and its numbers
     are the study's (``--json``)."""
-    code, err, out = run_main(
-        capsys, ["realism", "--steps", "2", "--seeds", "1", "--out", tmp_path]
-    )
+    code, err, out = run_main(["realism", "--steps", "2", "--seeds", "1", "--out", tmp_path])
     assert code == 0, err
     lines = out.splitlines()
     assert lines[1].startswith("controller, start") and "lowest rate [Hz]" in lines[1]
@@ -136,11 +134,11 @@ def test_realism_is_a_subcommand_printing_a_table(capsys, tmp_path):
     assert "{" not in out and "{" not in err  # no dicts
 
 
-def test_gains_prints_the_interpolated_threshold_docs_gains_gives(capsys, tmp_path):
+def test_gains_prints_the_interpolated_threshold_docs_gains_gives(tmp_path):
     """``discwalker gains`` printed the first stable sample (Kp 40.7) where
     docs/gains.md gives the root of spectral radius = 1 between the samples
     (34.3): both now give the root; gains.png names where gamma came from."""
-    code, err, out = run_main(capsys, ["gains", "--out", tmp_path / "g"])
+    code, err, out = run_main(["gains", "--out", tmp_path / "g"])
     assert code == 0, err
     line = next(ln for ln in out.splitlines() if ln.strip().startswith("kp"))
     value = re.search(r"stable above ([\d.]+)", line).group(1)
@@ -169,12 +167,12 @@ def test_the_gains_figure_says_where_gamma_came_from(monkeypatch, tmp_path):
     assert "scaling rule" in title and "paper's gains" not in title
 
 
-def test_figure_titles_name_the_engine_and_the_control(capsys, tmp_path):
+def test_figure_titles_name_the_engine_and_the_control(tmp_path):
     """A walk's figures say what produced them: the engine and the control
     rate (and sensors) in the title (the SVG keeps its text)."""
     out = tmp_path / "walk"
     argv = ["simulate", "--steps", "2", "--from-orbit", "--control-rate", "500"]
-    code, err, _ = run_main(capsys, [*argv, "--noise", "imu=0.0001,seed=1", "--out", out, "--svg"])
+    code, err, _ = run_main([*argv, "--noise", "imu=0.0001,seed=1", "--out", out, "--svg"])
     assert code == 0, err
     svg = (out / "states.svg").read_text()
     assert "rigid model" in svg and "control at 500 Hz" in svg
@@ -213,14 +211,14 @@ def _documented_command(page: str, start: str) -> list[str]:
     return m.group(1).split()[1:]
 
 
-def test_the_documented_terrain_and_tilt_commands_give_the_documented_numbers(capsys):
+def test_the_documented_terrain_and_tilt_commands_give_the_documented_numbers():
     """docs/terrain.md's and docs/pushes.md's tables used a coarser bisection
     than the command's default: the pages now quote the command with their
     settings, and that command gives their numbers (the paper controller's
     row), and says the bracket is not a monotone limit."""
     argv = _documented_command("terrain.md", "discwalker terrain-limits --controller C")
     argv = [a if a != "C" else "paper" for a in argv]
-    code, err, out = run_main(capsys, argv)
+    code, err, out = run_main(argv)
     assert code == 0, err
     up = re.search(r"step up  : survives ([\d.]+) mm", out).group(1)
     down = re.search(r"step down: survives ([\d.]+) mm", out).group(1)
@@ -233,7 +231,7 @@ def test_the_documented_terrain_and_tilt_commands_give_the_documented_numbers(ca
     assert "need not be monotone" in out and "first failure found at" in out
     argv = _documented_command("pushes.md", "discwalker terrain-limits --tilt --controller C")
     argv = [a if a != "C" else "paper" for a in argv]
-    code, err, out = run_main(capsys, argv)
+    code, err, out = run_main(argv)
     assert code == 0, err
     down = re.search(r"tilt down: survives ([\d.]+) rad", out).group(1)
     rows = (ROOT / "docs/pushes.md").read_text().splitlines()

@@ -19,23 +19,19 @@ from pathlib import Path
 
 import pytest
 
+from conftest import discwalker_cli
 from discwalker.cli import main
 from test_cli import cli, one_line_error
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def run_main(capsys, argv, cwd=None) -> tuple[int, str, str]:
-    """``(exit code, stderr, stdout)`` of ``discwalker ARGV`` run in this process."""
-    old = os.getcwd()
-    try:
-        if cwd is not None:
-            os.chdir(cwd)
-        code = main([str(a) for a in argv])
-    finally:
-        os.chdir(old)
-    res = capsys.readouterr()
-    return code, res.err, res.out
+def run_main(argv, cwd=None) -> tuple[int, str, str]:
+    """``(exit code, stderr, stdout)`` of ``discwalker ARGV`` run in this
+    process (:func:`conftest.discwalker_cli`), the Dask commands too: their
+    refusals come before a cluster starts."""
+    res = discwalker_cli(*argv, cwd=cwd, own_process=False)
+    return res.returncode, res.stderr, res.stdout
 
 
 def refused(code: int, err: str, needle: str) -> bool:
@@ -231,21 +227,18 @@ BAD_INPUTS = [
 @pytest.mark.parametrize(
     "argv,needle", [item[1:] for item in BAD_INPUTS], ids=[item[0] for item in BAD_INPUTS]
 )
-def test_every_bad_input_of_the_issue_is_refused_with_one_line(
-    capsys, tmp_path, gait_file, argv, needle
-):
+def test_every_bad_input_of_the_issue_is_refused_with_one_line(tmp_path, gait_file, argv, needle):
     if callable(argv):
         argv = argv(tmp_path, gait_file)
-        capsys.readouterr()  # what building the input printed
-    code, err, _ = run_main(capsys, argv, cwd=tmp_path)
+    code, err, _ = run_main(argv, cwd=tmp_path)
     assert refused(code, err, needle), (code, err)
 
 
 @pytest.mark.parametrize("kind", ["truncated", "garbage", "middle", "foreign"])
-def test_a_damaged_sweep_store_is_kept_as_it_is(capsys, tmp_path, kind):
+def test_a_damaged_sweep_store_is_kept_as_it_is(tmp_path, kind):
     folder = damaged_store(kind, tmp_path / "s")
     before = {p.name: p.read_bytes() for p in folder.iterdir()}
-    code, err, _ = run_main(capsys, ["basin", "--grid", "2x2", "--out", folder, "--resume"])
+    code, err, _ = run_main(["basin", "--grid", "2x2", "--out", folder, "--resume"])
     assert code == 2 and {p.name: p.read_bytes() for p in folder.iterdir()} == before
     if kind != "foreign":
         assert "--force" in err  # how to start fresh
@@ -260,7 +253,7 @@ def test_the_bad_inputs_exit_2_from_the_installed_command(tmp_path):
     assert one_line_error(res) and "--seed -1" in res.stderr
 
 
-def test_a_terrain_file_shorter_than_the_walk_is_flat_past_its_end(capsys, tmp_path):
+def test_a_terrain_file_shorter_than_the_walk_is_flat_past_its_end(tmp_path):
     """docs/terrain.md and the Terrain docstring: past its last foothold the
     ground is flat.  A 3 mm step then nothing, for a 4-step walk: the steps
     are those of a file that writes the flat ground out, and a warning says
@@ -270,9 +263,7 @@ def test_a_terrain_file_shorter_than_the_walk_is_flat_past_its_end(capsys, tmp_p
     full.write_text("0.003\n0.0\n0.0\n0.0\n")
     walks = []
     for f in (short, full):
-        code, err, out = run_main(
-            capsys, ["simulate", "--steps", "4", "--json", "--terrain", f"file={f}"]
-        )
+        code, err, out = run_main(["simulate", "--steps", "4", "--json", "--terrain", f"file={f}"])
         assert code == 0, err
         walks.append((json.loads(out)["steps"], err))
     assert "2 height(s) for 4 steps" in walks[0][1] and "from step 2 on" in walks[0][1]
@@ -280,18 +271,16 @@ def test_a_terrain_file_shorter_than_the_walk_is_flat_past_its_end(capsys, tmp_p
     assert len(walks[0][0]) == 4 and walks[0][0] == walks[1][0]
 
 
-def test_a_huge_study_says_its_estimate_and_runs_with_yes(capsys, monkeypatch):
+def test_a_huge_study_says_its_estimate_and_runs_with_yes(monkeypatch):
     """Above an hour the estimate refuses without ``--yes``; with it, the
     study would start (``run_sweep`` stubbed: the test checks the gate)."""
     from discwalker.app import budget
 
     monkeypatch.setattr(budget, "ESTIMATE_FROM", 4)
     monkeypatch.setattr(budget, "CONFIRM_ABOVE_S", 1e-9)
-    code, err, _ = run_main(capsys, ["pushes", "--impulses", "3", "--phases", "2", "--steps", "5"])
+    code, err, _ = run_main(["pushes", "--impulses", "3", "--phases", "2", "--steps", "5"])
     assert refused(code, err, "6 walks, about") and "ms for one full walk" in err
-    code, err, _ = run_main(
-        capsys, ["pushes", "--impulses", "3", "--phases", "2", "--steps", "5", "--yes"]
-    )
+    code, err, _ = run_main(["pushes", "--impulses", "3", "--phases", "2", "--steps", "5", "--yes"])
     assert code == 0 and "6 walks, about" in err
 
 
@@ -399,8 +388,8 @@ def test_a_damaged_kernel_module_is_rebuilt_by_the_command(tmp_path):
     assert dst.read_text() == src.read_text()
 
 
-def test_basin_out_in_a_read_only_directory_is_one_line(capsys, read_only_dir):
+def test_basin_out_in_a_read_only_directory_is_one_line(read_only_dir):
     """A read-only --out was a sqlite3 traceback (issue 22)."""
     argv = ["basin", "--grid", "2x2", "--out", read_only_dir, "--quiet"]
-    code, err, _ = run_main(capsys, argv)
+    code, err, _ = run_main(argv)
     assert refused(code, err, str(read_only_dir)), err
