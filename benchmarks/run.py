@@ -28,6 +28,7 @@ BENCHMARKS = [
     "bench_cli",
     "bench_animation",
     "bench_first_use",
+    "bench_blas_threads",
 ]
 
 if __name__ == "__main__":

@@ -18,7 +18,7 @@ PACKAGE = Path(discwalker.__file__).parent
 
 #: lowest first; a module may import its own layer and the layers before it
 LAYERS = (
-    ("errors", "progress", "cachedir", "interrupts", "files", "checks"),
+    ("errors", "progress", "blas", "cachedir", "interrupts", "files", "checks"),
     ("description",),
     ("dynamics",),
     ("impact",),

@@ -55,6 +55,19 @@ def test_import_sets_numba_cache_dir_only_when_unset(tmp_path):
     assert "sets the environment\nvariable ``NUMBA_CACHE_DIR`` for the whole process" in doc
 
 
+def test_import_lets_idle_blas_threads_sleep_only_when_unset():
+    """``import discwalker`` sets OPENBLAS_THREAD_TIMEOUT=4 (discwalker/blas.py:
+    OpenBLAS's idle threads sleep at once instead of spinning on another
+    core) before numpy loads in the ``discwalker`` command, and leaves a value
+    the user set."""
+    code = (
+        "import os, sys, discwalker; "
+        "print(os.environ['OPENBLAS_THREAD_TIMEOUT'], 'numpy' in sys.modules)"
+    )
+    assert _python(code, OPENBLAS_THREAD_TIMEOUT=None) == "4 False"
+    assert _python(code, OPENBLAS_THREAD_TIMEOUT="12") == "12 False"
+
+
 def _deps() -> dict:
     deps = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["dependencies"]
     return {re.split(r"[<>=\[]", d)[0]: d for d in deps}

@@ -12,6 +12,7 @@ CLI's start) stays light.
 
 from __future__ import annotations
 
+from .blas import quiet_idle_threads
 from .cachedir import configure_numba_cache
 from .errors import DesignError, DiscwalkerError, InputError
 
@@ -20,6 +21,9 @@ __version__ = "0.1.0"
 # sets NUMBA_CACHE_DIR for this process and its children unless it is set
 # already (numba fixes a function's cache place at import): see discwalker.cachedir
 configure_numba_cache()
+# sets OPENBLAS_THREAD_TIMEOUT unless set: idle BLAS threads sleep instead of
+# spinning on a second core (the same results, half a design's CPU): discwalker.blas
+quiet_idle_threads()
 
 _LAZY = {
     "Robot": ("dynamics.robot", "Robot"),
