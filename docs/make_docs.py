@@ -226,7 +226,7 @@ def first_use_text() -> str:
         if k in d
         for w in ("before", "after")
     ]
-    mins = lambda s: f"{s / 60:.0f} min"  # noqa: E731
+    mins = lambda s: f"{s / 60:.1f} min"  # noqa: E731
     pip, job = d["pip"], d["main_job"]
     text = (
         f"Measured on the development machine ({m['cores']} cores, {m['cpu']}, "
@@ -242,8 +242,9 @@ def first_use_text() -> str:
     if "tests" in d:
         t = d["tests"]
         text += (
-            f"; the test command {mins(t['wall_s'])} wall, {mins(t['cpu_s'])} of CPU, "
-            "on a warm cache"
+            f"; the test command (the second above, in a fresh clone of commit {d['commit']}, "
+            f"its set-up included, every kernel compiled anew) {mins(t['wall_s'])} wall, "
+            f"{mins(t['cpu_s'])} of CPU"
         )
     return (
         text + ".  The compiled code is cached on disk (`~/.cache/discwalker`, or "

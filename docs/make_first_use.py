@@ -10,9 +10,10 @@ docs/make_docs.py):
   this machine (said in the json: a fresh machine also downloads ~200 MB);
 * ``main job``: ``discwalker reproduce`` with an empty discwalker cache (the
   sympy derivation, the numba compilation, the runs);
-* ``tests``: the README's test command (``pytest -q -n auto --dist loadfile``,
-  :func:`test_command`) on this checkout,
-  its own cache warm.
+* ``tests``: the README's whole second command (:func:`test_command`: its
+  set-up, then ``pytest -q -n auto --dist loadfile``) in a fresh clone of this
+  checkout's last commit, with an empty discwalker cache (every kernel
+  compiled anew, as on a fresh machine), pip's download cache as above.
 
 Wall and CPU seconds (children's user + system), the machine (cores, CPU
 model, memory) and its load average before and after: a shared machine's
@@ -81,25 +82,35 @@ def measure(tests: bool, log=None) -> dict:
             env=env,
             stdout=subprocess.DEVNULL,
         )
+        if tests:
+            clone = tmp / "clone"
+            subprocess.run(["git", "clone", "-q", str(ROOT), str(clone)], check=True)
+            env["DISCWALKER_CACHE_DIR"] = str(tmp / "test-cache")
+            del env["DISCWALKER_QUIET"]
+            res["test_command"] = test_command()
+            res["commit"] = subprocess.run(
+                ["git", "rev-parse", "--short", "HEAD"], cwd=clone, capture_output=True, text=True
+            ).stdout.strip()
+            with open(log or os.devnull, "w") as out:
+                res["tests"] = _timed(
+                    test_command(), False, cwd=clone, env=env, stdout=out, stderr=subprocess.STDOUT
+                )
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
-    if tests:
-        cmd = test_command().replace(".venv/bin/python", sys.executable, 1)
-        res["test_command"] = test_command()
-        cmd += " -p no:cacheprovider"
-        with open(log or os.devnull, "w") as out:
-            res["tests"] = _timed(cmd, False, cwd=ROOT, stdout=out, stderr=subprocess.STDOUT)
-    elif "tests" in old and old.get("test_command") == test_command():
-        res["tests"], res["test_command"] = old["tests"], old["test_command"]  # still true
+    if not tests and "tests" in old and old.get("test_command") == test_command():
+        # still true of this command (a measurement of another commit's suite)
+        for k in ("tests", "test_command", "commit"):
+            if k in old:
+                res[k] = old[k]
     return res
 
 
 def test_command() -> str:
-    """The README's test command without its set-up (the last ``&&`` part of
-    the second command of docs/README.md.in)."""
+    """The README's test command, set-up included (the second command of
+    docs/README.md.in)."""
     text = (ROOT / "docs" / "README.md.in").read_text()
     blocks = [b for b in text.split("```")[1::2] if b.strip()]
-    return blocks[1].strip().split(" && ")[-1]
+    return blocks[1].strip()
 
 
 def main(argv=None) -> int:

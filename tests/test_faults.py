@@ -108,6 +108,26 @@ def wait_for(cond, proc, timeout: float = 240.0) -> bool:
     return False
 
 
+def cpu_seconds(proc) -> float:
+    """CPU seconds (user + system, all its threads) the command has used so
+    far, from ``/proc/PID/stat``; 0 once it has ended."""
+    try:
+        stat = Path(f"/proc/{proc.pid}/stat").read_text()
+    except OSError:
+        return 0.0
+    fields = stat.rsplit(")", 1)[1].split()  # after the command's name, which may hold spaces
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def wait_for_cpu(proc, seconds: float, timeout: float = 240.0) -> bool:
+    """Wait until the command has used ``seconds`` of CPU (``False`` if it
+    ended first or the time ran out).  A command's start (imports, the gait
+    and the compiled loop from the cache) takes 1 to 1.5 s of CPU whatever
+    the machine's load, where a fixed sleep gives it less CPU the busier the
+    machine is."""
+    return wait_for(lambda: cpu_seconds(proc) >= seconds, proc, timeout)
+
+
 def finish(proc, timeout: float = 120.0):
     """``(stdout, stderr)`` of a signalled command, which must end by itself."""
     try:
@@ -601,9 +621,11 @@ def test_long_studies_stop_on_a_signal_and_print_no_result(argv, sig, tmp_path, 
     """Ctrl-C or SIGTERM while a study walks: it stops within seconds (mfpt
     and pushes ignored Ctrl-C before), exits 128 + signal, prints no result
     (no limit, MFPT or map from a partial study), says what it wrote, and
-    leaves only complete files."""
+    leaves only complete files.  The signal goes once the study has used 3 s
+    of CPU: twice its start's (imports, gait, compiled loop: 1 to 1.5 s), so
+    it lands in the walks."""
     proc = start(*argv, cwd=tmp_path)
-    time.sleep(6.0)
+    assert wait_for_cpu(proc, 3.0), "the study ended before the signal: make it longer"
     assert proc.poll() is None, "the study ended before the signal: make it longer"
     t_signal = time.time()
     press(proc, sig)
@@ -696,9 +718,9 @@ def test_basin_second_run_refused_then_sigterm_keeps_a_resumable_store(tmp_path,
 
 def test_a_second_simulate_on_the_same_out_is_refused(tmp_path, warm):
     out = tmp_path / "w"
-    first = start("simulate", "--steps", "200000", "--out", out)
+    first = start("simulate", "--steps", "200000", "--out", out, "--no-figures")
     assert wait_for(lambda: (out / dwfiles.LOCK_NAME).exists(), first)
-    code, stdout, err = run("simulate", "--steps", "2", "--out", out, "--force")
+    code, stdout, err = here("simulate", "--steps", "2", "--out", out, "--force")
     lines = message_lines(err)
     assert code == 2 and stdout == "" and len(lines) == 1, err
     assert "in use by another discwalker run" in lines[0] and f"pid {first.pid}" in lines[0]

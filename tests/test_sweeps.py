@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import sqlite3
 import subprocess
@@ -12,6 +13,8 @@ import time
 
 import numpy as np
 import pytest
+
+from conftest import discwalker_cli
 
 BASIN = [
     "basin",
@@ -34,6 +37,13 @@ def cli(*args, **kw):
     return subprocess.run(
         [sys.executable, "-m", "discwalker.cli", *args], capture_output=True, text=True, **kw
     )
+
+
+def refused(*args):
+    """A sweep command that is refused before it starts a cluster, run in this
+    process (:func:`conftest.discwalker_cli`: the same parser, checks and
+    exit code, without a new interpreter's start)."""
+    return discwalker_cli(*args, own_process=False)
 
 
 #: the interrupted sweeps: long enough (320 rows, ~4 s on the development
@@ -90,12 +100,19 @@ def store_rows(path):
         return [json.loads(r[0]) for r in db.execute("SELECT row FROM runs ORDER BY idx")]
 
 
-def test_basin_killed_halfway_and_resumed_equals_the_uninterrupted_sweep(tmp_path):
-    full = tmp_path / "full"
+@pytest.fixture(scope="module")
+def full_basin(tmp_path_factory):
+    """One uninterrupted :data:`BASIN` sweep, for the module's tests that
+    compare with it or run on its results (each on a copy)."""
+    full = tmp_path_factory.mktemp("sweeps") / "full"
     res = cli(*BASIN, "--out", str(full))
     assert res.returncode == 0, res.stderr
+    return full
+
+
+def test_basin_killed_halfway_and_resumed_equals_the_uninterrupted_sweep(tmp_path, full_basin):
     total = 80
-    reference = store_rows(full / "sweep.sqlite")
+    reference = store_rows(full_basin / "sweep.sqlite")
     assert len(reference) == total
 
     killed = tmp_path / "killed"
@@ -166,12 +183,12 @@ def test_ctrl_c_in_a_terminal_interrupts_quietly(tmp_path):
     assert cli(*args, "--resume").returncode == 0
 
 
-def test_resume_refuses_another_sweep_and_existing_results(tmp_path):
+def test_resume_refuses_another_sweep_and_existing_results(tmp_path, full_basin):
     out = tmp_path / "b"
-    assert cli(*BASIN, "--out", str(out)).returncode == 0
-    again = cli(*BASIN, "--out", str(out))
+    shutil.copytree(full_basin, out)
+    again = refused(*BASIN, "--out", str(out))
     assert again.returncode == 2 and "--resume" in again.stderr
-    other = cli(*[a if a != "12" else "11" for a in BASIN], "--out", str(out), "--resume")
+    other = refused(*[a if a != "12" else "11" for a in BASIN], "--out", str(out), "--resume")
     assert other.returncode == 2 and "different sweep" in other.stderr
 
 
@@ -257,7 +274,7 @@ def test_montecarlo_reports_success_rate_and_orbit_statistics(tmp_path):
     ],
 )
 def test_bad_sweep_options_exit_2_with_one_line(tmp_path, bad, needle):
-    res = cli("basin", *bad, "--out", str(tmp_path / "x"))
+    res = refused("basin", *bad, "--out", str(tmp_path / "x"))
     assert res.returncode == 2 and needle in res.stderr and "Traceback" not in res.stderr
 
 
