@@ -19,7 +19,7 @@ import time
 from _common import report
 
 COMMANDS = {
-    "design": (["design", "--out", "{d}/g.json"], 1.0),
+    "design": (["design", "--out", "{d}/g.json", "--force"], 1.0),
     "simulate 50 steps + figures": (
         ["simulate", "--steps", "50", "--out", "{d}/w", "--force"],
         2.0,

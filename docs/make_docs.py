@@ -213,12 +213,13 @@ def readme_values(out: Path, summary: dict) -> dict:
     }
 
 
-def first_use_text() -> str:
-    """The README's first-use sentence, from docs/first_use.json (measured by
-    docs/make_first_use.py on the machine it names)."""
+def first_use_text(d: dict | None = None) -> str:
+    """The README's first-use sentence, from ``d``: docs/first_use.json
+    unless given (measured by docs/make_first_use.py on the machine it names)."""
     import json
 
-    d = json.loads((ROOT / "docs" / "first_use.json").read_text())
+    if d is None:
+        d = json.loads((ROOT / "docs" / "first_use.json").read_text())
     m = d["machine"]
     loads = [
         d[k][f"load_{w}"]
@@ -241,6 +242,11 @@ def first_use_text() -> str:
     )  # fmt: skip
     if "tests" in d:
         t = d["tests"]
+        if t["exit_code"] != 0:
+            raise SystemExit(
+                f"docs/first_use.json: the timed test command failed (exit {t['exit_code']}); "
+                "fix the suite and rerun python docs/make_first_use.py --tests"
+            )
         text += (
             f"; the test command (the second above, in a fresh clone of commit {d['commit']}, "
             f"its set-up included, every kernel compiled anew) {mins(t['wall_s'])} wall, "

@@ -7,11 +7,11 @@ the same machine with the kernels OpenBLAS detects itself, a fresh SLSQP
 design ended 12 % above the reference's effort and finite-difference
 eigenvalues moved at 1e-8, failing 7 tests.  So the suite asks for those
 kernels (before numpy loads OpenBLAS; its subprocesses inherit it) unless
-the variable is set or the CPU lacks AVX2, which they need.  It also lets
-OpenBLAS's idle threads sleep at once (``OPENBLAS_THREAD_TIMEOUT``, as
-``import discwalker`` does for the processes it starts: numpy is loaded here
-first), so that one worker's spinning BLAS thread does not take the core the
-other worker needs (``discwalker/blas.py``; the results are the same).
+the variable is set or the CPU lacks AVX2, which they need.  discwalker is
+imported before numpy too, so that its ``OPENBLAS_THREAD_TIMEOUT`` (idle BLAS
+threads sleep at once, ``discwalker/blas.py``; the same results) holds in the
+test workers as in the ``discwalker`` command: one worker's spinning BLAS
+thread does not take the core the other worker needs.
 """
 
 from __future__ import annotations
@@ -29,16 +29,16 @@ def _avx2() -> bool:
 
 if "OPENBLAS_CORETYPE" not in os.environ and _avx2():
     os.environ["OPENBLAS_CORETYPE"] = "Haswell"
-os.environ.setdefault("OPENBLAS_THREAD_TIMEOUT", "4")  # discwalker.blas.THREAD_TIMEOUT
 
+import discwalker as dw  # noqa: E402  (before numpy: discwalker.blas)
+
+# isort: split
 import functools  # noqa: E402
 import json  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
-
-import discwalker as dw  # noqa: E402
 
 PRESETS = ("compass_gait", "compass_disc", "torso_disc", "simplest_walker")
 

@@ -322,3 +322,16 @@ def test_pushes_json_is_the_codes():
     assert lim["angle"] == pytest.approx(want["angle"], abs=tol)
     assert lim["failing"] == pytest.approx(want["failing"], abs=tol)
     assert lim["reason"] == want["reason"]
+
+
+def test_the_readme_gives_no_time_of_a_failed_test_command():
+    """docs/first_use.json's test command measured as failing (exit 1) is
+    refused, never printed in the README as the suite's time."""
+    import json
+
+    d = json.loads((ROOT / "docs" / "first_use.json").read_text())
+    wall = f"{d['tests']['wall_s'] / 60:.1f} min wall"  # the committed measurement
+    assert wall in make_docs().first_use_text(d)
+    d["tests"]["exit_code"] = 1
+    with pytest.raises(SystemExit, match="the timed test command failed"):
+        make_docs().first_use_text(d)
