@@ -171,6 +171,10 @@ def test_the_batched_chain_rows_are_the_walk_by_walk_rows():
     assert sum(-1 in r[1] and len(set(r[1])) > 1 for r in new) >= 3
 
 
+# shared=False below runs sim._batch.run_batch, no command's path: it hands the
+# cfunc no_sample to run_hybrid, which numba types as a first-class function
+# and, when it compiles it (a cold cache), notes as experimental
+@pytest.mark.filterwarnings("ignore:First-class function type feature is experimental")
 def test_the_switching_walks_are_the_old_walks_to_their_tolerance():
     """The chain's one-step walks step onto the law's switching surfaces
     (``batch.SWITCHING``: the shape's tangent margins, the envelope's start and
