@@ -221,18 +221,16 @@ def first_use_text(d: dict | None = None) -> str:
     if d is None:
         d = json.loads((ROOT / "docs" / "first_use.json").read_text())
     m = d["machine"]
-    loads = [
-        d[k][f"load_{w}"]
-        for k in ("pip", "main_job", "tests")
-        if k in d
-        for w in ("before", "after")
-    ]
+    # the 1-minute load average: before the set-up, the machine's own; after
+    # it, each step's own work is in it too (the tests' two workers: about 2)
+    top = max(d[k][f"load_{w}"] for k in ("pip", "main_job", "tests") if k in d
+              for w in ("before", "after"))  # fmt: skip
     mins = lambda s: f"{s / 60:.1f} min"  # noqa: E731
     pip, job = d["pip"], d["main_job"]
     text = (
         f"Measured on the development machine ({m['cores']} cores, {m['cpu']}, "
-        f"{m['memory_gib']} GiB, shared with other jobs: load average "
-        f"{min(loads):.1f} to {max(loads):.1f}; `docs/make_first_use.py`, "
+        f"{m['memory_gib']} GiB; load average {d['pip']['load_before']:.1f} before the "
+        f"set-up, {top:.1f} at most with the steps' own work; `docs/make_first_use.py`, "
         f"`docs/first_use.json`, {d['date']}): the set-up took {pip['wall_s']:.0f} s "
         "(pip installing from this machine's package index; a fresh machine downloads "
         "about 200 MB of wheels first) "

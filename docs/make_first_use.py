@@ -77,6 +77,10 @@ def measure(tests: bool, log=None) -> dict:
         res["pip"] = _timed(f"python3.11 -m venv {venv} && {venv}/bin/pip install -q -e {ROOT}")
         env = {**os.environ, "DISCWALKER_CACHE_DIR": str(tmp / "cache"), "DISCWALKER_QUIET": "1"}
         env.pop("NUMBA_CACHE_DIR", None)
+        # a fresh machine writes .pyc files: without them every process the
+        # tests start compiles the package's sources (and the generated
+        # modules) from text again, a slower suite than the user's
+        env.pop("PYTHONDONTWRITEBYTECODE", None)
         res["main_job"] = _timed(
             f"{venv}/bin/discwalker reproduce --out {tmp / 'reproduce'}",
             env=env,
